@@ -1,0 +1,364 @@
+//! Equations of motion `M(q,t)·q̈ + h(q,q̇,t) = τ` (MODEL.md §3), reactions (§4), energy and
+//! power, and the algebraic loop with friction (§4–6).
+//!
+//! **Method: the Jacobian (projected Newton–Euler) form of the Lagrange equations.** With
+//! `v_Cj = Σ_k Jv_jk q̇_k + (terms of the base and the drives)` and `ω_j = Σ_k Jω_jk q̇_k + …`,
+//! Lagrange's equations of the second kind (paper eq. 1) are exactly
+//!
+//! ```text
+//! M = Σ_j m_j Jv_jᵀ Jv_j + Jω_jᵀ I_j Jω_j
+//! h = Σ_j Jv_jᵀ m_j (a⁰_Cj − g) + Jω_jᵀ (I_j α⁰_j + ω_j × I_j ω_j)
+//! ```
+//!
+//! where `a⁰`, `α⁰` are the accelerations with the free q̈ set to zero ([`crate::kinematics`]):
+//! they carry every inertial effect of the moving base and of the driven joints. For a free
+//! joint k on joint i, `Jω_jk = z_i` and `Jv_jk = z_i × (C_j − o_i)` for bodies j ≥ i.
+//! The cost is O(n²) in the number of bodies.
+//!
+//! A backward Newton–Euler pass with the actual accelerations gives the force F_i and moment
+//! N_i (about o_i) that each joint transmits from the parent to the rest of the chain (paper
+//! eq. 4–5: `F_Ω = Σ m_i(a_i − g)`); `z_i·N_i` is the joint's moment τ_i.
+
+use nalgebra::{DMatrix, DVector, Vector3};
+
+use crate::error::SimError;
+use crate::friction::Mode;
+use crate::kinematics::Kinematics;
+use crate::model::Chain;
+
+/// Force and moment a joint transmits from its parent to its body (world frame).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct JointLoad {
+    /// Force on the child side [N].
+    pub force: Vector3<f64>,
+    /// Moment about the joint point [N·m].
+    pub moment: Vector3<f64>,
+    /// Joint axis (unit, world frame).
+    pub axis: Vector3<f64>,
+}
+
+impl JointLoad {
+    /// Axial force F·e [N] (signed).
+    pub fn axial(&self) -> f64 {
+        self.force.dot(&self.axis)
+    }
+
+    /// Magnitude of the radial force |R⊥| in the joint's rotation plane [N].
+    pub fn radial(&self) -> f64 {
+        (self.force - self.axis * self.axial()).norm()
+    }
+
+    /// Moment about the axis, τ = e·N [N·m].
+    pub fn torque(&self) -> f64 {
+        self.moment.dot(&self.axis)
+    }
+}
+
+/// The result of one evaluation of the dynamics for given modes.
+#[derive(Debug, Clone)]
+pub struct Solution {
+    /// Accelerations of the free joints [rad/s²].
+    pub qdd: Vec<f64>,
+    /// Moment of friction in each free joint [N·m]: −M_T·sgn θ̇ when slipping, τ* when stuck.
+    pub tau: Vec<f64>,
+    /// Static capacity M_T(μ_S) of each free joint at this instant [N·m] (0 without friction).
+    pub static_capacity: Vec<f64>,
+    /// Loads of every joint.
+    pub loads: Vec<JointLoad>,
+    /// Power of the drive (base and driven joints) [W].
+    pub p_drive: f64,
+    /// Power of friction Σ τ_k θ̇_k [W] (≤ 0).
+    pub p_friction: f64,
+    /// Iterations of the friction loop.
+    pub iterations: usize,
+}
+
+/// Settings of the algebraic loop between reactions and friction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoopSettings {
+    /// Convergence: max |Δτ| ≤ tol · max(1 N·m, max |τ|). Default 1e-13.
+    pub tol: f64,
+    /// Iteration limit before [`SimError::FrictionLoop`]. Default 100.
+    pub max_iterations: usize,
+}
+
+impl Default for LoopSettings {
+    fn default() -> Self {
+        LoopSettings { tol: 1e-13, max_iterations: 100 }
+    }
+}
+
+/// Workspace for evaluating a chain's dynamics; reused from call to call.
+#[derive(Debug, Clone)]
+pub struct Dynamics {
+    /// Kinematics of the last [`Dynamics::update`].
+    pub kin: Kinematics,
+    /// Joint index of each free joint (degree of freedom).
+    pub free: Vec<usize>,
+    /// Jv[j·dof + k]: ∂v_Cj/∂q̇_k.
+    jv: Vec<Vector3<f64>>,
+    /// Jω[j·dof + k]: ∂ω_j/∂q̇_k.
+    jw: Vec<Vector3<f64>>,
+    /// Mass matrix M.
+    pub mass: DMatrix<f64>,
+    /// Bias forces h.
+    pub bias: DVector<f64>,
+    time: f64,
+    factor: Vec<f64>,
+    rhs: Vec<f64>,
+    sol: Solution,
+}
+
+impl Dynamics {
+    /// A workspace for `chain`.
+    pub fn new(chain: &Chain) -> Self {
+        let free = chain.free_joints();
+        let (n, dof) = (chain.bodies.len(), free.len());
+        Dynamics {
+            kin: Kinematics::new(chain),
+            free,
+            jv: vec![Vector3::zeros(); n * dof],
+            jw: vec![Vector3::zeros(); n * dof],
+            mass: DMatrix::zeros(dof, dof),
+            bias: DVector::zeros(dof),
+            time: 0.0,
+            factor: vec![0.0; dof * dof],
+            rhs: vec![0.0; dof],
+            sol: Solution {
+                qdd: vec![0.0; dof],
+                tau: vec![0.0; dof],
+                static_capacity: vec![0.0; dof],
+                loads: vec![JointLoad::default(); n],
+                p_drive: 0.0,
+                p_friction: 0.0,
+                iterations: 0,
+            },
+        }
+    }
+
+    /// Kinematics, Jacobians, M and h at (t, q, q̇), drives on their pieces at `anchor`.
+    pub fn update(&mut self, chain: &Chain, t: f64, anchor: f64, q: &[f64], qd: &[f64]) {
+        self.time = t;
+        self.kin.update(chain, t, anchor, q, qd);
+        let dof = self.free.len();
+        let g = chain.gravity;
+        self.mass.fill(0.0);
+        self.bias.fill(0.0);
+        for (j, (bk, body)) in self.kin.bodies.iter().zip(&chain.bodies).enumerate() {
+            let m = body.mass;
+            let force = (bk.com_acceleration - g) * m;
+            let moment = bk.inertia * bk.alpha + bk.omega.cross(&(bk.inertia * bk.omega));
+            for k in 0..dof {
+                let i = self.free[k];
+                let (v, w) = if i <= j {
+                    let z = self.kin.bodies[i].axis;
+                    (z.cross(&(bk.com - self.kin.bodies[i].origin)), z)
+                } else {
+                    (Vector3::zeros(), Vector3::zeros())
+                };
+                self.jv[j * dof + k] = v;
+                self.jw[j * dof + k] = w;
+            }
+            for k in 0..dof {
+                if self.free[k] > j {
+                    continue;
+                }
+                let (vk, wk) = (self.jv[j * dof + k], self.jw[j * dof + k]);
+                self.bias[k] += vk.dot(&force) + wk.dot(&moment);
+                let iwk = bk.inertia * wk;
+                for l in 0..=k {
+                    if self.free[l] > j {
+                        continue;
+                    }
+                    let val = m * vk.dot(&self.jv[j * dof + l]) + iwk.dot(&self.jw[j * dof + l]);
+                    self.mass[(k, l)] += val;
+                    if l != k {
+                        self.mass[(l, k)] += val;
+                    }
+                }
+            }
+        }
+    }
+
+    /// Joint loads for free-joint accelerations `qdd` (backward Newton–Euler pass).
+    pub fn loads_into(&self, chain: &Chain, qdd: &[f64], loads: &mut [JointLoad]) {
+        let dof = self.free.len();
+        let g = chain.gravity;
+        let n = chain.bodies.len();
+        let mut f_next = Vector3::zeros();
+        let mut n_next = Vector3::zeros();
+        for j in (0..n).rev() {
+            let bk = &self.kin.bodies[j];
+            let mut a = bk.com_acceleration;
+            let mut alpha = bk.alpha;
+            for (k, &acc) in qdd.iter().enumerate() {
+                a += self.jv[j * dof + k] * acc;
+                alpha += self.jw[j * dof + k] * acc;
+            }
+            let f = (a - g) * chain.bodies[j].mass;
+            let mut moment = bk.inertia * alpha + bk.omega.cross(&(bk.inertia * bk.omega)) + (bk.com - bk.origin).cross(&f);
+            if j + 1 < n {
+                moment += n_next + (self.kin.bodies[j + 1].origin - bk.origin).cross(&f_next);
+            }
+            f_next += f;
+            n_next = moment;
+            loads[j] = JointLoad { force: f_next, moment: n_next, axis: bk.axis };
+        }
+    }
+
+    /// Kinetic and potential energy [J] at the last update.
+    pub fn energy(&self, chain: &Chain) -> (f64, f64) {
+        let mut ek = 0.0;
+        let mut ep = 0.0;
+        for (bk, body) in self.kin.bodies.iter().zip(&chain.bodies) {
+            ek += 0.5 * body.mass * bk.com_velocity.norm_squared() + 0.5 * bk.omega.dot(&(bk.inertia * bk.omega));
+            ep -= body.mass * chain.gravity.dot(&bk.com);
+        }
+        (ek, ep)
+    }
+
+    /// Solve for the accelerations and joint moments with the free joints in `modes`, resolving
+    /// the loop reactions → friction → accelerations to [`LoopSettings::tol`] (MODEL.md §4).
+    ///
+    /// Stuck joints have θ̈ = 0 and carry τ* = (M q̈ + h)_k; slipping joints with friction carry
+    /// −sgn·M_T(μ) with μ = μ_S inside the stick band and μ_K outside (§6).
+    pub fn solve(&mut self, chain: &Chain, modes: &[Mode], settings: &LoopSettings) -> Result<&Solution, SimError> {
+        let dof = self.free.len();
+        let mut sol = std::mem::replace(&mut self.sol, empty_solution());
+        // Factor M restricted to the moving (not stuck) joints once.
+        let moving: Vec<usize> = (0..dof).filter(|&k| modes[k] != Mode::Stick).collect();
+        let nm = moving.len();
+        for (a, &k) in moving.iter().enumerate() {
+            for (b, &l) in moving.iter().enumerate() {
+                self.factor[a * nm + b] = self.mass[(k, l)];
+            }
+        }
+        if !cholesky(&mut self.factor[..nm * nm], nm) {
+            self.sol = sol;
+            return Err(SimError::SingularMassMatrix { time: self.time });
+        }
+        let has_friction = moving.iter().any(|&k| chain.joints[self.free[k]].friction.is_some());
+        sol.tau.iter_mut().for_each(|x| *x = 0.0);
+        let mut iterations = 0;
+        loop {
+            iterations += 1;
+            for (a, &k) in moving.iter().enumerate() {
+                self.rhs[a] = sol.tau[k] - self.bias[k];
+            }
+            cholesky_solve(&self.factor[..nm * nm], nm, &mut self.rhs[..nm]);
+            sol.qdd.iter_mut().for_each(|x| *x = 0.0);
+            for (a, &k) in moving.iter().enumerate() {
+                sol.qdd[k] = self.rhs[a];
+            }
+            self.loads_into(chain, &sol.qdd, &mut sol.loads);
+            // Friction moments from these reactions.
+            let mut change: f64 = 0.0;
+            let mut scale: f64 = 1.0;
+            for k in 0..dof {
+                let joint = &chain.joints[self.free[k]];
+                let load = &sol.loads[self.free[k]];
+                let Some(fr) = &joint.friction else {
+                    sol.static_capacity[k] = 0.0;
+                    continue;
+                };
+                let (radial, axial) = (load.radial(), load.axial());
+                sol.static_capacity[k] = fr.capacity(fr.static_friction, radial, axial);
+                if let Mode::Slip { dir, in_band } = modes[k] {
+                    let mu = if in_band { fr.static_friction } else { fr.kinetic_friction };
+                    let new = -dir.sign() * fr.capacity(mu, radial, axial);
+                    change = change.max((new - sol.tau[k]).abs());
+                    scale = scale.max(new.abs());
+                    sol.tau[k] = new;
+                }
+            }
+            if !has_friction || change <= settings.tol * scale {
+                break;
+            }
+            if iterations >= settings.max_iterations {
+                self.sol = sol;
+                return Err(SimError::FrictionLoop { time: self.time, iterations, residual: change });
+            }
+        }
+        // A final pass so that q̈, τ and the loads belong to the same friction moments.
+        if has_friction {
+            for (a, &k) in moving.iter().enumerate() {
+                self.rhs[a] = sol.tau[k] - self.bias[k];
+            }
+            cholesky_solve(&self.factor[..nm * nm], nm, &mut self.rhs[..nm]);
+            for (a, &k) in moving.iter().enumerate() {
+                sol.qdd[k] = self.rhs[a];
+            }
+            self.loads_into(chain, &sol.qdd, &mut sol.loads);
+        }
+        // Stuck joints carry τ* = (M q̈ + h)_k = e·N of their joint.
+        for k in 0..dof {
+            if modes[k] == Mode::Stick {
+                sol.tau[k] = sol.loads[self.free[k]].torque();
+            }
+        }
+        sol.iterations = iterations;
+        // Power: the base's wrench on body 0 plus the driven joints (MODEL.md §3).
+        let kin = &self.kin;
+        let l0 = &sol.loads[0];
+        let mut p_drive = l0.force.dot(&kin.bodies[0].origin_velocity) + l0.moment.dot(&kin.base.omega);
+        for (i, joint) in chain.joints.iter().enumerate() {
+            if !joint.is_free() {
+                p_drive += sol.loads[i].torque() * kin.rate[i];
+            }
+        }
+        sol.p_drive = p_drive;
+        sol.p_friction = (0..dof).map(|k| sol.tau[k] * kin.rate[self.free[k]]).sum();
+        self.sol = sol;
+        Ok(&self.sol)
+    }
+
+    /// The last solution.
+    pub fn solution(&self) -> &Solution {
+        &self.sol
+    }
+}
+
+fn empty_solution() -> Solution {
+    Solution { qdd: vec![], tau: vec![], static_capacity: vec![], loads: vec![], p_drive: 0.0, p_friction: 0.0, iterations: 0 }
+}
+
+/// In-place Cholesky factor (lower triangle, row-major n×n). False if not positive definite.
+fn cholesky(a: &mut [f64], n: usize) -> bool {
+    for j in 0..n {
+        let mut d = a[j * n + j];
+        for k in 0..j {
+            d -= a[j * n + k] * a[j * n + k];
+        }
+        if !(d > 0.0) {
+            return false;
+        }
+        let d = d.sqrt();
+        a[j * n + j] = d;
+        for i in j + 1..n {
+            let mut s = a[i * n + j];
+            for k in 0..j {
+                s -= a[i * n + k] * a[j * n + k];
+            }
+            a[i * n + j] = s / d;
+        }
+    }
+    true
+}
+
+/// Solve L Lᵀ x = b in place with the factor from [`cholesky`].
+fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
+    for i in 0..n {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= l[i * n + k] * b[k];
+        }
+        b[i] = s / l[i * n + i];
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for k in i + 1..n {
+            s -= l[k * n + i] * b[k];
+        }
+        b[i] = s / l[i * n + i];
+    }
+}

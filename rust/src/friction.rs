@@ -1,0 +1,201 @@
+//! Coulomb friction in a revolute joint (MODEL.md §5–6, paper eq. 3, 7–12): the journal and
+//! retaining-ring moments that the joint's reaction force produces, and the joint's
+//! stick/slip mode.
+
+use crate::error::ModelError;
+
+/// Friction data of one joint (paper Table II).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointFriction {
+    /// Static coefficient μ_S [-], used while |θ̇| < ε and while stuck.
+    pub static_friction: f64,
+    /// Kinetic coefficient μ_K [-], used while |θ̇| ≥ ε; `μ_K ≤ μ_S`.
+    pub kinetic_friction: f64,
+    /// Journal radius r₁ = d/2, also the inner radius of the retaining ring [m].
+    pub journal_radius: f64,
+    /// Outer radius r₂ of the retaining ring [m]; `r₂ > r₁`.
+    pub ring_outer_radius: f64,
+    /// Karnopp's stick band ε [rad/s]: below it the velocity counts as zero (μ = μ_S).
+    pub stick_band: f64,
+    /// Include the retaining-ring moment M_T2 (eq. 10). Default true.
+    pub ring: bool,
+    /// Split the radial reaction by the friction circle, |N| = |R⊥|/√(1+μ²) (eq. 8). When
+    /// false, |N| = |R⊥| as some commercial codes do. Default true.
+    pub friction_circle: bool,
+}
+
+impl JointFriction {
+    /// Table II, joint Ω.
+    pub const PAPER_OMEGA: JointFriction = JointFriction {
+        static_friction: 0.2,
+        kinetic_friction: 0.1,
+        journal_radius: 0.05,
+        ring_outer_radius: 0.06,
+        stick_band: 1e-6,
+        ring: true,
+        friction_circle: true,
+    };
+    /// Table II, joint P.
+    pub const PAPER_P: JointFriction = JointFriction {
+        static_friction: 0.3,
+        kinetic_friction: 0.2,
+        journal_radius: 0.04,
+        ring_outer_radius: 0.05,
+        stick_band: 1e-6,
+        ring: true,
+        friction_circle: true,
+    };
+
+    /// Check the data; `joint` names it in errors (`joints.omega`).
+    pub fn validate(&self, joint: &str) -> Result<(), ModelError> {
+        let f = |name: &str| format!("{joint}.{name}");
+        for (name, v) in [
+            ("static", self.static_friction),
+            ("kinetic", self.kinetic_friction),
+            ("journal_radius", self.journal_radius),
+            ("ring_outer_radius", self.ring_outer_radius),
+            ("stick_band", self.stick_band),
+        ] {
+            if !v.is_finite() {
+                return Err(ModelError::invalid(f(name), v, "a finite number"));
+            }
+        }
+        if self.static_friction < 0.0 {
+            return Err(ModelError::invalid(f("static"), self.static_friction, "≥ 0"));
+        }
+        if self.kinetic_friction < 0.0 {
+            return Err(ModelError::invalid(f("kinetic"), self.kinetic_friction, "≥ 0"));
+        }
+        if self.kinetic_friction > self.static_friction {
+            return Err(ModelError::invalid(
+                f("kinetic"),
+                self.kinetic_friction,
+                format!("≤ the static coefficient ({})", self.static_friction),
+            ));
+        }
+        if self.journal_radius <= 0.0 {
+            return Err(ModelError::invalid(f("journal_radius"), self.journal_radius, "> 0 m"));
+        }
+        if self.ring_outer_radius <= self.journal_radius {
+            return Err(ModelError::invalid(
+                f("ring_outer_radius"),
+                self.ring_outer_radius,
+                format!("> journal_radius ({} m)", self.journal_radius),
+            ));
+        }
+        if self.stick_band <= 0.0 {
+            return Err(ModelError::invalid(f("stick_band"), self.stick_band, "> 0 rad/s"));
+        }
+        Ok(())
+    }
+
+    /// The friction capacity `M_T = M_T1 + M_T2` [N·m] for coefficient μ, from the magnitudes
+    /// of the radial reaction |R⊥| and the axial force |F_ax| [N].
+    pub fn capacity(&self, mu: f64, radial: f64, axial: f64) -> f64 {
+        // Eq. 8: T ⊥ N, |T| = μ|N|, R⊥ = T + N  ⇒  |N| = |R⊥|/√(1+μ²).
+        let normal = if self.friction_circle { radial / (1.0 + mu * mu).sqrt() } else { radial };
+        // Eq. 9: journal, M_T1 = r₁|T|.
+        let journal = self.journal_radius * mu * normal;
+        if !self.ring {
+            return journal;
+        }
+        // Eq. 10 (corrected, MODEL.md §5): uniform-pressure annulus, one side loaded.
+        let (r1, r2) = (self.journal_radius, self.ring_outer_radius);
+        let ring = 2.0 / 3.0 * mu * axial.abs() * (r1 * r1 + r1 * r2 + r2 * r2) / (r1 + r2);
+        journal + ring
+    }
+}
+
+/// Direction of slip: the sign of θ̇.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Direction {
+    /// θ̇ > 0.
+    Forward,
+    /// θ̇ < 0.
+    Backward,
+}
+
+impl Direction {
+    /// +1 or −1.
+    pub fn sign(self) -> f64 {
+        match self {
+            Direction::Forward => 1.0,
+            Direction::Backward => -1.0,
+        }
+    }
+
+    /// The direction of the sign of x (Forward for +0).
+    pub fn of(x: f64) -> Self {
+        if x < 0.0 {
+            Direction::Backward
+        } else {
+            Direction::Forward
+        }
+    }
+}
+
+/// Stick/slip mode of one free joint (MODEL.md §6). A frictionless joint is always slipping.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Mode {
+    /// θ̇ = 0 exactly; the joint carries the moment τ* that keeps θ̈ = 0.
+    Stick,
+    /// Slipping in `dir`; `in_band`: |θ̇| < ε, where the static coefficient applies.
+    Slip {
+        /// Sign of the velocity.
+        dir: Direction,
+        /// Whether |θ̇| < ε.
+        in_band: bool,
+    },
+}
+
+impl Mode {
+    /// The label used in results: `stick`, `slip+`, `slip-`.
+    pub fn label(self) -> &'static str {
+        match self {
+            Mode::Stick => "stick",
+            Mode::Slip { dir: Direction::Forward, .. } => "slip+",
+            Mode::Slip { dir: Direction::Backward, .. } => "slip-",
+        }
+    }
+
+    /// The mode a joint with velocity `v` has when slipping.
+    pub fn slipping(v: f64, band: f64) -> Self {
+        Mode::Slip { dir: Direction::of(v), in_band: v.abs() < band }
+    }
+
+    /// Integer code for array output: 0 stick, 1 slip+, −1 slip−.
+    pub fn code(self) -> i8 {
+        match self {
+            Mode::Stick => 0,
+            Mode::Slip { dir, .. } => dir.sign() as i8,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ring_formula_is_the_annulus() {
+        let f = JointFriction { friction_circle: false, ..JointFriction::PAPER_OMEGA };
+        let (r1, r2, mu, fax): (f64, f64, f64, f64) = (0.05, 0.06, 0.2, 1000.0);
+        let annulus = 2.0 / 3.0 * mu * fax * (r2.powi(3) - r1.powi(3)) / (r2 * r2 - r1 * r1);
+        assert!((f.capacity(mu, 0.0, fax) - annulus).abs() < 1e-12);
+        assert!((f.capacity(mu, 100.0, 0.0) - r1 * mu * 100.0).abs() < 1e-12);
+        let g = JointFriction { ring: false, ..JointFriction::PAPER_OMEGA };
+        assert!((g.capacity(mu, 100.0, fax) - r1 * mu * 100.0 / (1.0 + mu * mu).sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn validation_names_joint_and_field() {
+        let bad = JointFriction { kinetic_friction: 0.5, ..JointFriction::PAPER_P };
+        let e = bad.validate("joints.P").unwrap_err().to_string();
+        assert!(e.contains("joints.P.kinetic"), "{e}");
+        let bad = JointFriction { ring_outer_radius: 0.04, ..JointFriction::PAPER_P };
+        assert!(bad.validate("joints.P").unwrap_err().to_string().contains("ring_outer_radius"));
+        let bad = JointFriction { stick_band: f64::NAN, ..JointFriction::PAPER_P };
+        assert!(bad.validate("joints.P").is_err());
+        assert!(JointFriction::PAPER_OMEGA.validate("joints.omega").is_ok());
+    }
+}

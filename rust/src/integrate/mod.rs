@@ -1,0 +1,417 @@
+//! Classical RK4 with step control by step doubling, breakpoints, dense output and event
+//! location.
+//!
+//! Each step is taken twice, once with h and once as two steps of h/2; their difference
+//! estimates the error (`(y₂ − y₁)/(2⁴ − 1)`, Richardson) and the accepted value is the
+//! extrapolation `y₂ + (y₂ − y₁)/15`, fifth-order locally. Steps never cross a stop time
+//! (a drive breakpoint, the end): they land on it exactly. After a step, event functions are
+//! checked for a crossing from positive to non-positive; the first is located on the step's
+//! Hermite interpolant and the step is retaken to end exactly there.
+
+mod dense;
+mod events;
+mod tableau;
+
+pub use dense::StepRecord;
+pub use events::EventLocator;
+pub use tableau::{Tableau, RK4};
+
+use crate::error::SimError;
+
+/// A system of first-order ODEs `y' = f(t, y)` with event functions.
+pub trait System {
+    /// Dimension of y.
+    fn dim(&self) -> usize;
+    /// f(t, y) into `dy`.
+    fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), SimError>;
+    /// Number of event functions.
+    fn n_events(&self) -> usize {
+        0
+    }
+    /// Event functions at (t, y); an event fires where one goes from > 0 to ≤ 0.
+    fn events(&mut self, _t: f64, _y: &[f64], _g: &mut [f64]) -> Result<(), SimError> {
+        Ok(())
+    }
+    /// A step (or an interpolation inside one) starting at `t0` follows: evaluate the inputs on
+    /// their smooth pieces containing t0, so that a jump at the step's end is not seen early.
+    fn begin_step(&mut self, _t0: f64) {}
+}
+
+/// Step-size control settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepSettings {
+    /// Relative tolerance of the local error (default 1e-9).
+    pub rtol: f64,
+    /// Absolute tolerance of the local error (default 1e-12, in the state's units).
+    pub atol: f64,
+    /// Largest step [s]; default 0.001 s, the paper's.
+    pub max_step: f64,
+    /// Smallest step [s] before the run stops with [`SimError::StepSizeTooSmall`]; default 1e-12 s.
+    pub min_step: f64,
+    /// First step tried [s] (default: `max_step`).
+    pub first_step: Option<f64>,
+    /// Event location.
+    pub locator: EventLocator,
+}
+
+impl Default for StepSettings {
+    fn default() -> Self {
+        StepSettings { rtol: 1e-9, atol: 1e-12, max_step: 1e-3, min_step: 1e-12, first_step: None, locator: EventLocator::default() }
+    }
+}
+
+/// Why a step ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum StopReason {
+    /// An ordinary step.
+    InternalStep,
+    /// The step landed on the stop time it was given (a breakpoint or the end).
+    StopTime,
+    /// Event `index` was found; the step ends at it.
+    Event {
+        /// Index of the event function.
+        index: usize,
+    },
+}
+
+/// Counters of the work done.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Stats {
+    /// Accepted steps.
+    pub steps: usize,
+    /// Rejected steps.
+    pub rejected: usize,
+    /// Evaluations of f.
+    pub rhs_evals: usize,
+    /// Events located.
+    pub events: usize,
+    /// Evaluations of the event functions.
+    pub event_evals: usize,
+}
+
+/// The integrator's state between steps.
+#[derive(Debug, Clone)]
+pub struct Integrator {
+    settings: StepSettings,
+    tableau: Tableau,
+    /// Current time [s].
+    pub t: f64,
+    /// Current state.
+    pub y: Vec<f64>,
+    f: Vec<f64>,
+    g: Vec<f64>,
+    h: f64,
+    /// The last accepted step (for dense output).
+    pub last: StepRecord,
+    /// Work counters.
+    pub stats: Stats,
+    stages: Vec<Vec<f64>>,
+    tmp: Vec<f64>,
+    y_full: Vec<f64>,
+    y_half: Vec<f64>,
+    f_half: Vec<f64>,
+    y_new: Vec<f64>,
+    f_new: Vec<f64>,
+    g_new: Vec<f64>,
+}
+
+impl Integrator {
+    /// Start at (t0, y0).
+    pub fn new(sys: &mut impl System, t0: f64, y0: &[f64], settings: StepSettings) -> Result<Self, SimError> {
+        let n = sys.dim();
+        let ne = sys.n_events();
+        let tableau = RK4;
+        let mut it = Integrator {
+            settings,
+            tableau,
+            t: t0,
+            y: y0.to_vec(),
+            f: vec![0.0; n],
+            g: vec![0.0; ne],
+            h: settings.first_step.unwrap_or(settings.max_step).min(settings.max_step),
+            last: StepRecord::default(),
+            stats: Stats::default(),
+            stages: vec![vec![0.0; n]; tableau.stages()],
+            tmp: vec![0.0; n],
+            y_full: vec![0.0; n],
+            y_half: vec![0.0; n],
+            f_half: vec![0.0; n],
+            y_new: vec![0.0; n],
+            f_new: vec![0.0; n],
+            g_new: vec![0.0; ne],
+        };
+        it.reset(sys, t0, y0)?;
+        Ok(it)
+    }
+
+    /// Restart at (t, y) after a discontinuity (a mode change): f and the event functions are
+    /// evaluated anew. The step size proposal is kept.
+    pub fn reset(&mut self, sys: &mut impl System, t: f64, y: &[f64]) -> Result<(), SimError> {
+        sys.begin_step(t);
+        self.t = t;
+        self.y.copy_from_slice(y);
+        sys.rhs(t, &self.y, &mut self.f)?;
+        self.stats.rhs_evals += 1;
+        check_finite(t, &self.f, "derivative")?;
+        if !self.g.is_empty() {
+            sys.events(t, &self.y, &mut self.g)?;
+            self.stats.event_evals += 1;
+        }
+        self.last = StepRecord { t0: t, t1: t, y0: y.to_vec(), f0: self.f.clone(), y1: y.to_vec(), f1: self.f.clone() };
+        Ok(())
+    }
+
+    /// The current derivative f(t, y).
+    pub fn derivative(&self) -> &[f64] {
+        &self.f
+    }
+
+    /// Take one step, never past `t_stop`.
+    pub fn step(&mut self, sys: &mut impl System, t_stop: f64) -> Result<StopReason, SimError> {
+        let s = self.settings;
+        let order = self.tableau.order as i32;
+        let mut h = self.h.min(s.max_step);
+        sys.begin_step(self.t);
+        loop {
+            let remaining = t_stop - self.t;
+            // Land exactly on t_stop if it is within reach (or barely beyond it).
+            let lands = h >= remaining * (1.0 - 1e-12);
+            let h_try = if lands { remaining } else { h };
+            let err = self.attempt(sys, h_try)?;
+            if err <= 1.0 {
+                let factor = if err == 0.0 { 5.0 } else { (0.9 * err.powf(-1.0 / (order as f64 + 1.0))).clamp(0.2, 5.0) };
+                // Do not let a short landing step shrink the next proposal.
+                self.h = (if lands { h.max(h_try) } else { h_try } * factor).min(s.max_step);
+                let t_new = if lands { t_stop } else { self.t + h_try };
+                return self.accept(sys, t_new, lands);
+            }
+            self.stats.rejected += 1;
+            h = h_try * (0.9 * err.powf(-1.0 / (order as f64 + 1.0))).clamp(0.1, 0.9);
+            if h < s.min_step {
+                return Err(SimError::StepSizeTooSmall { time: self.t, step: h, min_step: s.min_step });
+            }
+        }
+    }
+
+    /// One step-doubling attempt of size h from the current point; fills `y_new`, returns the
+    /// scaled error norm (≤ 1 is acceptable).
+    fn attempt(&mut self, sys: &mut impl System, h: f64) -> Result<f64, SimError> {
+        let t = self.t;
+        let y = std::mem::take(&mut self.y);
+        let f = std::mem::take(&mut self.f);
+        let mut y_full = std::mem::take(&mut self.y_full);
+        let mut y_half = std::mem::take(&mut self.y_half);
+        let mut f_half = std::mem::take(&mut self.f_half);
+        let mut y_new = std::mem::take(&mut self.y_new);
+        let result = (|| {
+            self.rk_step(sys, t, &y, &f, h, &mut y_full)?;
+            self.rk_step(sys, t, &y, &f, 0.5 * h, &mut y_half)?;
+            sys.rhs(t + 0.5 * h, &y_half, &mut f_half)?;
+            self.stats.rhs_evals += 1;
+            self.rk_step(sys, t + 0.5 * h, &y_half, &f_half, 0.5 * h, &mut y_new)?;
+            let denom = (1u32 << self.tableau.order) as f64 - 1.0;
+            let mut err: f64 = 0.0;
+            for i in 0..y.len() {
+                let d = (y_new[i] - y_full[i]) / denom;
+                y_new[i] += d;
+                let scale = self.settings.atol + self.settings.rtol * y[i].abs().max(y_new[i].abs());
+                err = err.max(d.abs() / scale);
+            }
+            if err.is_nan() {
+                return Err(SimError::NonFinite { time: t + h, what: "state after a step".into() });
+            }
+            Ok(err)
+        })();
+        self.y = y;
+        self.f = f;
+        self.y_full = y_full;
+        self.y_half = y_half;
+        self.f_half = f_half;
+        self.y_new = y_new;
+        result
+    }
+
+    /// One explicit RK step with the tableau, given k₁ = f(t, y).
+    fn rk_step(&mut self, sys: &mut impl System, t: f64, y: &[f64], k1: &[f64], h: f64, out: &mut [f64]) -> Result<(), SimError> {
+        let tab = self.tableau;
+        let n = y.len();
+        self.stages[0].copy_from_slice(k1);
+        for i in 1..tab.stages() {
+            for m in 0..n {
+                let mut acc = 0.0;
+                for (j, &a) in tab.a[i].iter().enumerate() {
+                    if a != 0.0 {
+                        acc += a * self.stages[j][m];
+                    }
+                }
+                self.tmp[m] = y[m] + h * acc;
+            }
+            let (head, tail) = self.stages.split_at_mut(i);
+            let _ = head;
+            sys.rhs(t + tab.c[i] * h, &self.tmp, &mut tail[0])?;
+            self.stats.rhs_evals += 1;
+        }
+        for m in 0..n {
+            let mut acc = 0.0;
+            for (j, &b) in tab.b.iter().enumerate() {
+                acc += b * self.stages[j][m];
+            }
+            out[m] = y[m] + h * acc;
+        }
+        Ok(())
+    }
+
+    /// Commit the attempted step ending at t_new, unless an event fires inside it.
+    fn accept(&mut self, sys: &mut impl System, t_new: f64, lands: bool) -> Result<StopReason, SimError> {
+        check_finite(t_new, &self.y_new, "state")?;
+        sys.rhs(t_new, &self.y_new, &mut self.f_new)?;
+        self.stats.rhs_evals += 1;
+        check_finite(t_new, &self.f_new, "derivative")?;
+        let record = StepRecord {
+            t0: self.t,
+            t1: t_new,
+            y0: self.y.clone(),
+            f0: self.f.clone(),
+            y1: self.y_new.clone(),
+            f1: self.f_new.clone(),
+        };
+        if !self.g.is_empty() {
+            sys.events(t_new, &self.y_new, &mut self.g_new)?;
+            self.stats.event_evals += 1;
+            let mut first: Option<(f64, usize)> = None;
+            let mut buf = vec![0.0; self.y.len()];
+            let mut gbuf = vec![0.0; self.g.len()];
+            for i in 0..self.g.len() {
+                if self.g[i] > 0.0 && self.g_new[i] <= 0.0 {
+                    let stats = &mut self.stats;
+                    let te = self.settings.locator.locate(record.t0, self.g[i], record.t1, self.g_new[i], |t| {
+                        sys.begin_step(record.t0);
+                        record.interpolate(t, &mut buf);
+                        sys.events(t, &buf, &mut gbuf)?;
+                        stats.event_evals += 1;
+                        Ok::<f64, SimError>(gbuf[i])
+                    })?;
+                    if first.map_or(true, |(t, _)| te < t) {
+                        first = Some((te, i));
+                    }
+                }
+            }
+            if let Some((te, index)) = first {
+                // Retake the step to end exactly at the event.
+                let h = te - self.t;
+                let mut y_ev = vec![0.0; self.y.len()];
+                sys.begin_step(self.t);
+                if h > 0.0 {
+                    let y = self.y.clone();
+                    let f = self.f.clone();
+                    self.rk_step(sys, self.t, &y, &f, h, &mut y_ev)?;
+                } else {
+                    y_ev.copy_from_slice(&self.y);
+                }
+                check_finite(te, &y_ev, "state")?;
+                let mut f_ev = vec![0.0; self.y.len()];
+                sys.rhs(te, &y_ev, &mut f_ev)?;
+                self.stats.rhs_evals += 1;
+                self.last = StepRecord { t0: self.t, t1: te, y0: self.y.clone(), f0: self.f.clone(), y1: y_ev.clone(), f1: f_ev.clone() };
+                self.t = te;
+                self.y = y_ev;
+                self.f = f_ev;
+                sys.begin_step(te);
+                sys.events(te, &self.y, &mut self.g)?;
+                // The event's own function must become positive again before it can fire.
+                self.g[index] = self.g[index].min(0.0);
+                self.stats.steps += 1;
+                self.stats.events += 1;
+                return Ok(StopReason::Event { index });
+            }
+            std::mem::swap(&mut self.g, &mut self.g_new);
+        }
+        self.last = record;
+        self.t = t_new;
+        std::mem::swap(&mut self.y, &mut self.y_new);
+        std::mem::swap(&mut self.f, &mut self.f_new);
+        if lands {
+            // The record keeps f from the left; the next step starts from the right limit.
+            sys.begin_step(t_new);
+            sys.rhs(t_new, &self.y, &mut self.f)?;
+            self.stats.rhs_evals += 1;
+            if !self.g.is_empty() {
+                sys.events(t_new, &self.y, &mut self.g)?;
+                self.stats.event_evals += 1;
+            }
+        }
+        self.stats.steps += 1;
+        Ok(if lands { StopReason::StopTime } else { StopReason::InternalStep })
+    }
+}
+
+/// Integrate with a fixed step and no error control (for convergence studies and comparisons
+/// with fixed-step codes): `steps` steps of `h` with `tableau` from (t0, y0). Returns y at the end.
+pub fn fixed_step(sys: &mut impl System, tableau: Tableau, t0: f64, y0: &[f64], h: f64, steps: usize) -> Result<Vec<f64>, SimError> {
+    let mut it = Integrator::new(sys, t0, y0, StepSettings { max_step: h, ..StepSettings::default() })?;
+    it.tableau = tableau;
+    let mut y_next = vec![0.0; y0.len()];
+    for _ in 0..steps {
+        sys.begin_step(it.t);
+        let (t, y, f) = (it.t, it.y.clone(), it.f.clone());
+        it.rk_step(sys, t, &y, &f, h, &mut y_next)?;
+        it.t = t + h;
+        std::mem::swap(&mut it.y, &mut y_next);
+        sys.begin_step(it.t);
+        sys.rhs(it.t, &it.y, &mut it.f)?;
+    }
+    Ok(it.y)
+}
+
+fn check_finite(t: f64, v: &[f64], what: &str) -> Result<(), SimError> {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(SimError::NonFinite { time: t, what: what.into() })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Harmonic oscillator y'' = −y with an event at v = 0 (falling).
+    struct Osc;
+    impl System for Osc {
+        fn dim(&self) -> usize {
+            2
+        }
+        fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), SimError> {
+            dy[0] = y[1];
+            dy[1] = -y[0];
+            Ok(())
+        }
+        fn n_events(&self) -> usize {
+            1
+        }
+        fn events(&mut self, _t: f64, y: &[f64], g: &mut [f64]) -> Result<(), SimError> {
+            g[0] = y[1];
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn oscillator_events_at_pi_multiples() {
+        // y = sin t: v = cos t falls through 0 at π/2 + 2πk.
+        let mut sys = Osc;
+        let mut it = Integrator::new(&mut sys, 0.0, &[0.0, 1.0], StepSettings { max_step: 0.05, rtol: 1e-12, atol: 1e-14, ..Default::default() }).unwrap();
+        let mut found = vec![];
+        while it.t < 20.0 {
+            if let StopReason::Event { .. } = it.step(&mut sys, 20.0).unwrap() {
+                found.push(it.t);
+            }
+        }
+        assert_eq!(found.len(), 3);
+        for (k, t) in found.iter().enumerate() {
+            let exact = std::f64::consts::FRAC_PI_2 + 2.0 * std::f64::consts::PI * k as f64;
+            assert!((t - exact).abs() < 2e-9, "event {k} at {t}, exact {exact}");
+        }
+        // Global error: roughly the local tolerance times the number of steps.
+        assert!((it.y[0] - 20f64.sin()).abs() < 1e-9, "y(20) error {}", it.y[0] - 20f64.sin());
+    }
+}

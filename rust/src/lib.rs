@@ -1,0 +1,53 @@
+//! # cranepy: dynamics of a forest crane's load carrying system
+//!
+//! A chain of rigid bodies on revolute joints hangs from a base that moves as a prescribed
+//! function of time; free joints carry Coulomb friction proportional to the force they
+//! transmit, with static and kinetic coefficients and exact stick–slip (the model is in the
+//! project's `MODEL.md`, after Tomala, *Modeling and Analysis of the Dynamics of Load Carrying
+//! System*).
+//!
+//! ```
+//! use cranepy::{drive::{Input, Profile}, model::{Body, Chain, CraneSpec}, simulate::{simulate, Settings}};
+//!
+//! let bodies = [
+//!     Body::cuboid("bodies[0]", [0.1, 0.15, 1.0], 7700.0).unwrap(),
+//!     Body::cuboid("bodies[1]", [0.15, 0.1, 0.9], 7700.0).unwrap(),
+//!     Body::cuboid("bodies[2]", [3.0, 0.4, 0.6], 900.0).unwrap(),
+//! ];
+//! let chain = Chain::crane(CraneSpec {
+//!     bodies,
+//!     joint_p: None,
+//!     joint_q: None,
+//!     slew: Input::Rate { initial: 0.0, rate: Profile::trapezoid("slew", 3.0, 7.0, 0.25, 1.0).unwrap() },
+//!     rotation: Input::Rate { initial: 0.0, rate: Profile::Constant(0.0) },
+//!     radius: Input::fixed(2.898),
+//!     height: Input::fixed(5.298),
+//!     friction: [None, None],
+//! })
+//! .unwrap();
+//! let out = simulate(&chain, &[0.0, 0.0], &[0.0, 0.0], &Settings { t_end: 8.0, ..Settings::default() }).unwrap();
+//! let theta1 = out.table.column("theta1").unwrap();
+//! assert!(theta1.iter().any(|x| x.abs() > 1e-3)); // the slew sets the load swinging
+//! ```
+//!
+//! Layers: [`model`] (what the system is), [`drive`] (control inputs), [`kinematics`] and
+//! [`dynamics`] (equations of motion, reactions, energy), [`friction`] (joint moments and
+//! modes), [`integrate`] (RK4, step control, dense output, events), [`simulate`] (the hybrid
+//! loop), [`scenario`] (the crane's scenario as the Python package sends it).
+
+#![warn(missing_docs)]
+
+pub mod drive;
+pub mod dynamics;
+pub mod error;
+pub mod friction;
+pub mod integrate;
+pub mod kinematics;
+pub mod model;
+pub mod scenario;
+pub mod simulate;
+
+#[cfg(feature = "python")]
+mod python;
+
+pub use error::{ModelError, SimError};

@@ -1,0 +1,96 @@
+//! Rigid bodies: mass, centre of mass and inertia tensor in the body's own frame.
+
+use nalgebra::{Matrix3, Vector3};
+
+use crate::error::{finite, positive, ModelError};
+
+/// A rigid body. Its frame has its origin in the joint that carries it (MODEL.md §2).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Body {
+    /// Mass [kg].
+    pub mass: f64,
+    /// Centre of mass in the body frame [m].
+    pub com: Vector3<f64>,
+    /// Inertia tensor about the centre of mass, in the body frame [kg·m²].
+    pub inertia: Matrix3<f64>,
+    /// The body's length along −z: where the next joint sits by default [m].
+    pub length: f64,
+}
+
+impl Body {
+    /// A homogeneous cuboid `a × b × c` (x × y × z) hanging along −z from its joint: centre at
+    /// (0, 0, −c/2), inertia `m/12 · diag(b²+c², a²+c², a²+b²)` (MODEL.md §1).
+    pub fn cuboid(field: &str, dims: [f64; 3], density: f64) -> Result<Self, ModelError> {
+        for (i, d) in dims.iter().enumerate() {
+            positive(format!("{field}.dims[{i}]"), *d)?;
+        }
+        positive(format!("{field}.density"), density)?;
+        let [a, b, c] = dims;
+        let mass = density * a * b * c;
+        let inertia = Matrix3::from_diagonal(&Vector3::new(b * b + c * c, a * a + c * c, a * a + b * b)) * (mass / 12.0);
+        Ok(Body { mass, com: Vector3::new(0.0, 0.0, -0.5 * c), inertia, length: c })
+    }
+
+    /// A body from its mass properties, checked: mass > 0, finite centre, a symmetric inertia
+    /// tensor that is positive definite and satisfies the triangle inequalities of a real body.
+    pub fn from_mass(
+        field: &str,
+        mass: f64,
+        com: Vector3<f64>,
+        inertia: Matrix3<f64>,
+        length: f64,
+    ) -> Result<Self, ModelError> {
+        positive(format!("{field}.mass"), mass)?;
+        for i in 0..3 {
+            finite(format!("{field}.centre[{i}]"), com[i])?;
+            for j in 0..3 {
+                finite(format!("{field}.inertia[{i}][{j}]"), inertia[(i, j)])?;
+            }
+        }
+        finite(format!("{field}.length"), length)?;
+        let asym = (inertia - inertia.transpose()).abs().max();
+        if asym > 1e-12 * inertia.abs().max() {
+            return Err(ModelError::structure(format!("{field}.inertia"), "must be symmetric"));
+        }
+        let eig = inertia.symmetric_eigenvalues();
+        let (lo, hi) = (eig.min(), eig.max());
+        if !(lo > 0.0) {
+            return Err(ModelError::invalid(format!("{field}.inertia"), lo, "positive definite (smallest eigenvalue > 0)"));
+        }
+        // Principal moments of a real body obey I_a ≤ I_b + I_c.
+        let sum = eig.sum();
+        if hi > sum - hi + 1e-12 * hi {
+            return Err(ModelError::invalid(
+                format!("{field}.inertia"),
+                hi,
+                "a physical inertia: each principal moment at most the sum of the other two",
+            ));
+        }
+        Ok(Body { mass, com, inertia, length })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_masses() {
+        let b1 = Body::cuboid("b", [0.1, 0.15, 1.0], 7700.0).unwrap();
+        let b2 = Body::cuboid("b", [0.15, 0.1, 0.9], 7700.0).unwrap();
+        let b3 = Body::cuboid("b", [3.0, 0.4, 0.6], 900.0).unwrap();
+        assert!((b1.mass - 115.5).abs() < 1e-9);
+        assert!((b2.mass - 103.95).abs() < 1e-9);
+        assert!((b3.mass - 648.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn rejects_bad_bodies() {
+        assert!(Body::cuboid("bodies[1]", [0.1, -1.0, 1.0], 7700.0).unwrap_err().to_string().contains("bodies[1].dims[1]"));
+        assert!(Body::cuboid("b", [0.1, 1.0, 1.0], f64::NAN).is_err());
+        let bad = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 3.0));
+        assert!(Body::from_mass("b", 1.0, Vector3::zeros(), bad, 1.0).is_err());
+        let neg = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, -0.5));
+        assert!(Body::from_mass("b", 1.0, Vector3::zeros(), neg, 1.0).is_err());
+    }
+}

@@ -1,0 +1,325 @@
+//! A serial chain of rigid bodies on revolute joints, hanging from a base that moves as a
+//! prescribed function of time. The crane's load carrying system is one such chain
+//! ([`Chain::crane`]); a single pendulum and a planar double pendulum are others.
+
+use nalgebra::{Matrix3, Rotation3, Unit, Vector3};
+
+use super::body::Body;
+use crate::drive::Input;
+use crate::error::ModelError;
+use crate::friction::JointFriction;
+
+/// Standard gravity [m/s²], along −Z (MODEL.md §2).
+pub const GRAVITY: f64 = 9.81;
+
+/// How a joint's angle is determined.
+#[derive(Debug, Clone, PartialEq)]
+pub enum JointKind {
+    /// A degree of freedom: the angle is found by integrating the equations of motion.
+    Free,
+    /// The angle is a prescribed function of time (a drive, e.g. the rotator's Φ).
+    Driven(Input),
+}
+
+/// A revolute joint between a parent (the base or the previous body) and its body.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Joint {
+    /// Name, used in events and errors (`omega`, `P`, `Q` for the crane); capitalised, it
+    /// names the joint's point in results (`Omega_x`).
+    pub name: String,
+    /// Name of the joint's coordinate in results (`theta1`, `theta2`, `Phi`).
+    pub coordinate: String,
+    /// Rotation axis, a unit vector in the parent's frame (and, equally, in the body's).
+    pub axis: Unit<Vector3<f64>>,
+    /// Position of the joint in the parent's frame [m].
+    pub offset: Vector3<f64>,
+    /// Free or driven.
+    pub kind: JointKind,
+    /// Coulomb friction in the joint (free joints only); `None` for a frictionless joint.
+    pub friction: Option<JointFriction>,
+}
+
+impl Joint {
+    /// A free, frictionless joint.
+    pub fn free(name: &str, coordinate: &str, axis: Vector3<f64>, offset: Vector3<f64>) -> Self {
+        Joint {
+            name: name.into(),
+            coordinate: coordinate.into(),
+            axis: Unit::new_normalize(axis),
+            offset,
+            kind: JointKind::Free,
+            friction: None,
+        }
+    }
+
+    /// A driven joint.
+    pub fn driven(name: &str, coordinate: &str, axis: Vector3<f64>, offset: Vector3<f64>, angle: Input) -> Self {
+        Joint {
+            name: name.into(),
+            coordinate: coordinate.into(),
+            axis: Unit::new_normalize(axis),
+            offset,
+            kind: JointKind::Driven(angle),
+            friction: None,
+        }
+    }
+
+    /// Whether this joint is a degree of freedom.
+    pub fn is_free(&self) -> bool {
+        matches!(self.kind, JointKind::Free)
+    }
+}
+
+/// Position, orientation and their derivatives of the base at one instant (world frame).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BaseState {
+    /// Origin of the base frame [m].
+    pub position: Vector3<f64>,
+    /// Velocity of the origin [m/s].
+    pub velocity: Vector3<f64>,
+    /// Acceleration of the origin [m/s²].
+    pub acceleration: Vector3<f64>,
+    /// Orientation (columns: base axes in world coordinates).
+    pub rotation: Matrix3<f64>,
+    /// Angular velocity [rad/s].
+    pub omega: Vector3<f64>,
+    /// Angular acceleration [rad/s²].
+    pub alpha: Vector3<f64>,
+}
+
+/// The body the chain hangs from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Base {
+    /// A base at rest.
+    Fixed {
+        /// Origin [m].
+        position: Vector3<f64>,
+        /// Orientation.
+        rotation: Rotation3<f64>,
+    },
+    /// The boom tip of a slewing crane: `r_Ω = (ρ cos φ, ρ sin φ, h)`, frame `R_Ω = Rz(φ)`
+    /// (the lifting-plane frame, MODEL.md §2).
+    BoomTip {
+        /// Slewing angle φ(t) [rad].
+        slew: Input,
+        /// Boom-tip radius ρ(t) [m].
+        radius: Input,
+        /// Boom-tip height h(t) [m].
+        height: Input,
+    },
+}
+
+impl Base {
+    /// The base's motion at time t (after any jump at t).
+    pub fn state(&self, t: f64) -> BaseState {
+        self.state_at(t, t)
+    }
+
+    /// The base's motion at time t on the inputs' smooth pieces containing `anchor`.
+    pub fn state_at(&self, t: f64, anchor: f64) -> BaseState {
+        match self {
+            Base::Fixed { position, rotation } => BaseState {
+                position: *position,
+                velocity: Vector3::zeros(),
+                acceleration: Vector3::zeros(),
+                rotation: *rotation.matrix(),
+                omega: Vector3::zeros(),
+                alpha: Vector3::zeros(),
+            },
+            Base::BoomTip { slew, radius, height } => {
+                let (phi, dphi, ddphi) = slew.eval_at(t, anchor);
+                let (rho, drho, ddrho) = radius.eval_at(t, anchor);
+                let (h, dh, ddh) = height.eval_at(t, anchor);
+                let (s, c) = phi.sin_cos();
+                // Derivatives of (ρ cos φ, ρ sin φ, h), including Coriolis 2ρ̇φ̇ and centripetal ρφ̇².
+                let ar = ddrho - rho * dphi * dphi;
+                let at = 2.0 * drho * dphi + rho * ddphi;
+                BaseState {
+                    position: Vector3::new(rho * c, rho * s, h),
+                    velocity: Vector3::new(drho * c - rho * dphi * s, drho * s + rho * dphi * c, dh),
+                    acceleration: Vector3::new(ar * c - at * s, ar * s + at * c, ddh),
+                    rotation: *Rotation3::from_axis_angle(&Vector3::z_axis(), phi).matrix(),
+                    omega: Vector3::new(0.0, 0.0, dphi),
+                    alpha: Vector3::new(0.0, 0.0, ddphi),
+                }
+            }
+        }
+    }
+
+    fn inputs(&self) -> Vec<&Input> {
+        match self {
+            Base::Fixed { .. } => vec![],
+            Base::BoomTip { slew, radius, height } => vec![slew, radius, height],
+        }
+    }
+}
+
+/// A serial chain: body `i` hangs from joint `i`, whose parent is body `i − 1` (the base for
+/// `i = 0`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Chain {
+    /// The body the chain hangs from.
+    pub base: Base,
+    /// Joints, one per body, from the base outward.
+    pub joints: Vec<Joint>,
+    /// Bodies, in the same order as the joints.
+    pub bodies: Vec<Body>,
+    /// Gravitational acceleration [m/s²] (default (0, 0, −9.81)).
+    pub gravity: Vector3<f64>,
+}
+
+/// Everything that defines the crane's load carrying system (MODEL.md §1–2).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CraneSpec {
+    /// Link, gripper, load.
+    pub bodies: [Body; 3],
+    /// Position of P in body I's frame; default (0, 0, −L₁) with L₁ = body I's length [m].
+    pub joint_p: Option<Vector3<f64>>,
+    /// Position of Q in body II's frame; default (0, 0, −L₂) [m].
+    pub joint_q: Option<Vector3<f64>>,
+    /// Slewing angle φ(t) [rad].
+    pub slew: Input,
+    /// Rotator angle Φ(t) [rad].
+    pub rotation: Input,
+    /// Boom-tip radius ρ(t) [m].
+    pub radius: Input,
+    /// Boom-tip height h(t) [m].
+    pub height: Input,
+    /// Friction in Ω and P (`None`: frictionless).
+    pub friction: [Option<JointFriction>; 2],
+}
+
+impl CraneSpec {
+    /// The paper's exemplary computation (MODEL.md §8, Tables I–III): the three cuboids, boom
+    /// tip at ρ = 2.898 m, h = 5.298 m, slewing 0.25 rad/s from 3 to 7 s (1 s ramps), rotator
+    /// 0.5 rad/s from 7 to 10 s (0.5 s ramps), Table II friction when `friction` is set.
+    pub fn paper(friction: bool) -> Self {
+        use crate::drive::Profile;
+        let cuboid = |d: [f64; 3], rho: f64| Body::cuboid("bodies", d, rho).expect("paper bodies are valid");
+        CraneSpec {
+            bodies: [cuboid([0.1, 0.15, 1.0], 7700.0), cuboid([0.15, 0.1, 0.9], 7700.0), cuboid([3.0, 0.4, 0.6], 900.0)],
+            joint_p: None,
+            joint_q: None,
+            slew: Input::Rate { initial: 0.0, rate: Profile::Trapezoid { start: 3.0, end: 7.0, peak: 0.25, ramp: 1.0 } },
+            rotation: Input::Rate { initial: 0.0, rate: Profile::Trapezoid { start: 7.0, end: 10.0, peak: 0.5, ramp: 0.5 } },
+            radius: Input::fixed(2.898),
+            height: Input::fixed(5.298),
+            friction: if friction { [Some(JointFriction::PAPER_OMEGA), Some(JointFriction::PAPER_P)] } else { [None, None] },
+        }
+    }
+}
+
+impl Chain {
+    /// Check the chain's structure: one joint per body, finite offsets, unit axes, friction
+    /// only on free joints, position inputs smooth.
+    pub fn new(base: Base, joints: Vec<Joint>, bodies: Vec<Body>) -> Result<Self, ModelError> {
+        if joints.len() != bodies.len() || bodies.is_empty() {
+            return Err(ModelError::structure("joints", format!("one joint per body ({} bodies, {} joints)", bodies.len(), joints.len())));
+        }
+        for (i, j) in joints.iter().enumerate() {
+            for k in 0..3 {
+                crate::error::finite(format!("joints[{i}].offset[{k}]"), j.offset[k])?;
+                crate::error::finite(format!("joints[{i}].axis[{k}]"), j.axis[k])?;
+            }
+            if j.friction.is_some() && !j.is_free() {
+                return Err(ModelError::structure(format!("joints[{i}].friction"), "only a free joint can carry friction"));
+            }
+        }
+        if let Base::BoomTip { radius, height, .. } = &base {
+            for (name, input) in [("boom_radius", radius), ("boom_height", height)] {
+                if let Input::Value(p) = input {
+                    if !p.is_c1() {
+                        return Err(ModelError::structure(name, "a position profile must be smooth (a constant or a table); a trapezoid is a velocity shape"));
+                    }
+                }
+            }
+        }
+        Ok(Chain { base, joints, bodies, gravity: Vector3::new(0.0, 0.0, -GRAVITY) })
+    }
+
+    /// The crane's chain: Ω free about y of the lifting plane, P free about x of body I, Q
+    /// driven about z of body II by Φ(t); base at the boom tip.
+    pub fn crane(spec: CraneSpec) -> Result<Self, ModelError> {
+        let [b1, b2, b3] = spec.bodies;
+        let p = spec.joint_p.unwrap_or(Vector3::new(0.0, 0.0, -b1.length));
+        let q = spec.joint_q.unwrap_or(Vector3::new(0.0, 0.0, -b2.length));
+        let mut omega = Joint::free("omega", "theta1", Vector3::y(), Vector3::zeros());
+        omega.friction = spec.friction[0];
+        let mut jp = Joint::free("P", "theta2", Vector3::x(), p);
+        jp.friction = spec.friction[1];
+        let jq = Joint::driven("Q", "Phi", Vector3::z(), q, spec.rotation);
+        Chain::new(
+            Base::BoomTip { slew: spec.slew, radius: spec.radius, height: spec.height },
+            vec![omega, jp, jq],
+            vec![b1, b2, b3],
+        )
+    }
+
+    /// A single pendulum: a point-like body of mass `m` at distance `l` below a fixed pivot,
+    /// swinging about y, with inertia `i_c` about its centre (about each axis).
+    pub fn pendulum(mass: f64, length: f64, i_c: f64) -> Self {
+        let body = Body {
+            mass,
+            com: Vector3::new(0.0, 0.0, -length),
+            inertia: Matrix3::identity() * i_c,
+            length,
+        };
+        Chain {
+            base: Base::Fixed { position: Vector3::zeros(), rotation: Rotation3::identity() },
+            joints: vec![Joint::free("pivot", "theta1", Vector3::y(), Vector3::zeros())],
+            bodies: vec![body],
+            gravity: Vector3::new(0.0, 0.0, -GRAVITY),
+        }
+    }
+
+    /// A planar chain of `n` identical uniform rods (mass `m`, length `l`) on parallel y axes.
+    pub fn planar_rods(n: usize, mass: f64, length: f64) -> Self {
+        let rod = Body {
+            mass,
+            com: Vector3::new(0.0, 0.0, -0.5 * length),
+            // Thin rod: m l²/12 about x and y, a small value about its own axis.
+            inertia: Matrix3::from_diagonal(&Vector3::new(mass * length * length / 12.0, mass * length * length / 12.0, 1e-6 * mass * length * length)),
+            length,
+        };
+        let joints = (0..n)
+            .map(|i| {
+                let offset = if i == 0 { Vector3::zeros() } else { Vector3::new(0.0, 0.0, -length) };
+                Joint::free(&format!("j{i}"), &format!("theta{}", i + 1), Vector3::y(), offset)
+            })
+            .collect();
+        Chain {
+            base: Base::Fixed { position: Vector3::zeros(), rotation: Rotation3::identity() },
+            joints,
+            bodies: vec![rod; n],
+            gravity: Vector3::new(0.0, 0.0, -GRAVITY),
+        }
+    }
+
+    /// Number of free joints (degrees of freedom).
+    pub fn dof(&self) -> usize {
+        self.joints.iter().filter(|j| j.is_free()).count()
+    }
+
+    /// Indices (into `joints`) of the free joints, in order.
+    pub fn free_joints(&self) -> Vec<usize> {
+        self.joints.iter().enumerate().filter(|(_, j)| j.is_free()).map(|(i, _)| i).collect()
+    }
+
+    /// All breakpoints of all inputs in `[t0, t1]`, sorted, without duplicates.
+    pub fn breakpoints(&self, t0: f64, t1: f64) -> Vec<f64> {
+        let mut b: Vec<f64> = self
+            .base
+            .inputs()
+            .into_iter()
+            .chain(self.joints.iter().filter_map(|j| match &j.kind {
+                JointKind::Driven(input) => Some(input),
+                JointKind::Free => None,
+            }))
+            .flat_map(|i| i.breakpoints())
+            .filter(|&t| t > t0 && t < t1)
+            .collect();
+        b.sort_by(f64::total_cmp);
+        b.dedup();
+        b
+    }
+}

@@ -1,0 +1,38 @@
+# cranepy — `make help` lists the targets.
+PY ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+OUT ?= out/paper
+
+.PHONY: help setup run test test-rust test-python bench lint clean
+
+help:  ## this list
+	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-12s %s\n", $$1, $$2}'
+
+$(BIN)/python:
+	$(PY) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+
+setup: $(BIN)/python  ## create .venv and build/install cranepy with its test dependencies
+	$(BIN)/pip install --quiet -e '.[test]'
+
+run: setup  ## set up, then run the paper's computation with its figures into $(OUT)
+	$(BIN)/cranepy run paper --out $(OUT) --force
+
+test: setup test-rust test-python  ## every test: Rust (cargo test) and Python (pytest)
+
+test-rust:  ## pure-Rust unit and integration tests (no Python needed)
+	cargo test --release
+
+test-python:  ## pytest with hypothesis (HYPOTHESIS_PROFILE=ci|thorough, default ci)
+	$(BIN)/python -m pytest -q
+
+bench: setup  ## criterion benchmarks
+	cargo bench
+
+lint:  ## rustfmt, clippy
+	cargo fmt --check
+	cargo clippy --all-targets -- -D warnings
+
+clean:  ## remove build products and the venv
+	rm -rf target $(VENV) out

@@ -1,0 +1,31 @@
+"""cranepy: dynamics of a forest crane's load carrying system.
+
+A link, a gripper and a log hang from the boom tip on revolute joints with load-dependent
+Coulomb friction and exact stick–slip, driven by the crane's working cycle (the model:
+``MODEL.md``). Quick start::
+
+    import cranepy
+    r = cranepy.simulate(cranepy.Scenario.paper())
+    r.table          # polars DataFrame, one row per output step
+    r.events         # mode changes (stick, breakaway, ...)
+"""
+
+from ._engine import __version__
+from .exceptions import CraneError, IntegrationError, ScenarioError
+from .results import Result, simulate
+from .scenario import Body, Constant, Friction, Scenario, Tabulated, Trapezoid
+
+__all__ = [
+    "Body",
+    "Constant",
+    "CraneError",
+    "Friction",
+    "IntegrationError",
+    "Result",
+    "Scenario",
+    "ScenarioError",
+    "Tabulated",
+    "Trapezoid",
+    "__version__",
+    "simulate",
+]

@@ -1,0 +1,13 @@
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+def simulate_crane(scenario_json: str) -> dict[str, Any]: ...
+def validate_crane(scenario_json: str) -> None: ...
+def crane_dynamics(
+    scenario_json: str, t: float, q: tuple[float, float] | list[float], qd: tuple[float, float] | list[float]
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
+def crane_bodies(scenario_json: str) -> list[dict[str, Any]]: ...

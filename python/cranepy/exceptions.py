@@ -1,0 +1,37 @@
+"""Exceptions of cranepy. Every error the engine reports is one of these (mapped from the Rust
+error enums in ``rust/src/python/errors.rs``)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+class CraneError(Exception):
+    """Base class of every cranepy error."""
+
+
+class ScenarioError(CraneError, ValueError):
+    """A scenario field is invalid. ``field`` is its path (``bodies[2].density``), ``value``
+    the value given (None when the problem is not one number)."""
+
+    def __init__(self, message: str, field: str | None = None, value: Any = None) -> None:
+        super().__init__(message)
+        self.field = field
+        self.value = value
+
+
+class IntegrationError(CraneError, RuntimeError):
+    """A run failed part-way. ``time`` is where [s], ``cause`` a short code
+    (``step_size_too_small``, ``friction_loop``, ``non_finite``, ``singular_mass_matrix``,
+    ``event_storm``, ``step_limit``), and ``partial`` the :class:`cranepy.Result` up to there."""
+
+    def __init__(self, message: str, time: float | None = None, cause: str | None = None,
+                 partial_data: Any = None) -> None:
+        super().__init__(message)
+        self.time = time
+        self.cause = cause
+        self.partial_data = partial_data
+        self.partial: Any = None
+
+
+__all__ = ["CraneError", "ScenarioError", "IntegrationError"]

@@ -1,0 +1,111 @@
+"""Running a scenario and what comes back.
+
+:func:`simulate` runs the engine; :class:`Result` holds the output grid as a polars DataFrame
+(``table``), the mode changes (``events``) and the solver's work counters (``stats``).
+
+Columns of ``table`` (SI units, angles in radians):
+
+=========================================  ===============================================
+``t``                                      time [s], on the regular grid ``output_step``
+``theta1, theta2``                         joint angles θ₁ (Ω, about y of the lifting plane), θ₂ (P, about x of body I) [rad]
+``dtheta1, dtheta2``                       angular velocities [rad/s]
+``ddtheta1, ddtheta2``                     angular accelerations [rad/s²]
+``phi, dphi``                              slewing angle φ [rad] and rate [rad/s]
+``Phi, dPhi``                              rotator angle Φ [rad] and rate [rad/s]
+``Omega_x, Omega_y, Omega_z``              boom tip Ω [m], global frame OXYZ (Z up)
+``P_*, Q_*``                               joints P and Q [m]
+``C1_*, C2_*, C3_*``                       centres of mass of link, gripper, load [m]
+``E_kin, E_pot, E``                        kinetic, potential (gravity, Z = 0 level) and total energy [J]
+``P_drive``                                power of the drive (boom tip and rotator) on the chain [W]
+``W_drive``                                ∫P_drive dt, integrated with the motion [J]
+``M_f1, M_f2``                             friction moment on Ω and P [N·m] (0 without friction)
+``F_Omega_radial, F_Omega_axial``          reaction at Ω: |R⊥| in the rotation plane, axial F·e (signed) [N]
+``F_P_radial, F_P_axial``                  the same at P [N]
+``mode1, mode2``                           ``stick``, ``slip+``, ``slip-`` (null without friction)
+``P_friction``                             Σ τ_f·θ̇ [W], ≤ 0
+``W_friction``                             ∫P_friction dt, integrated with the motion [J], ≤ 0
+=========================================  ===============================================
+
+The power balance ``E(t) − E(0) = W_drive + W_friction`` holds row by row to the integration
+tolerance.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import polars as pl
+
+from . import _engine
+from .exceptions import IntegrationError
+from .scenario import Scenario
+
+MODES = ("stick", "slip+", "slip-")
+_MODE_DTYPE = pl.Enum(list(MODES))
+
+
+@dataclass(frozen=True)
+class Result:
+    """The outcome of :func:`simulate`."""
+
+    scenario: Scenario
+    table: pl.DataFrame
+    events: pl.DataFrame
+    stats: dict[str, int] = field(default_factory=dict)
+
+    def __repr__(self) -> str:
+        t = self.table["t"]
+        return (f"Result({self.table.height} rows, t = {t[0]:g} … {t[-1]:g} s, "
+                f"{self.events.height} events, {self.stats.get('steps', 0)} steps)")
+
+    def to_parquet(self, path: str | Path) -> None:
+        """Write the table to a Parquet file."""
+        self.table.write_parquet(path)
+
+    def plot(self, out: str | Path, **kwargs: Any) -> list[Path]:
+        """Draw the standard figures into the folder ``out``; returns the files written."""
+        from .plot import save_figures
+
+        return save_figures(self, Path(out), **kwargs)
+
+
+def _to_result(scenario: Scenario, raw: dict[str, Any]) -> Result:
+    cols: dict[str, Any] = {}
+    for name, arr in zip(raw["names"], raw["columns"]):
+        if name.startswith("mode"):
+            codes = np.asarray(arr).astype(np.int8)
+            labels = np.where(codes == 0, "stick", np.where(codes > 0, "slip+", "slip-"))
+            series = pl.Series(name, labels, dtype=_MODE_DTYPE)
+            if not scenario.friction:
+                series = pl.Series(name, [None] * len(labels), dtype=_MODE_DTYPE)
+            cols[name] = series
+        else:
+            cols[name] = pl.Series(name, arr)
+    table = pl.DataFrame(cols)
+    ev = raw["events"]
+    events = pl.DataFrame({
+        "t": pl.Series("t", ev["t"], dtype=pl.Float64),
+        "joint": pl.Series("joint", ev["joint"], dtype=pl.String),
+        "kind": pl.Series("kind", ev["kind"], dtype=pl.String),
+        "from": pl.Series("from", ev["from"], dtype=_MODE_DTYPE),
+        "to": pl.Series("to", ev["to"], dtype=_MODE_DTYPE),
+    })
+    return Result(scenario=scenario, table=table, events=events, stats=dict(raw["stats"]))
+
+
+def simulate(scenario: Scenario) -> Result:
+    """Run ``scenario``. Raises :class:`~cranepy.ScenarioError` for bad input and
+    :class:`~cranepy.IntegrationError` (with ``.partial``, the results up to the failure)
+    when the run cannot be completed."""
+    if not isinstance(scenario, Scenario):
+        raise TypeError(f"simulate expects a cranepy.Scenario, got {type(scenario).__name__}")
+    try:
+        raw = _engine.simulate_crane(scenario.to_engine_json())
+    except IntegrationError as e:
+        if e.partial_data is not None:
+            e.partial = _to_result(scenario, e.partial_data)
+        raise
+    return _to_result(scenario, raw)

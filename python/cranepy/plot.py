@@ -103,7 +103,7 @@ def fig_energy(r: "Result") -> "Figure":
     ax2.plot(t, e - e[0] - wd - wf, label="residual E − E(0) − W_drive − W_friction")
     ax2.set_xlabel("time t [s]")
     ax2.set_ylabel("energy [J]")
-    ax2.legend(fontsize=8)
+    ax2.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return fig
 
 
@@ -150,9 +150,9 @@ def fig_stick_slip(r: "Result") -> "Figure":
                 start = i
     ax.set_yticks([0, 1], ["joint Ω", "joint P"])
     ax.set_xlabel("time t [s]")
-    ax.set_title("Stick/slip timeline")
     handles = [plt.Rectangle((0, 0), 1, 1, color=c) for c in colors.values()]
-    ax.legend(handles, list(colors), ncol=3, loc="upper right", fontsize=8)
+    ax.legend(handles, list(colors), ncol=3, loc="lower right", bbox_to_anchor=(1.0, 1.02), fontsize=8)
+    ax.set_title("Stick/slip timeline", loc="left")
     ax.grid(False)
     return fig
 

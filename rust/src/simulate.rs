@@ -37,6 +37,9 @@ pub struct Settings {
     pub max_events_at_instant: usize,
     /// Step limit before [`SimError::StepLimit`] (default 100 million).
     pub max_steps: usize,
+    /// Largest number of output rows; a run that would make more is refused before it starts
+    /// (default 10 million).
+    pub max_rows: usize,
 }
 
 impl Default for Settings {
@@ -48,6 +51,7 @@ impl Default for Settings {
             friction_loop: LoopSettings::default(),
             max_events_at_instant: 20,
             max_steps: 100_000_000,
+            max_rows: 10_000_000,
         }
     }
 }
@@ -444,6 +448,14 @@ pub fn check_settings(s: &Settings) -> Result<(), crate::error::ModelError> {
     positive("max_step", s.step.max_step)?;
     positive("min_step", s.step.min_step)?;
     positive("event_tolerance", s.step.locator.time_tol)?;
+    let rows = s.t_end / s.output_step;
+    if !(rows < s.max_rows as f64) {
+        return Err(crate::error::ModelError::invalid(
+            "output_step",
+            s.output_step,
+            format!("large enough that t_end/output_step stays below the row limit of {} rows (t_end = {} s)", s.max_rows, s.t_end),
+        ));
+    }
     if s.step.min_step > s.step.max_step {
         return Err(crate::error::ModelError::invalid("min_step", s.step.min_step, format!("≤ max_step ({})", s.step.max_step)));
     }

@@ -1,0 +1,68 @@
+"""simulate(), Result and failures during a run."""
+
+import numpy as np
+import polars as pl
+import pytest
+
+import cranepy
+from cranepy import IntegrationError, ScenarioError
+from cranepy.results import MODES
+
+COLUMNS = (["t", "theta1", "theta2", "dtheta1", "dtheta2", "ddtheta1", "ddtheta2", "phi", "dphi", "Phi", "dPhi"]
+           + [f"{p}_{a}" for p in ("Omega", "P", "Q", "C1", "C2", "C3") for a in "xyz"]
+           + ["E_kin", "E_pot", "E", "P_drive", "W_drive", "M_f1", "M_f2", "F_Omega_radial", "F_Omega_axial",
+              "F_P_radial", "F_P_axial", "mode1", "mode2", "P_friction", "W_friction"])
+
+
+def test_table_has_every_documented_column():
+    r = cranepy.simulate(cranepy.Scenario.paper(t_end=1.0))
+    assert r.table.columns == COLUMNS
+    assert r.table.height == 101
+    assert np.allclose(r.table["t"].to_numpy(), np.arange(101) * 0.01, rtol=0, atol=1e-12)
+    assert r.table["mode1"].dtype == pl.Enum(list(MODES))
+    assert r.events.columns == ["t", "joint", "kind", "from", "to"]
+    assert set(r.stats) >= {"steps", "rejected", "rhs_evals", "events", "breakpoints"}
+    assert "101 rows" in repr(r)
+
+
+def test_points_follow_model_md_geometry():
+    # At rest at θ = 0 the chain hangs straight down from Ω (MODEL.md §2).
+    r = cranepy.simulate(cranepy.Scenario(t_end=0.1))
+    row = r.table.row(0, named=True)
+    assert (row["Omega_x"], row["Omega_y"], row["Omega_z"]) == pytest.approx((2.898, 0.0, 5.298))
+    assert row["P_z"] == pytest.approx(5.298 - 1.0)
+    assert row["Q_z"] == pytest.approx(5.298 - 1.9)
+    assert row["C3_z"] == pytest.approx(5.298 - 1.9 - 0.3)
+    assert row["E_kin"] == 0.0
+
+
+def test_frictionless_has_no_modes_or_friction():
+    r = cranepy.simulate(cranepy.Scenario.paper(friction=False, t_end=12.0))
+    assert r.table["mode1"].null_count() == r.table.height
+    assert (r.table["M_f1"] == 0).all() and (r.table["W_friction"] == 0).all()
+    assert r.events.height == 0
+
+
+def test_step_size_too_small_raises_with_partial_results():
+    sc = cranepy.Scenario.paper(rtol=1e-18, atol=1e-300, min_step=1e-6)
+    with pytest.raises(IntegrationError) as info:
+        cranepy.simulate(sc)
+    e = info.value
+    assert isinstance(e, cranepy.CraneError)
+    assert e.cause == "step_size_too_small"
+    assert "below the minimum" in str(e) and f"t = {e.time:g} s" in str(e)
+    assert isinstance(e.partial, cranepy.Result)
+    assert e.partial.table["t"].max() <= e.time
+
+
+def test_row_limit_refused_before_the_run():
+    with pytest.raises(ScenarioError) as info:
+        cranepy.simulate(cranepy.Scenario(t_end=3600.0 * 24 * 365, output_step=1e-3))
+    assert info.value.field == "output_step" and "row limit" in str(info.value)
+
+
+def test_to_parquet_round_trip(tmp_path):
+    r = cranepy.simulate(cranepy.Scenario.paper(t_end=4.0))
+    path = tmp_path / "t.parquet"
+    r.to_parquet(path)
+    assert pl.read_parquet(path).equals(r.table)

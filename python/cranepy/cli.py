@@ -1,23 +1,38 @@
-"""Command line: ``cranepy run paper --out DIR``."""
+"""Command line: ``cranepy run|plot|info|validate`` (``--help`` on each)."""
 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 from .exceptions import CraneError
 
 PRESETS = {"paper": "the paper's exemplary computation (MODEL.md §8)"}
+SCENARIO_HELP = f"a preset ({', '.join(PRESETS)}) or a scenario file (.toml)"
 
 
-def _scenario(name: str):
+def load_scenario(name: str):
+    """A preset by name, or a TOML scenario file."""
     from .scenario import Scenario
 
-    if name == "paper":
+    if name in PRESETS:
         return Scenario.paper()
-    raise SystemExit(f"cranepy: unknown scenario {name!r}; available presets: {', '.join(PRESETS)}")
+    if name.endswith(".toml") or Path(name).exists():
+        return Scenario.from_toml(name)
+    raise CraneError(f"unknown scenario {name!r}: give a preset ({', '.join(PRESETS)}) or a .toml file")
+
+
+def _write_atomic(frame: Any, path: Path, fmt: str) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    if fmt == "csv":
+        frame.write_csv(tmp)
+    else:
+        frame.write_parquet(tmp)
+    tmp.replace(path)
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -26,24 +41,21 @@ def _cmd_run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     table_path = out / f"table.{args.format}"
     events_path = out / f"events.{args.format}"
+    scenario_path = out / "scenario.toml"
     if not args.force:
-        existing = [p for p in (table_path, events_path) if p.exists()]
+        existing = [p for p in (table_path, events_path, scenario_path) if p.exists()]
         if existing:
             print(f"cranepy: {existing[0]} exists; use --force to overwrite", file=sys.stderr)
             return 2
-    sc = _scenario(args.scenario)
+    sc = load_scenario(args.scenario)
     t0 = time.perf_counter()
     r = simulate(sc)
     elapsed = time.perf_counter() - t0
     out.mkdir(parents=True, exist_ok=True)
-    for frame, path in ((r.table, table_path), (r.events, events_path)):
-        tmp = path.with_name(path.name + ".tmp")
-        if args.format == "csv":
-            frame.write_csv(tmp)
-        else:
-            frame.write_parquet(tmp)
-        tmp.replace(path)
-    written = [table_path, events_path]
+    _write_atomic(r.table, table_path, args.format)
+    _write_atomic(r.events, events_path, args.format)
+    sc.to_toml(scenario_path)
+    written = [table_path, events_path, scenario_path]
     if not args.no_plots:
         written += r.plot(out)
     last = r.table.row(-1, named=True)
@@ -56,17 +68,119 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_plot(args: argparse.Namespace) -> int:
+    import polars as pl
+
+    from .results import Result
+
+    src = Path(args.results)
+    table = next((src / f"table.{ext}" for ext in ("parquet", "csv") if (src / f"table.{ext}").exists()), None)
+    if table is None:
+        raise CraneError(f"{src}: no table.parquet or table.csv (the output folder of `cranepy run`)")
+    read = pl.read_parquet if table.suffix == ".parquet" else pl.read_csv
+    events_file = table.with_name("events" + table.suffix)
+    events = read(events_file) if events_file.exists() else pl.DataFrame()
+    sc = load_scenario(str(src / "scenario.toml"))
+    frame = read(table)
+    r = Result(scenario=sc, table=frame, events=events)
+    for p in r.plot(Path(args.out)):
+        print(f"  wrote {p}")
+    return 0
+
+
+def chain_info(sc: Any) -> dict[str, Any]:
+    """Masses, inertias, small-oscillation modes at rest and static friction capacities."""
+    import numpy as np
+
+    from . import _engine
+
+    js = sc.to_engine_json()
+    bodies = _engine.crane_bodies(js)
+    q0 = np.zeros(2)
+    m0, h0 = _engine.crane_dynamics(js, 0.0, list(q0), [0.0, 0.0])
+    # Stiffness K = ∂h/∂q at rest (central differences; h is gravity only at rest).
+    k = np.zeros((2, 2))
+    d = 1e-6
+    for j in range(2):
+        e = np.zeros(2)
+        e[j] = d
+        hp = _engine.crane_dynamics(js, 0.0, list(q0 + e), [0.0, 0.0])[1]
+        hm = _engine.crane_dynamics(js, 0.0, list(q0 - e), [0.0, 0.0])[1]
+        k[:, j] = (hp - hm) / (2 * d)
+    k = 0.5 * (k + k.T)
+    lam, vec = np.linalg.eig(np.linalg.solve(m0, k))
+    order = np.argsort(lam.real)
+    modes = []
+    for i in order:
+        w = math.sqrt(max(lam[i].real, 0.0))
+        v = vec[:, i].real
+        modes.append({"omega": w, "frequency": w / (2 * math.pi), "period": 2 * math.pi / w if w else math.inf,
+                      "shape": (v / np.abs(v).max()).tolist()})
+    g = 9.81
+    weights = [sum(b["mass"] for b in bodies) * g, sum(b["mass"] for b in bodies[1:]) * g]
+    capacities = {}
+    for (name, fr), w in zip(sc.joints.items(), weights):
+        mu = fr.static
+        normal = w / math.sqrt(1 + mu * mu) if fr.friction_circle else w
+        capacities[name] = fr.journal_radius * mu * normal
+    return {"bodies": bodies, "mass_matrix": m0.tolist(), "stiffness": k.tolist(), "modes": modes,
+            "static_capacity_at_rest": capacities, "h_at_rest": h0.tolist()}
+
+
+def _cmd_info(args: argparse.Namespace) -> int:
+    sc = load_scenario(args.scenario)
+    info = chain_info(sc)
+    names = ("I (link)", "II (gripper)", "III (load)")
+    print("bodies (inertia about the centre, body frame):")
+    for n, b in zip(names, info["bodies"]):
+        diag = ", ".join(f"{b['inertia'][i][i]:.4g}" for i in range(3))
+        print(f"  {n:13s} mass {b['mass']:9.3f} kg   I_xx, I_yy, I_zz = {diag} kg·m²   length {b['length']:g} m")
+    print("small oscillations about the rest position (drive at rest):")
+    for i, m in enumerate(info["modes"], 1):
+        print(f"  mode {i}: ω = {m['omega']:.5f} rad/s, f = {m['frequency']:.5f} Hz, T = {m['period']:.5f} s, "
+              f"shape (θ₁, θ₂) = ({m['shape'][0]:+.3f}, {m['shape'][1]:+.3f})")
+    if sc.friction:
+        print("static friction capacity at rest (journal, weight below the joint; no ring load at rest):")
+        for j, c in info["static_capacity_at_rest"].items():
+            print(f"  {j:5s} M_T(μ_S) = {c:.4g} N·m")
+    else:
+        print("friction: off")
+    return 0
+
+
+def _cmd_validate(args: argparse.Namespace) -> int:
+    sc = load_scenario(args.scenario)
+    sc.validate()
+    print(f"{args.scenario}: valid ({sc.t_end:g} s, output every {sc.output_step:g} s, friction {'on' if sc.friction else 'off'})")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="cranepy", description="Dynamics of a forest crane's load carrying system.")
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="simulate a scenario, write its table and figures",
-                         description="Simulate a scenario; write table and events (Parquet or CSV) and the figures (PNG).")
-    run.add_argument("scenario", help=f"a preset: {', '.join(f'{k} ({v})' for k, v in PRESETS.items())}")
+                         description="Simulate a scenario; write table and events (Parquet or CSV), the scenario "
+                                     "(scenario.toml) and the figures (PNG) into --out.")
+    run.add_argument("scenario", help=SCENARIO_HELP)
     run.add_argument("--out", required=True, help="output folder (created if missing)")
     run.add_argument("--format", choices=("parquet", "csv"), default="parquet", help="table format (default parquet)")
     run.add_argument("--force", action="store_true", help="overwrite existing output files")
     run.add_argument("--no-plots", action="store_true", help="write the tables only")
     run.set_defaults(func=_cmd_run)
+    plot = sub.add_parser("plot", help="draw the figures of a finished run",
+                          description="Draw the figures from the output folder of `cranepy run`.")
+    plot.add_argument("results", help="output folder of `cranepy run` (table, events, scenario.toml)")
+    plot.add_argument("--out", required=True, help="folder for the PNG figures")
+    plot.set_defaults(func=_cmd_plot)
+    info = sub.add_parser("info", help="masses, inertias, oscillation periods, friction capacities",
+                          description="Masses and inertias of the bodies, the small-oscillation frequencies and "
+                                      "periods of the chain at rest, and the static friction capacities.")
+    info.add_argument("scenario", help=SCENARIO_HELP)
+    info.set_defaults(func=_cmd_info)
+    val = sub.add_parser("validate", help="check a scenario without running it",
+                         description="Check every field of a scenario; exit status 1 with the error if invalid.")
+    val.add_argument("scenario", help=SCENARIO_HELP)
+    val.set_defaults(func=_cmd_validate)
     args = parser.parse_args(argv)
     try:
         return int(args.func(args))

@@ -12,6 +12,7 @@ import json
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from types import MappingProxyType
 from typing import Any, Union
 
@@ -223,6 +224,30 @@ class Scenario:
         base = cls(slew=Trapezoid(start=3.0, end=7.0, peak=0.25, ramp=1.0),
                    rotation=Trapezoid(start=7.0, end=10.0, peak=0.5, ramp=0.5))
         return base.replace(**changes) if changes else base
+
+    @classmethod
+    def from_toml(cls, path: "str | Path") -> "Scenario":
+        """Read a scenario file (TOML, format in :mod:`cranepy.tomlio`)."""
+        from . import tomlio
+
+        return tomlio.read(path)
+
+    def to_toml(self, path: "str | Path") -> None:
+        """Write this scenario as a TOML file; :meth:`from_toml` reads back an equal scenario."""
+        from . import tomlio
+
+        tomlio.write(self, path)
+
+    def drive_end(self) -> float:
+        """Time [s] after which every drive input is constant (0 if none moves)."""
+        def end(p: Any) -> float:
+            if isinstance(p, Trapezoid):
+                return float(p.end)
+            if isinstance(p, Tabulated):
+                return float(p.times[-1])
+            return 0.0
+
+        return max(end(self.slew), end(self.rotation), end(self.boom_radius), end(self.boom_height))
 
     def replace(self, **changes: Any) -> "Scenario":
         """A copy with ``changes`` applied (field names as keyword arguments)."""

@@ -1,0 +1,228 @@
+"""Scenario files in TOML: every field of :class:`~cranepy.Scenario`, SI units.
+
+Layout (``examples/paper.toml`` is the paper's computation)::
+
+    t_end = 30.0                 # [s]
+    output_step = 0.01           # [s]
+    boom_radius = 2.898          # [m], or a [boom_radius] table with kind = "tabulated"
+    ...
+    [slew]                       # φ̇(t) [rad/s]
+    kind = "trapezoid"           # or "constant" (value) or "tabulated" (times, values)
+    start = 3.0
+    ...
+    [initial]                    # theta1, theta2 [rad], dtheta1, dtheta2 [rad/s]
+    [[bodies]]                   # three: dims [m] + density [kg/m³], or mass, centre, inertia, length
+    [joints.omega]               # static, kinetic, journal_radius, ring_outer_radius, stick_band, ring, friction_circle
+    [joints.P]
+
+Floats are written with Python's shortest round-trip repr, so ``to_toml`` then ``from_toml``
+gives back an equal scenario. Unknown keys are errors; every error names the file, the key and
+its line.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+import tomllib
+from pathlib import Path
+from typing import Any
+
+from .exceptions import ScenarioError
+from .scenario import Body, Constant, Friction, Scenario, Tabulated, Trapezoid
+
+_PROFILE_KEYS = {"trapezoid": ("start", "end", "peak", "ramp"), "constant": ("value",), "tabulated": ("times", "values")}
+_SCALARS = ("t_end", "output_step", "rtol", "atol", "max_step", "min_step", "event_tolerance", "friction",
+            "phi0", "Phi0", "boom_radius", "boom_height", "joint_p", "joint_q")
+
+
+def _fmt(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        if math.isnan(v):
+            return "nan"
+        if math.isinf(v):
+            return "inf" if v > 0 else "-inf"
+        return repr(v)
+    if isinstance(v, int):
+        return repr(float(v))
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_fmt(x) for x in v) + "]"
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    raise TypeError(f"cannot write {v!r} to TOML")
+
+
+def _profile_table(p: Trapezoid | Constant | Tabulated) -> dict[str, Any]:
+    kind = {Trapezoid: "trapezoid", Constant: "constant", Tabulated: "tabulated"}[type(p)]
+    return {"kind": kind, **{k: getattr(p, k) for k in _PROFILE_KEYS[kind]}}
+
+
+def dumps(sc: Scenario) -> str:
+    """The scenario as TOML text."""
+    lines = ["# cranepy scenario: SI units (m, kg, s, rad)"]
+    for name in ("t_end", "output_step", "rtol", "atol", "max_step", "min_step", "event_tolerance", "friction",
+                 "phi0", "Phi0"):
+        lines.append(f"{name} = {_fmt(getattr(sc, name))}")
+    for name in ("boom_radius", "boom_height"):
+        v = getattr(sc, name)
+        if not isinstance(v, (Trapezoid, Constant, Tabulated)):
+            lines.append(f"{name} = {_fmt(v)}")
+    for name in ("joint_p", "joint_q"):
+        v = getattr(sc, name)
+        if v is not None:
+            lines.append(f"{name} = {_fmt(list(v))}")
+    tables: list[tuple[str, dict[str, Any]]] = []
+    for name in ("boom_radius", "boom_height"):
+        v = getattr(sc, name)
+        if isinstance(v, (Trapezoid, Constant, Tabulated)):
+            tables.append((f"[{name}]", _profile_table(v)))
+    tables.append(("[slew]", _profile_table(sc.slew)))
+    tables.append(("[rotation]", _profile_table(sc.rotation)))
+    tables.append(("[initial]", dict(sc.initial)))
+    for b in sc.bodies:
+        tables.append(("[[bodies]]", {f.name: getattr(b, f.name) for f in dataclasses.fields(b)
+                                      if getattr(b, f.name) is not None}))
+    for j, fr in sc.joints.items():
+        tables.append((f"[joints.{j}]", dataclasses.asdict(fr)))
+    for header, items in tables:
+        lines.append("")
+        lines.append(header)
+        for k, v in items.items():
+            if k == "inertia":
+                v = [list(r) for r in v]
+            lines.append(f"{k} = {_fmt(v)}")
+    return "\n".join(lines) + "\n"
+
+
+class _Lines:
+    """Where each key of a TOML text stands, for error messages."""
+
+    def __init__(self, text: str) -> None:
+        self.where: dict[str, int] = {}
+        table = ""
+        counts: dict[str, int] = {}
+        for n, line in enumerate(text.splitlines(), 1):
+            s = line.strip()
+            if m := re.match(r"^\[\[\s*([\w.]+)\s*\]\]", s):
+                name = m.group(1)
+                counts[name] = counts.get(name, -1) + 1
+                table = f"{name}[{counts[name]}]"
+                self.where.setdefault(table, n)
+            elif m := re.match(r"^\[\s*([\w.]+)\s*\]", s):
+                table = m.group(1)
+                self.where.setdefault(table, n)
+            elif m := re.match(r"^([\w\"'-]+)\s*=", s):
+                key = m.group(1).strip("\"'")
+                self.where.setdefault(f"{table}.{key}" if table else key, n)
+
+    def line(self, field: str) -> int | None:
+        path = field
+        while path:
+            if path in self.where:
+                return self.where[path]
+            # Drop a trailing index or key: bodies[2].dims[1] → bodies[2].dims → bodies[2].
+            cut = max(path.rfind("["), path.rfind("."))
+            path = path[:cut] if cut > 0 else ""
+        return None
+
+
+def loads(text: str, source: str = "<string>") -> Scenario:
+    """Parse a scenario from TOML text; errors name ``source``, the key and its line."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise ScenarioError(f"{source}: not valid TOML: {e}", field=None) from None
+    where = _Lines(text)
+
+    def fail(field: str, message: str, value: Any = None) -> ScenarioError:
+        line = where.line(field)
+        loc = f"{source}:{line}" if line else source
+        return ScenarioError(f"{loc}: {field}: {message}", field=field, value=value)
+
+    def check_keys(table: dict[str, Any], allowed: tuple[str, ...], prefix: str) -> None:
+        for k in table:
+            if k not in allowed:
+                path = f"{prefix}.{k}" if prefix else k
+                raise fail(path, f"unknown key {k!r}; allowed: {', '.join(allowed)}")
+
+    def profile(v: Any, field: str) -> Any:
+        if not isinstance(v, dict):
+            return v
+        kind = v.get("kind")
+        if kind not in _PROFILE_KEYS:
+            raise fail(f"{field}.kind" if "kind" in v else field,
+                       f"kind must be one of {', '.join(repr(k) for k in _PROFILE_KEYS)}, got {kind!r}", kind)
+        keys = _PROFILE_KEYS[kind]
+        check_keys(v, ("kind", *keys), field)
+        missing = [k for k in keys if k not in v]
+        if missing:
+            raise fail(field, f"a {kind} profile needs {', '.join(keys)}; missing {', '.join(missing)}")
+        cls = {"trapezoid": Trapezoid, "constant": Constant, "tabulated": Tabulated}[kind]
+        try:
+            return cls(**{k: v[k] for k in keys})
+        except ScenarioError as e:
+            raise fail(f"{field}.{e.field}" if e.field else field, str(e), e.value) from None
+
+    fields = {f.name for f in dataclasses.fields(Scenario)}
+    check_keys(data, tuple(sorted(fields)), "")
+    changes: dict[str, Any] = {}
+    for name in _SCALARS:
+        if name in data:
+            v = data[name]
+            if name in ("joint_p", "joint_q"):
+                v = tuple(v) if isinstance(v, list) else v
+            changes[name] = profile(v, name) if name in ("boom_radius", "boom_height") else v
+    for name in ("slew", "rotation"):
+        if name in data:
+            changes[name] = profile(data[name], name)
+    if "initial" in data:
+        check_keys(data["initial"], ("theta1", "theta2", "dtheta1", "dtheta2"), "initial")
+        changes["initial"] = data["initial"]
+    if "bodies" in data:
+        bodies = []
+        body_keys = tuple(f.name for f in dataclasses.fields(Body))
+        for i, b in enumerate(data["bodies"]):
+            check_keys(b, body_keys, f"bodies[{i}]")
+            b = {k: tuple(tuple(r) for r in v) if k == "inertia" else (tuple(v) if isinstance(v, list) else v)
+                 for k, v in b.items()}
+            bodies.append(Body(**b))
+        changes["bodies"] = tuple(bodies)
+    if "joints" in data:
+        joints = {}
+        fr_keys = tuple(f.name for f in dataclasses.fields(Friction))
+        for j, fr in data["joints"].items():
+            if not isinstance(fr, dict):
+                raise fail(f"joints.{j}", "a table of friction data expected")
+            check_keys(fr, fr_keys, f"joints.{j}")
+            missing = [k for k in ("static", "kinetic", "journal_radius", "ring_outer_radius") if k not in fr]
+            if missing:
+                raise fail(f"joints.{j}", f"missing {', '.join(missing)}")
+            joints[j] = Friction(**fr)
+        changes["joints"] = joints
+    try:
+        sc = Scenario(**changes)
+        sc.validate()
+    except ScenarioError as e:
+        raise fail(e.field or "", str(e), e.value) from None
+    return sc
+
+
+def read(path: str | Path) -> Scenario:
+    """Read a scenario file."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as e:
+        raise ScenarioError(f"{p}: cannot read: {e.strerror}", field=None) from None
+    return loads(text, str(p))
+
+
+def write(sc: Scenario, path: str | Path) -> None:
+    """Write a scenario file (to a temporary name, then renamed into place)."""
+    p = Path(path)
+    tmp = p.with_name(p.name + ".tmp")
+    tmp.write_text(dumps(sc), encoding="utf-8")
+    tmp.replace(p)

@@ -92,7 +92,7 @@ def test_cli_validate_and_info(tmp_path, capsys):
     assert "t_end" in capsys.readouterr().err
     assert main(["info", "paper"]) == 0
     out = capsys.readouterr().out
-    assert "mode 1" in out and "T = 3.1016" in out
+    assert "mode 1" in out and "T = 3.10157 s" in out
 
 
 def test_info_periods_match_compound_pendulums():

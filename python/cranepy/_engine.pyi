@@ -1,3 +1,4 @@
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -5,7 +6,7 @@ import numpy.typing as npt
 
 __version__: str
 
-def simulate_crane(scenario_json: str) -> dict[str, Any]: ...
+def simulate_crane(scenario_json: str, progress: Callable[[float], object] | None = None) -> dict[str, Any]: ...
 def validate_crane(scenario_json: str) -> None: ...
 def crane_dynamics(
     scenario_json: str, t: float, q: tuple[float, float] | list[float], qd: tuple[float, float] | list[float]

@@ -32,6 +32,7 @@ tolerance.
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -122,16 +123,36 @@ def _to_result(scenario: Scenario, raw: dict[str, Any]) -> Result:
     return Result(scenario=scenario, table=table, events=events, stats=dict(raw["stats"]))
 
 
-def simulate(scenario: Scenario) -> Result:
+def simulate(scenario: Scenario, progress: bool | None = None) -> Result:
     """Run ``scenario``. Raises :class:`~cranepy.ScenarioError` for bad input and
     :class:`~cranepy.IntegrationError` (with ``.partial``, the results up to the failure)
-    when the run cannot be completed."""
+    when the run cannot be completed.
+
+    ``progress``: show a progress bar (tqdm, on standard error) for runs that take longer than
+    a second; default: only when standard error is a terminal."""
     if not isinstance(scenario, Scenario):
         raise TypeError(f"simulate expects a cranepy.Scenario, got {type(scenario).__name__}")
+    if progress is None:
+        progress = sys.stderr.isatty()
+    bar = None
+    callback = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=scenario.t_end, unit="s", unit_scale=True, delay=1.0, desc="simulating",
+                   bar_format="{desc}: {percentage:3.0f}%|{bar}| t = {n:.2f}/{total:.2f} s [{elapsed}<{remaining}]")
+
+        def callback(t: float) -> None:
+            bar.update(t - bar.n)
     try:
-        raw = _engine.simulate_crane(scenario.to_engine_json())
+        raw = _engine.simulate_crane(scenario.to_engine_json(), callback)
+        if bar is not None:
+            bar.update(scenario.t_end - bar.n)
     except IntegrationError as e:
         if e.partial_data is not None:
             e.partial = _to_result(scenario, e.partial_data)
         raise
+    finally:
+        if bar is not None:
+            bar.close()
     return _to_result(scenario, raw)

@@ -469,6 +469,18 @@ pub fn row_count(s: &Settings) -> usize {
 
 /// Simulate `chain` from the free joints' angles `q0` and rates `qd0` at t = 0.
 pub fn simulate(chain: &Chain, q0: &[f64], qd0: &[f64], settings: &Settings) -> Result<Output, Failure> {
+    simulate_with_progress(chain, q0, qd0, settings, &mut |_| {})
+}
+
+/// [`simulate`], calling `progress(t)` about every 0.1 s of wall time with the simulated time.
+pub fn simulate_with_progress(
+    chain: &Chain,
+    q0: &[f64],
+    qd0: &[f64],
+    settings: &Settings,
+    progress: &mut dyn FnMut(f64),
+) -> Result<Output, Failure> {
+    let mut last_report = std::time::Instant::now();
     check_settings(settings).map_err(SimError::from)?;
     let dof = chain.dof();
     if q0.len() != dof || qd0.len() != dof {
@@ -537,6 +549,10 @@ pub fn simulate(chain: &Chain, q0: &[f64], qd0: &[f64], settings: &Settings) -> 
             }
             let t_stop = stops.get(next_stop).copied().unwrap_or(settings.t_end);
             let reason = it.step(&mut sys, t_stop)?;
+            if it.stats.steps % 256 == 0 && last_report.elapsed().as_secs_f64() > 0.1 {
+                progress(it.t);
+                last_report = std::time::Instant::now();
+            }
             let rec = it.last.clone();
             sampler.sample_step(&mut sys, &rec, &mut buf)?;
             let t = it.t;

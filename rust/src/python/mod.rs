@@ -10,7 +10,7 @@ use pyo3::types::{PyDict, PyList};
 use crate::dynamics::{Dynamics, LoopSettings};
 use crate::friction::Mode;
 use crate::scenario::CraneScenario;
-use crate::simulate::{simulate, Output};
+use crate::simulate::{simulate_with_progress, Output};
 
 fn prepare(py: Python<'_>, scenario_json: &str) -> PyResult<crate::scenario::Prepared> {
     let sc = CraneScenario::from_json(scenario_json).map_err(|e| errors::model_error(py, &e))?;
@@ -46,11 +46,22 @@ fn output_dict<'py>(py: Python<'py>, out: Output) -> PyResult<Bound<'py, PyDict>
 
 /// Simulate a crane scenario given as JSON; returns a dict of NumPy columns, events, stats.
 /// Raises `cranepy.exceptions.ScenarioError` for bad input, `IntegrationError` (with the
-/// partial results as `partial_data`) for a run that fails.
+/// partial results as `partial_data`) for a run that fails. `progress`, if given, is called
+/// with the simulated time about every 0.1 s of wall time (errors in it are ignored).
 #[pyfunction]
-fn simulate_crane<'py>(py: Python<'py>, scenario_json: &str) -> PyResult<Bound<'py, PyDict>> {
+#[pyo3(signature = (scenario_json, progress=None))]
+fn simulate_crane<'py>(py: Python<'py>, scenario_json: &str, progress: Option<Py<PyAny>>) -> PyResult<Bound<'py, PyDict>> {
     let p = prepare(py, scenario_json)?;
-    let result = py.detach(|| simulate(&p.chain, &p.q0, &p.qd0, &p.settings));
+    let result = py.detach(|| {
+        let mut report = |t: f64| {
+            if let Some(cb) = &progress {
+                Python::attach(|py| {
+                    let _ = cb.call1(py, (t,));
+                });
+            }
+        };
+        simulate_with_progress(&p.chain, &p.q0, &p.qd0, &p.settings, &mut report)
+    });
     match result {
         Ok(out) => output_dict(py, out),
         Err(fail) => {

@@ -1,0 +1,370 @@
+"""3-D views of a run: the chain (link, gripper, log) as boxes in the global frame OXYZ.
+
+The geometry is rebuilt from the result table with the conventions of MODEL.md §2: the angles
+``theta1``, ``theta2``, ``phi``, ``Phi`` [rad] and the boom tip ``Omega_*`` [m] give the
+rotations R₁ = Rz(φ)Ry(θ₁), R₂ = R₁Rx(θ₂), R₃ = R₂Rz(Φ) and the joints Ω, P, Q; each body is
+drawn as its box in its own frame (origin at the joint that carries it, hanging along −z).
+
+- :func:`chain_boxes`: the 8 world-frame corners of each box at one instant [m].
+- :func:`fig_chain_3d`: a matplotlib 3-D figure of the chain at a few instants, with the traces
+  of the centres C₁, C₂, C₃ over the whole run.
+- :func:`animate`: the run as a GIF (Pillow) or MP4 (ffmpeg).
+
+Everything here is SI: metres, seconds, radians.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib import animation  # noqa: E402
+from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
+
+from .plot import STYLE  # noqa: E402
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from .results import Result
+    from .scenario import Body
+
+#: Names of the three bodies, in chain order.
+BODY_NAMES = ("link", "gripper", "log")
+#: Colours of the bodies and of their centres' traces (the same as C₁, C₂, C₃ in plot.py's
+#: trajectory figures, which use the default colour cycle after Ω).
+BODY_COLORS = ("tab:orange", "tab:green", "tab:red")
+OMEGA_COLOR = "tab:blue"
+#: Width [m] of the box drawn for a body given by mass properties instead of dims.
+THIN_WIDTH = 0.1
+
+#: Corner order of a box in :func:`chain_boxes` (body frame, dims a × b × c):
+#: 0–3 the bottom face z = −c, 4–7 the top face z = 0 (the joint), both counter-clockwise
+#: seen from +z, starting at (−a/2, −b/2).
+_CORNER_SIGNS = np.array([
+    (-1, -1, 1), (1, -1, 1), (1, 1, 1), (-1, 1, 1),
+    (-1, -1, 0), (1, -1, 0), (1, 1, 0), (-1, 1, 0),
+], dtype=float)
+#: The six faces, as indices into the corners.
+BOX_FACES = ((0, 1, 2, 3), (4, 5, 6, 7), (0, 1, 5, 4), (1, 2, 6, 5), (2, 3, 7, 6), (3, 0, 4, 7))
+
+#: Largest animation length [s] by default: longer runs play faster than real time.
+MAX_ANIMATION_SECONDS = 15.0
+
+
+# ---------------------------------------------------------------------------------------------
+# geometry
+
+
+def _body_dims(body: "Body") -> tuple[float, float, float]:
+    """Box dimensions (a, b, c) [m] of ``body``: its dims, or a thin box THIN_WIDTH × THIN_WIDTH
+    × length for a body given by mass properties."""
+    if body.dims is not None:
+        a, b, c = (float(v) for v in body.dims)
+        return a, b, c
+    length = body.length if body.length is not None else -2.0 * float(body.centre[2])  # type: ignore[index]
+    return THIN_WIDTH, THIN_WIDTH, float(length)
+
+
+def _local_corners(dims: tuple[float, float, float]) -> np.ndarray:
+    """The 8 corners (8, 3) [m] of a box a × b × c in its body frame: x ∈ [−a/2, a/2],
+    y ∈ [−b/2, b/2], z ∈ [−c, 0]."""
+    a, b, c = dims
+    return _CORNER_SIGNS * np.array([a / 2, b / 2, -c])
+
+
+def _rx(q: np.ndarray) -> np.ndarray:
+    c, s, o, i = np.cos(q), np.sin(q), np.zeros_like(q), np.ones_like(q)
+    return np.stack([np.stack([i, o, o], -1), np.stack([o, c, -s], -1), np.stack([o, s, c], -1)], -2)
+
+
+def _ry(q: np.ndarray) -> np.ndarray:
+    c, s, o, i = np.cos(q), np.sin(q), np.zeros_like(q), np.ones_like(q)
+    return np.stack([np.stack([c, o, s], -1), np.stack([o, i, o], -1), np.stack([-s, o, c], -1)], -2)
+
+
+def _rz(q: np.ndarray) -> np.ndarray:
+    c, s, o, i = np.cos(q), np.sin(q), np.zeros_like(q), np.ones_like(q)
+    return np.stack([np.stack([c, -s, o], -1), np.stack([s, c, o], -1), np.stack([o, o, i], -1)], -2)
+
+
+def _chain_frames(result: "Result", rows: np.ndarray | slice) -> tuple[np.ndarray, np.ndarray]:
+    """Body frames at the table rows ``rows``: origins (n, 3, 3) [m] (Ω, P, Q) and rotations
+    (n, 3, 3, 3) (R₁, R₂, R₃), indexed [row, body, ...]."""
+    tab = result.table
+    col = lambda name: np.asarray(tab[name].to_numpy(), dtype=float)[rows]  # noqa: E731
+    r1 = _rz(col("phi")) @ _ry(col("theta1"))
+    r2 = r1 @ _rx(col("theta2"))
+    r3 = r2 @ _rz(col("Phi"))
+    omega = np.stack([col("Omega_x"), col("Omega_y"), col("Omega_z")], -1)
+    sc = result.scenario
+    l1, l2 = _body_dims(sc.bodies[0])[2], _body_dims(sc.bodies[1])[2]
+    d_p = np.array(sc.joint_p if sc.joint_p is not None else (0.0, 0.0, -l1), dtype=float)
+    d_q = np.array(sc.joint_q if sc.joint_q is not None else (0.0, 0.0, -l2), dtype=float)
+    p = omega + r1 @ d_p
+    q = p + r2 @ d_q
+    return np.stack([omega, p, q], 1), np.stack([r1, r2, r3], 1)
+
+
+def _boxes_at(result: "Result", rows: np.ndarray | slice) -> np.ndarray:
+    """World corners (n, 3, 8, 3) [m] of the three boxes at the table rows ``rows``."""
+    origins, rots = _chain_frames(result, rows)
+    local = np.stack([_local_corners(_body_dims(b)) for b in result.scenario.bodies])  # (3, 8, 3)
+    # corner_world = origin + R · corner_local
+    return origins[:, :, None, :] + np.einsum("nbij,bkj->nbki", rots, local)
+
+
+def nearest_row(result: "Result", t: float) -> int:
+    """Index of the output row whose time is nearest ``t`` [s]. Raises ValueError for a time
+    outside the run (by more than one output step)."""
+    times = result.table["t"].to_numpy()
+    t = float(t)
+    step = float(times[1] - times[0]) if len(times) > 1 else 0.0
+    if not np.isfinite(t) or t < times[0] - step or t > times[-1] + step:
+        raise ValueError(f"t = {t!r} s is outside the run, t = {times[0]:g} … {times[-1]:g} s")
+    return int(np.argmin(np.abs(times - t)))
+
+
+def chain_boxes(result: "Result", t: float) -> list[np.ndarray]:
+    """The boxes of link, gripper and log at the output row nearest time ``t`` [s].
+
+    Returns three arrays of shape (8, 3): the world-frame corners [m] of each body's box, in the
+    order of ``BOX_FACES`` (0–3 the face away from the joint, z = −c in the body frame; 4–7 the
+    face at the joint, z = 0). Body i's frame has its origin at its joint (Ω, P, Q) and the
+    orientation R₁ = Rz(φ)Ry(θ₁), R₂ = R₁Rx(θ₂), R₃ = R₂Rz(Φ) (MODEL.md §2); the box spans
+    x ∈ [−a/2, a/2], y ∈ [−b/2, b/2], z ∈ [−c, 0] for dims (a, b, c). A body given by mass
+    properties is drawn as a thin 0.1 × 0.1 × ``length`` box. With the default joints the mean
+    of a cuboid's corners is its centre of mass (``C1_*``, ``C2_*``, ``C3_*``) and the mean of
+    corners 0–3 of body I (4–7 of body II) is the joint P (of body II, Q).
+    """
+    boxes = _boxes_at(result, np.array([nearest_row(result, t)]))[0]
+    return [boxes[i].copy() for i in range(3)]
+
+
+# ---------------------------------------------------------------------------------------------
+# figures
+
+
+def _default_times(result: "Result") -> tuple[float, ...]:
+    """The start, the middle of the slew and of the rotation (if they are trapezoids within the
+    run; else quarters of the run), and the end [s]."""
+    from .scenario import Trapezoid
+
+    t = result.table["t"].to_numpy()
+    t0, t1 = float(t[0]), float(t[-1])
+    mids = [0.5 * (p.start + p.end) for p in (result.scenario.slew, result.scenario.rotation)
+            if isinstance(p, Trapezoid) and t0 < 0.5 * (p.start + p.end) < t1]
+    if not mids:
+        mids = [t0 + (t1 - t0) / 3, t0 + 2 * (t1 - t0) / 3]
+    return tuple(sorted({t0, *mids, t1}))
+
+
+def _limits(result: "Result", pad: float = 0.15) -> tuple[np.ndarray, np.ndarray]:
+    """Axis limits (lo, hi) [m], each (3,), holding every box corner and the boom tip over the
+    whole run (on a subsample of at most ~600 rows), padded by ``pad`` m."""
+    n = result.table.height
+    rows = np.unique(np.r_[np.arange(0, n, max(1, n // 600)), n - 1])
+    pts = _boxes_at(result, rows).reshape(-1, 3)
+    omega = np.stack([result.table[f"Omega_{a}"].to_numpy() for a in "xyz"], -1)
+    pts = np.vstack([pts, omega])
+    return pts.min(0) - pad, pts.max(0) + pad
+
+
+def _setup_axes(ax, lo: np.ndarray, hi: np.ndarray) -> None:
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    ax.set_zlim(lo[2], hi[2])
+    ax.set_box_aspect(tuple(hi - lo))  # equal scale on X, Y, Z
+    ax.set_xlabel("X [m]")
+    ax.set_ylabel("Y [m]")
+    ax.set_zlabel("Z [m]")
+    ax.view_init(elev=22, azim=-58)
+    for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
+        axis.pane.set_alpha(0.05)
+
+
+def _faces(corners: np.ndarray) -> list[np.ndarray]:
+    return [corners[list(f)] for f in BOX_FACES]
+
+
+def _traces(result: "Result") -> dict[str, np.ndarray]:
+    return {k: np.stack([result.table[f"{k}_{a}"].to_numpy() for a in "xyz"], -1)
+            for k in ("Omega", "C1", "C2", "C3")}
+
+
+def fig_chain_3d(result: "Result", times: Sequence[float] | None = None) -> "Figure":
+    """The chain in 3-D at the instants ``times`` [s] (default: the start, the middle of the
+    slew, the middle of the rotation, the end), over the traces of C₁, C₂, C₃ (solid) and of the
+    boom tip Ω (dotted) for the whole run.
+
+    Each instant's boxes are drawn semi-transparent in one colour (legend: the instant), the
+    boom tip as a marker at each instant. Axes X, Y, Z [m] at equal scale. The figure holds one
+    Poly3DCollection per body and instant, labelled ``"<body> t=<time>"`` with a ``gid``
+    ``(body index, time)``.
+    """
+    times = _default_times(result) if times is None else tuple(float(t) for t in times)
+    rows = np.array([nearest_row(result, t) for t in times])
+    tcol = result.table["t"].to_numpy()
+    boxes = _boxes_at(result, rows)
+    lo, hi = _limits(result)
+    traces = _traces(result)
+    cmap = plt.get_cmap("viridis")
+    shades = [cmap(0.85 * k / max(1, len(rows) - 1)) for k in range(len(rows))]
+
+    with plt.rc_context(STYLE):
+        fig = plt.figure(figsize=(8.0, 6.5))
+        ax = fig.add_subplot(projection="3d")
+        _setup_axes(ax, lo, hi)
+        for key, label, color, style in (("C1", "trace of C₁ (link)", BODY_COLORS[0], "-"),
+                                         ("C2", "trace of C₂ (gripper)", BODY_COLORS[1], "-"),
+                                         ("C3", "trace of C₃ (log)", BODY_COLORS[2], "-"),
+                                         ("Omega", "trace of Ω (boom tip)", OMEGA_COLOR, ":")):
+            p = traces[key]
+            ax.plot(p[:, 0], p[:, 1], p[:, 2], style, color=color, lw=1.2, label=label)
+        for k, row in enumerate(rows):
+            for i in range(3):
+                poly = Poly3DCollection(_faces(boxes[k, i]), facecolor=shades[k], edgecolor="0.15",
+                                        linewidths=0.5, alpha=0.35)
+                poly.set_label(f"{BODY_NAMES[i]} t={tcol[row]:.2f}")
+                poly.set_gid((i, float(tcol[row])))
+                ax.add_collection3d(poly)
+            o = traces["Omega"][row]
+            ax.plot([o[0]], [o[1]], [o[2]], "o", color=OMEGA_COLOR, ms=5,
+                    label="boom tip Ω" if k == 0 else None)
+        handles, labels = ax.get_legend_handles_labels()
+        handles += [plt.Rectangle((0, 0), 1, 1, facecolor=c, edgecolor="0.15", alpha=0.5) for c in shades]
+        labels += [f"chain at t = {tcol[r]:.2f} s" for r in rows]
+        ax.legend(handles, labels, fontsize=8, loc="upper left", bbox_to_anchor=(0.0, 1.0))
+        ax.set_title("Load carrying system in 3-D: link, gripper and log at selected instants")
+    return fig
+
+
+# ---------------------------------------------------------------------------------------------
+# animation
+
+
+def _frame_rows(n: int, times: np.ndarray, fps: float, duration: float | None, every: int | None) -> np.ndarray:
+    if every is not None:
+        if int(every) < 1:
+            raise ValueError(f"every = {every!r}: a positive whole number of output rows expected")
+        rows = np.arange(0, n, int(every))
+    else:
+        span = float(times[-1] - times[0])
+        if duration is None:
+            duration = min(span, MAX_ANIMATION_SECONDS) if span > 0 else 1.0
+        if not duration > 0:
+            raise ValueError(f"duration = {duration!r} s: a positive length expected")
+        count = max(2, min(n, int(round(fps * duration))))
+        rows = np.unique(np.round(np.linspace(0, n - 1, count)).astype(int))
+    if rows[-1] != n - 1:
+        rows = np.r_[rows, n - 1]
+    return rows
+
+
+def _animation_figure(result: "Result", rows: np.ndarray, fps: float, dpi: int):
+    """The animation's figure and its ``draw(k)`` for frame k (output row ``rows[k]``)."""
+    tcol = result.table["t"].to_numpy()
+    boxes = _boxes_at(result, rows)
+    lo, hi = _limits(result)
+    traces = _traces(result)
+    speed = (tcol[rows[-1]] - tcol[rows[0]]) / (len(rows) / fps) if len(rows) > 1 else 1.0
+
+    fig = plt.figure(figsize=(6.4, 5.6), dpi=dpi)
+    ax = fig.add_subplot(projection="3d")
+    fig.subplots_adjust(left=0.0, right=1.0, bottom=0.02, top=0.95)
+    _setup_axes(ax, lo, hi)
+    lines = [ax.plot([], [], [], "-", color=c, lw=1.2, label=f"trace of C{i + 1} ({BODY_NAMES[i]})")[0]
+             for i, c in enumerate(BODY_COLORS)]
+    omega_trace = ax.plot([], [], [], ":", color=OMEGA_COLOR, lw=1.0)[0]
+    omega_mark = ax.plot([], [], [], "o", color=OMEGA_COLOR, ms=6, label="boom tip Ω")[0]
+    polys = []
+    for i in range(3):
+        poly = Poly3DCollection(_faces(boxes[0, i]), facecolor=BODY_COLORS[i], edgecolor="0.15",
+                                linewidths=0.6, alpha=0.45, label=BODY_NAMES[i])
+        ax.add_collection3d(poly)
+        polys.append(poly)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(0.0, 1.0), ncol=2)
+    label = ax.text2D(0.98, 0.96, "", transform=ax.transAxes, ha="right", va="top",
+                      fontsize=12, family="monospace")
+    ax.set_title(f"Load carrying system ({speed:.2g}× real time)" if abs(speed - 1) > 0.05
+                 else "Load carrying system (real time)", fontsize=10)
+
+    def draw(k: int) -> list:
+        row = rows[k]
+        for i in range(3):
+            polys[i].set_verts(_faces(boxes[k, i]))
+            p = traces[f"C{i + 1}"][: row + 1]
+            lines[i].set_data_3d(p[:, 0], p[:, 1], p[:, 2])
+        o = traces["Omega"][: row + 1]
+        omega_trace.set_data_3d(o[:, 0], o[:, 1], o[:, 2])
+        omega_mark.set_data_3d(o[-1:, 0], o[-1:, 1], o[-1:, 2])
+        label.set_text(f"t = {tcol[row]:5.2f} s")
+        return [*polys, *lines, omega_trace, omega_mark, label]
+
+    draw(0)
+    return fig, draw
+
+
+def animate(result: "Result", path: str | Path, fps: int = 20, duration: float | None = None,
+            every: int | None = None, dpi: int = 90) -> Path:
+    """Animate the run and save it to ``path``: GIF (Pillow) or, for a path ending in ``.mp4``,
+    MP4 (ffmpeg, which must be installed; RuntimeError otherwise). Returns the path.
+
+    Shows the boom tip Ω, the three boxes and the traces of C₁, C₂, C₃ growing, at fixed axis
+    limits from the whole run (equal scale, [m]), with the time label ``t = 12.34 s``.
+
+    Frames: every ``every``-th output row if given; else ``fps·duration`` frames spread evenly
+    over the run, ``duration`` [s] being the playing time (default: the run's length, at most
+    15 s, so that longer runs play faster than real time; the title states the speed). ``fps``
+    [1/s] frames per second of the file, ``dpi`` its resolution (the figure is 6.4 × 5.6 in).
+    """
+    path = Path(path)
+    if not fps > 0:
+        raise ValueError(f"fps = {fps!r}: a positive frame rate expected")
+    mp4 = path.suffix.lower() == ".mp4"
+    if mp4 and not animation.writers.is_available("ffmpeg"):
+        raise RuntimeError(f"cannot write {path}: MP4 needs ffmpeg, which is not installed "
+                           "(or not on PATH); install ffmpeg, or save a .gif instead")
+    rows = _frame_rows(result.table.height, result.table["t"].to_numpy(), fps, duration, every)
+    with plt.rc_context(STYLE):
+        fig, draw = _animation_figure(result, rows, fps, dpi)
+        anim = animation.FuncAnimation(fig, draw, frames=len(rows), blit=False, repeat=False)
+        writer = (animation.FFMpegWriter(fps=fps, bitrate=1800) if mp4
+                  else animation.PillowWriter(fps=fps))
+        path.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            anim.save(str(path), writer=writer, dpi=dpi)
+        finally:
+            plt.close(fig)
+    return path
+
+
+def save_frames(result: "Result", out: str | Path, times: Sequence[float], fps: int = 20,
+                duration: float | None = None, dpi: int = 90) -> list[Path]:
+    """Single frames of :func:`animate` (same figure, limits and title) at the instants
+    ``times`` [s], as PNG files ``frame_<t>.png`` in the folder ``out``; returns the paths.
+    For looking at an animation without playing it."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    tcol = result.table["t"].to_numpy()
+    rows = _frame_rows(result.table.height, tcol, fps, duration, None)
+    wanted = [nearest_row(result, t) for t in times]
+    rows = np.unique(np.r_[rows, wanted])
+    paths = []
+    with plt.rc_context(STYLE):
+        fig, draw = _animation_figure(result, rows, fps, dpi)
+        try:
+            for row in wanted:
+                draw(int(np.searchsorted(rows, row)))
+                png = out / f"frame_{tcol[row]:06.2f}.png"
+                fig.savefig(png, dpi=dpi, bbox_inches=None)
+                paths.append(png)
+        finally:
+            plt.close(fig)
+    return paths

@@ -55,11 +55,17 @@ class Tabulated:
     values: tuple[float, ...]
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "times", tuple(_num(t, f"times[{i}]") for i, t in enumerate(self.times)))
-        object.__setattr__(self, "values", tuple(_num(v, f"values[{i}]") for i, v in enumerate(self.values)))
+        # Numbers become floats; anything else is kept and reported with its field path when
+        # the scenario is checked (the table does not know its place in the scenario here).
+        for name in ("times", "values"):
+            raw = getattr(self, name)
+            items = tuple(raw) if _is_sequence(raw) else (raw,)
+            object.__setattr__(self, name, tuple(_as_float(x) for x in items))
 
     def to_engine(self, path: str) -> dict[str, Any]:
-        return {"kind": "tabulated", "times": list(self.times), "values": list(self.values)}
+        return {"kind": "tabulated",
+                "times": [_num(t, f"{path}.times[{i}]") for i, t in enumerate(self.times)],
+                "values": [_num(v, f"{path}.values[{i}]") for i, v in enumerate(self.values)]}
 
 
 Profile = Union[Trapezoid, Constant, Tabulated]
@@ -87,14 +93,16 @@ class Body:
         if self.dims is not None or self.density is not None:
             if self.dims is None or self.density is None:
                 raise ScenarioError(f"{path}: a cuboid needs both dims and density", field=path)
-            if self.mass is not None or self.inertia is not None:
-                raise ScenarioError(f"{path}: give dims and density, or mass, centre and inertia, not both", field=path)
+            extra = [n for n in ("mass", "centre", "inertia", "length") if getattr(self, n) is not None]
+            if extra:
+                raise ScenarioError(f"{path}: give dims and density (a cuboid), or mass, centre, inertia and length, "
+                                    f"not both (a cuboid's {', '.join(extra)} follow from its dims)", field=path)
             return {"dims": _vec(self.dims, f"{path}.dims", 3), "density": _num(self.density, f"{path}.density")}
         if self.mass is None or self.centre is None or self.inertia is None:
             raise ScenarioError(f"{path}: give dims and density, or mass, centre and inertia", field=path)
         centre = _vec(self.centre, f"{path}.centre", 3)
         rows = self.inertia
-        if not isinstance(rows, Sequence) or len(rows) != 3:
+        if not _is_sequence(rows) or len(rows) != 3:
             raise ScenarioError(f"{path}.inertia: a 3×3 matrix expected", field=f"{path}.inertia")
         inertia = [_vec(r, f"{path}.inertia[{i}]", 3) for i, r in enumerate(rows)]
         length = self.length if self.length is not None else -2.0 * centre[2]
@@ -124,7 +132,11 @@ class Friction:
     def to_engine(self, path: str) -> dict[str, Any]:
         out: dict[str, Any] = {k: _num(getattr(self, k), f"{path}.{k}")
                                for k in ("static", "kinetic", "journal_radius", "ring_outer_radius", "stick_band")}
-        return {**out, "ring": bool(self.ring), "friction_circle": bool(self.friction_circle)}
+        for flag in ("ring", "friction_circle"):
+            v = getattr(self, flag)
+            if not isinstance(v, bool):
+                raise ScenarioError(f"{path}.{flag} = {v!r}: must be True or False", field=f"{path}.{flag}", value=v)
+        return {**out, "ring": self.ring, "friction_circle": self.friction_circle}
 
 
 #: Table II of the paper.
@@ -251,17 +263,19 @@ class Scenario:
 
     def replace(self, **changes: Any) -> "Scenario":
         """A copy with ``changes`` applied (field names as keyword arguments)."""
-        bad = set(changes) - {f.name for f in dataclasses.fields(self)}
+        names = [f.name for f in dataclasses.fields(self)]
+        bad = set(changes) - set(names)
         if bad:
-            raise ScenarioError(f"unknown Scenario fields {sorted(bad)}", field=sorted(bad)[0])
+            raise ScenarioError(f"unknown Scenario fields {sorted(bad)}; allowed: {', '.join(names)}",
+                                field=sorted(bad)[0])
         return dataclasses.replace(self, **changes)
 
     def to_engine(self) -> dict[str, Any]:
         """The scenario as the engine reads it (plain data)."""
-        def position(value: Any, name: str) -> dict[str, Any]:
+        def position(value: Any, name: str) -> Any:
             if isinstance(value, (Trapezoid, Constant, Tabulated)):
                 return value.to_engine(name)
-            return Constant(_num(value, name)).to_engine(name)
+            return _num(value, name)
 
         return {
             "bodies": [b.to_engine(f"bodies[{i}]") for i, b in enumerate(self.bodies)],
@@ -310,8 +324,20 @@ def _num(x: Any, path: str) -> float:
     return float(x)
 
 
+def _is_sequence(v: Any) -> bool:
+    """A list, tuple, NumPy array or other sized iterable, but not a string."""
+    return not isinstance(v, (str, bytes)) and hasattr(v, "__len__") and hasattr(v, "__iter__")
+
+
+def _as_float(x: Any) -> Any:
+    try:
+        return _num(x, "")
+    except ScenarioError:
+        return x
+
+
 def _vec(v: Any, path: str, n: int) -> list[float]:
-    if not isinstance(v, Sequence) or len(v) != n:
+    if not _is_sequence(v) or len(v) != n:
         raise ScenarioError(f"{path} = {v!r}: {n} numbers expected", field=path, value=v)
     return [_num(x, f"{path}[{i}]") for i, x in enumerate(v)]
 

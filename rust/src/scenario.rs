@@ -93,6 +93,16 @@ impl ProfileData {
     }
 }
 
+/// A position input: a plain number (constant) or a profile of the value.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged)]
+pub enum PositionData {
+    /// A constant [m].
+    Number(Num),
+    /// ρ(t) or h(t) as a profile.
+    Profile(ProfileData),
+}
+
 /// A body: a homogeneous cuboid, or mass properties.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(untagged, deny_unknown_fields)]
@@ -183,9 +193,9 @@ pub struct CraneScenario {
     #[serde(default)]
     pub joint_q: Option<[Num; 3]>,
     /// ρ(t) [m].
-    pub boom_radius: ProfileData,
+    pub boom_radius: PositionData,
     /// h(t) [m].
-    pub boom_height: ProfileData,
+    pub boom_height: PositionData,
     /// φ̇(t) [rad/s].
     pub slew: ProfileData,
     /// Φ̇(t) [rad/s].
@@ -282,7 +292,11 @@ impl CraneScenario {
                 }
             });
         }
-        let value_input = |field: &str, p: &ProfileData| -> Result<Input, ModelError> {
+        let value_input = |field: &str, p: &PositionData| -> Result<Input, ModelError> {
+            let p = match p {
+                PositionData::Number(x) => return Ok(Input::Value(Profile::constant(field, x.0)?)),
+                PositionData::Profile(p) => p,
+            };
             if let ProfileData::Trapezoid { .. } = p {
                 return Err(ModelError::structure(field, "a position must be a number or a Tabulated profile (a Trapezoid is a velocity shape and would make the boom tip jump in velocity)"));
             }

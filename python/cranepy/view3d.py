@@ -153,7 +153,7 @@ def chain_boxes(result: "Result", t: float) -> list[np.ndarray]:
 
 def _default_times(result: "Result") -> tuple[float, ...]:
     """The start, the middle of the slew and of the rotation (if they are trapezoids within the
-    run; else quarters of the run), and the end [s]."""
+    run; else thirds of the run), and the end [s]."""
     from .scenario import Trapezoid
 
     t = result.table["t"].to_numpy()
@@ -176,15 +176,33 @@ def _limits(result: "Result", pad: float = 0.15) -> tuple[np.ndarray, np.ndarray
     return pts.min(0) - pad, pts.max(0) + pad
 
 
-def _setup_axes(ax, lo: np.ndarray, hi: np.ndarray) -> None:
+def _view_azimuth(result: "Result", rows: np.ndarray) -> float:
+    """A view azimuth [deg] from which the log is seen side-on as much as possible at the rows
+    ``rows``: the one (in 5° steps, nearest −60°, matplotlib's default, among equals) that
+    maximizes the smallest angle between the line of sight and the log's horizontal long axis."""
+    _, rots = _chain_frames(result, rows)
+    ex = rots[:, 2, :, 0]  # log's x axis in the world frame
+    angles = np.arctan2(ex[:, 1], ex[:, 0])
+    flat = np.hypot(ex[:, 0], ex[:, 1]) > 0.3  # ignore instants where the log stands upright
+    if not flat.any():
+        return -60.0
+    cands = np.deg2rad(np.arange(-180.0, 180.0, 5.0))
+    score = np.abs(np.sin(cands[:, None] - angles[None, flat])).min(1)
+    best = np.flatnonzero(score >= score.max() - 1e-9)
+    dist = np.abs((np.rad2deg(cands[best]) + 60.0 + 180.0) % 360.0 - 180.0)
+    return float(np.rad2deg(cands[best[np.argmin(dist)]]))
+
+
+def _setup_axes(ax, lo: np.ndarray, hi: np.ndarray, azim: float = -60.0, zoom: float = 1.0) -> None:
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
     ax.set_zlim(lo[2], hi[2])
-    ax.set_box_aspect(tuple(hi - lo))  # equal scale on X, Y, Z
+    ax.set_box_aspect(tuple(hi - lo), zoom=zoom)  # equal scale on X, Y, Z
     ax.set_xlabel("X [m]")
     ax.set_ylabel("Y [m]")
     ax.set_zlabel("Z [m]")
-    ax.view_init(elev=22, azim=-58)
+    ax.set_proj_type("ortho")  # true lengths: no perspective distortion
+    ax.view_init(elev=22, azim=azim)
     for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
         axis.pane.set_alpha(0.05)
 
@@ -203,45 +221,51 @@ def fig_chain_3d(result: "Result", times: Sequence[float] | None = None) -> "Fig
     slew, the middle of the rotation, the end), over the traces of C₁, C₂, C₃ (solid) and of the
     boom tip Ω (dotted) for the whole run.
 
-    Each instant's boxes are drawn semi-transparent in one colour (legend: the instant), the
-    boom tip as a marker at each instant. Axes X, Y, Z [m] at equal scale. The figure holds one
-    Poly3DCollection per body and instant, labelled ``"<body> t=<time>"`` with a ``gid``
-    ``(body index, time)``.
+    Each instant's three boxes are drawn semi-transparent in one colour (legend: the instant),
+    with the boom tip marked; axes X, Y, Z [m] at equal scale, orthographic, seen from the side
+    that shows the log's length best. The figure holds one Poly3DCollection per body and
+    instant, with ``gid`` = (body index, time of the row drawn [s]).
     """
     times = _default_times(result) if times is None else tuple(float(t) for t in times)
+    if not times:
+        raise ValueError("times: at least one instant expected")
     rows = np.array([nearest_row(result, t) for t in times])
     tcol = result.table["t"].to_numpy()
     boxes = _boxes_at(result, rows)
     lo, hi = _limits(result)
     traces = _traces(result)
+    n = result.table.height
+    azim = _view_azimuth(result, np.unique(np.r_[rows, np.arange(0, n, max(1, n // 200))]))
     cmap = plt.get_cmap("viridis")
-    shades = [cmap(0.85 * k / max(1, len(rows) - 1)) for k in range(len(rows))]
+    shades = [cmap(0.9 * k / max(1, len(rows) - 1)) for k in range(len(rows))]
 
     with plt.rc_context(STYLE):
-        fig = plt.figure(figsize=(8.0, 6.5))
+        fig = plt.figure(figsize=(9.5, 6.5))
         ax = fig.add_subplot(projection="3d")
-        _setup_axes(ax, lo, hi)
+        _setup_axes(ax, lo, hi, azim, zoom=1.05)
+        handles, labels = [], []
         for key, label, color, style in (("C1", "trace of C₁ (link)", BODY_COLORS[0], "-"),
                                          ("C2", "trace of C₂ (gripper)", BODY_COLORS[1], "-"),
                                          ("C3", "trace of C₃ (log)", BODY_COLORS[2], "-"),
                                          ("Omega", "trace of Ω (boom tip)", OMEGA_COLOR, ":")):
             p = traces[key]
-            ax.plot(p[:, 0], p[:, 1], p[:, 2], style, color=color, lw=1.2, label=label)
+            # over the (semi-transparent) boxes, else the boxes hide most of the traces
+            handles += ax.plot(p[:, 0], p[:, 1], p[:, 2], style, color=color, lw=1.4, zorder=100)
+            labels.append(label)
         for k, row in enumerate(rows):
             for i in range(3):
-                poly = Poly3DCollection(_faces(boxes[k, i]), facecolor=shades[k], edgecolor="0.15",
-                                        linewidths=0.5, alpha=0.35)
-                poly.set_label(f"{BODY_NAMES[i]} t={tcol[row]:.2f}")
+                poly = Poly3DCollection(_faces(boxes[k, i]), facecolor=shades[k], edgecolor="0.2",
+                                        linewidths=0.6, alpha=0.3)
                 poly.set_gid((i, float(tcol[row])))
                 ax.add_collection3d(poly)
-            o = traces["Omega"][row]
-            ax.plot([o[0]], [o[1]], [o[2]], "o", color=OMEGA_COLOR, ms=5,
-                    label="boom tip Ω" if k == 0 else None)
-        handles, labels = ax.get_legend_handles_labels()
-        handles += [plt.Rectangle((0, 0), 1, 1, facecolor=c, edgecolor="0.15", alpha=0.5) for c in shades]
+        o = traces["Omega"][rows]
+        handles += ax.plot(o[:, 0], o[:, 1], o[:, 2], "o", color=OMEGA_COLOR, ms=5, zorder=101)
+        labels.append("boom tip Ω at the instants")
+        handles += [plt.Rectangle((0, 0), 1, 1, facecolor=c, edgecolor="0.2", alpha=0.5) for c in shades]
         labels += [f"chain at t = {tcol[r]:.2f} s" for r in rows]
-        ax.legend(handles, labels, fontsize=8, loc="upper left", bbox_to_anchor=(0.0, 1.0))
-        ax.set_title("Load carrying system in 3-D: link, gripper and log at selected instants")
+        fig.subplots_adjust(left=0.0, right=0.74, bottom=0.02, top=0.98)
+        fig.legend(handles, labels, fontsize=8, loc="center left", bbox_to_anchor=(0.77, 0.5))
+        ax.set_title("Load carrying system in 3-D: link, gripper and log at selected instants", y=0.98)
     return fig
 
 
@@ -267,54 +291,111 @@ def _frame_rows(n: int, times: np.ndarray, fps: float, duration: float | None, e
     return rows
 
 
-def _animation_figure(result: "Result", rows: np.ndarray, fps: float, dpi: int):
-    """The animation's figure and its ``draw(k)`` for frame k (output row ``rows[k]``)."""
-    tcol = result.table["t"].to_numpy()
-    boxes = _boxes_at(result, rows)
-    lo, hi = _limits(result)
-    traces = _traces(result)
-    speed = (tcol[rows[-1]] - tcol[rows[0]]) / (len(rows) / fps) if len(rows) > 1 else 1.0
+class _Animator:
+    """The animation's figure, drawn by blitting: the static part (panes, grid, ticks, labels,
+    legend, title) is rendered once; each frame restores it and draws only the boxes, the
+    traces, the boom tip and the time label (several times faster than redrawing the figure)."""
 
-    fig = plt.figure(figsize=(6.4, 5.6), dpi=dpi)
-    ax = fig.add_subplot(projection="3d")
-    fig.subplots_adjust(left=0.0, right=1.0, bottom=0.02, top=0.95)
-    _setup_axes(ax, lo, hi)
-    lines = [ax.plot([], [], [], "-", color=c, lw=1.2, label=f"trace of C{i + 1} ({BODY_NAMES[i]})")[0]
-             for i, c in enumerate(BODY_COLORS)]
-    omega_trace = ax.plot([], [], [], ":", color=OMEGA_COLOR, lw=1.0)[0]
-    omega_mark = ax.plot([], [], [], "o", color=OMEGA_COLOR, ms=6, label="boom tip Ω")[0]
-    polys = []
-    for i in range(3):
-        poly = Poly3DCollection(_faces(boxes[0, i]), facecolor=BODY_COLORS[i], edgecolor="0.15",
-                                linewidths=0.6, alpha=0.45, label=BODY_NAMES[i])
-        ax.add_collection3d(poly)
-        polys.append(poly)
-    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(0.0, 1.0), ncol=2)
-    label = ax.text2D(0.98, 0.96, "", transform=ax.transAxes, ha="right", va="top",
-                      fontsize=12, family="monospace")
-    ax.set_title(f"Load carrying system ({speed:.2g}× real time)" if abs(speed - 1) > 0.05
-                 else "Load carrying system (real time)", fontsize=10)
+    def __init__(self, result: "Result", rows: np.ndarray, fps: float, dpi: int) -> None:
+        tcol = result.table["t"].to_numpy()
+        self.rows, self.times = rows, tcol
+        self.boxes = _boxes_at(result, rows)
+        self.traces = _traces(result)
+        lo, hi = _limits(result)
+        speed = (tcol[rows[-1]] - tcol[rows[0]]) / (len(rows) / fps) if len(rows) > 1 else 1.0
 
-    def draw(k: int) -> list:
-        row = rows[k]
+        self.fig = fig = plt.figure(figsize=(6.4, 5.6), dpi=dpi)
+        self.ax = ax = fig.add_subplot(projection="3d")
+        fig.subplots_adjust(left=0.0, right=0.97, bottom=0.02, top=0.95)
+        _setup_axes(ax, lo, hi, _view_azimuth(result, np.unique(np.r_[rows[:: max(1, len(rows) // 100)], rows[-1]])))
+        self.lines = [ax.plot([], [], [], "-", color=c, lw=1.2)[0] for c in BODY_COLORS]
+        self.omega_trace = ax.plot([], [], [], ":", color=OMEGA_COLOR, lw=1.0)[0]
+        self.omega_mark = ax.plot([], [], [], "o", color=OMEGA_COLOR, ms=6)[0]
+        self.polys = []
         for i in range(3):
-            polys[i].set_verts(_faces(boxes[k, i]))
-            p = traces[f"C{i + 1}"][: row + 1]
-            lines[i].set_data_3d(p[:, 0], p[:, 1], p[:, 2])
-        o = traces["Omega"][: row + 1]
-        omega_trace.set_data_3d(o[:, 0], o[:, 1], o[:, 2])
-        omega_mark.set_data_3d(o[-1:, 0], o[-1:, 1], o[-1:, 2])
-        label.set_text(f"t = {tcol[row]:5.2f} s")
-        return [*polys, *lines, omega_trace, omega_mark, label]
+            poly = Poly3DCollection(_faces(self.boxes[0, i]), facecolor=BODY_COLORS[i], edgecolor="0.15",
+                                    linewidths=0.6, alpha=0.45)
+            ax.add_collection3d(poly)
+            self.polys.append(poly)
+        handles = [plt.Rectangle((0, 0), 1, 1, facecolor=c, edgecolor="0.15", alpha=0.6) for c in BODY_COLORS]
+        labels = [f"{name}, trace of {c}" for name, c in zip(BODY_NAMES, ("C₁", "C₂", "C₃"))]
+        handles.append(plt.Line2D([], [], ls=":", marker="o", ms=5, color=OMEGA_COLOR))
+        labels.append("boom tip Ω")
+        ax.legend(handles, labels, fontsize=8, loc="upper left", bbox_to_anchor=(0.0, 1.0))
+        self.label = ax.text2D(0.97, 0.97, "", transform=ax.transAxes, ha="right", va="top",
+                               fontsize=12, family="monospace")
+        ax.set_title(f"Load carrying system ({speed:.2g}× real time)" if abs(speed - 1) > 0.05
+                     else "Load carrying system (real time)", fontsize=10)
+        self._dynamic = [*self.polys, *self.lines, self.omega_trace, self.omega_mark, self.label]
+        for a in self._dynamic:
+            a.set_animated(True)
+        fig.canvas.draw()
+        self._background = fig.canvas.copy_from_bbox(fig.bbox)
 
-    draw(0)
-    return fig, draw
+    def render(self, k: int) -> np.ndarray:
+        """Draw frame k (output row ``rows[k]``) into the canvas; returns its RGBA pixels
+        (height, width, 4), a view of the canvas buffer."""
+        row = self.rows[k]
+        ax, canvas = self.ax, self.fig.canvas
+        for i in range(3):
+            self.polys[i].set_verts(_faces(self.boxes[k, i]))
+            p = self.traces[f"C{i + 1}"][: row + 1]
+            self.lines[i].set_data_3d(p[:, 0], p[:, 1], p[:, 2])
+        o = self.traces["Omega"][: row + 1]
+        self.omega_trace.set_data_3d(o[:, 0], o[:, 1], o[:, 2])
+        self.omega_mark.set_data_3d(o[-1:, 0], o[-1:, 1], o[-1:, 2])
+        self.label.set_text(f"t = {self.times[row]:5.2f} s")
+        canvas.restore_region(self._background)
+        # Boxes far to near (painter's algorithm, as Axes3D sorts them), then the traces and
+        # the boom tip over them (as in fig_chain_3d), else the log hides most of the traces.
+        for poly in sorted(self.polys, key=lambda p: p.do_3d_projection(), reverse=True):
+            ax.draw_artist(poly)
+        for line in (*self.lines, self.omega_trace, self.omega_mark):
+            ax.draw_artist(line)
+        ax.draw_artist(self.label)
+        return np.asarray(canvas.buffer_rgba())
+
+    def close(self) -> None:
+        plt.close(self.fig)
+
+
+class _GifWriter(animation.PillowWriter):
+    """PillowWriter that takes each frame from the (blitted) canvas as it is, without
+    redrawing the figure, and maps it to one palette for the whole GIF (built from a few
+    frames): quicker than a palette per frame, and smaller files."""
+
+    palette: "object | None" = None
+
+    def grab_frame(self, **savefig_kwargs):  # noqa: D102
+        from PIL import Image
+
+        im = Image.fromarray(np.asarray(self.fig.canvas.buffer_rgba())[..., :3])
+        if self.palette is not None:
+            im = im.quantize(palette=self.palette, dither=Image.Dither.NONE)
+        self._frames.append(im)
+
+
+class _Mp4Writer(animation.FFMpegWriter):
+    """FFMpegWriter that pipes the (blitted) canvas to ffmpeg without redrawing the figure."""
+
+    def grab_frame(self, **savefig_kwargs):  # noqa: D102
+        self._proc.stdin.write(np.ascontiguousarray(self.fig.canvas.buffer_rgba()).tobytes())
+
+
+def _palette(anim: _Animator) -> "object":
+    """A 256-colour palette from the first, middle and last frames."""
+    from PIL import Image
+
+    n = len(anim.rows)
+    strips = [anim.render(k)[..., :3].copy() for k in sorted({0, n // 2, n - 1})]
+    return Image.fromarray(np.vstack(strips)).quantize(colors=256, method=Image.Quantize.MEDIANCUT)
 
 
 def animate(result: "Result", path: str | Path, fps: int = 20, duration: float | None = None,
             every: int | None = None, dpi: int = 90) -> Path:
-    """Animate the run and save it to ``path``: GIF (Pillow) or, for a path ending in ``.mp4``,
-    MP4 (ffmpeg, which must be installed; RuntimeError otherwise). Returns the path.
+    """Animate the run and save it to ``path``: GIF (matplotlib's PillowWriter) or, for a path
+    ending in ``.mp4``, MP4 (FFMpegWriter; ffmpeg must be installed, RuntimeError otherwise).
+    Returns the path.
 
     Shows the boom tip Ω, the three boxes and the traces of C₁, C₂, C₃ growing, at fixed axis
     limits from the whole run (equal scale, [m]), with the time label ``t = 12.34 s``.
@@ -322,7 +403,8 @@ def animate(result: "Result", path: str | Path, fps: int = 20, duration: float |
     Frames: every ``every``-th output row if given; else ``fps·duration`` frames spread evenly
     over the run, ``duration`` [s] being the playing time (default: the run's length, at most
     15 s, so that longer runs play faster than real time; the title states the speed). ``fps``
-    [1/s] frames per second of the file, ``dpi`` its resolution (the figure is 6.4 × 5.6 in).
+    [1/s] frames per second of the file, ``dpi`` its resolution (the figure is 6.4 × 5.6 in,
+    576 × 504 pixels at the default 90 dpi).
     """
     path = Path(path)
     if not fps > 0:
@@ -332,39 +414,44 @@ def animate(result: "Result", path: str | Path, fps: int = 20, duration: float |
         raise RuntimeError(f"cannot write {path}: MP4 needs ffmpeg, which is not installed "
                            "(or not on PATH); install ffmpeg, or save a .gif instead")
     rows = _frame_rows(result.table.height, result.table["t"].to_numpy(), fps, duration, every)
-    with plt.rc_context(STYLE):
-        fig, draw = _animation_figure(result, rows, fps, dpi)
-        anim = animation.FuncAnimation(fig, draw, frames=len(rows), blit=False, repeat=False)
-        writer = (animation.FFMpegWriter(fps=fps, bitrate=1800) if mp4
-                  else animation.PillowWriter(fps=fps))
-        path.parent.mkdir(parents=True, exist_ok=True)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with plt.rc_context({**STYLE, "savefig.bbox": None}):
+        anim = _Animator(result, rows, fps, dpi)
         try:
-            anim.save(str(path), writer=writer, dpi=dpi)
+            if mp4:
+                writer: animation.AbstractMovieWriter = _Mp4Writer(fps=fps, bitrate=1800)
+            else:
+                writer = _GifWriter(fps=fps)
+                writer.palette = _palette(anim)
+            with writer.saving(anim.fig, str(path), dpi):
+                for k in range(len(rows)):
+                    anim.render(k)
+                    writer.grab_frame()
         finally:
-            plt.close(fig)
+            anim.close()
     return path
 
 
 def save_frames(result: "Result", out: str | Path, times: Sequence[float], fps: int = 20,
                 duration: float | None = None, dpi: int = 90) -> list[Path]:
-    """Single frames of :func:`animate` (same figure, limits and title) at the instants
+    """Single frames of :func:`animate` (the same figure, limits and title) at the instants
     ``times`` [s], as PNG files ``frame_<t>.png`` in the folder ``out``; returns the paths.
     For looking at an animation without playing it."""
+    from PIL import Image
+
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     tcol = result.table["t"].to_numpy()
-    rows = _frame_rows(result.table.height, tcol, fps, duration, None)
     wanted = [nearest_row(result, t) for t in times]
-    rows = np.unique(np.r_[rows, wanted])
+    rows = np.unique(np.r_[_frame_rows(result.table.height, tcol, fps, duration, None), wanted])
     paths = []
-    with plt.rc_context(STYLE):
-        fig, draw = _animation_figure(result, rows, fps, dpi)
+    with plt.rc_context({**STYLE, "savefig.bbox": None}):
+        anim = _Animator(result, rows, fps, dpi)
         try:
             for row in wanted:
-                draw(int(np.searchsorted(rows, row)))
                 png = out / f"frame_{tcol[row]:06.2f}.png"
-                fig.savefig(png, dpi=dpi, bbox_inches=None)
+                Image.fromarray(anim.render(int(np.searchsorted(rows, row)))[..., :3]).save(png)
                 paths.append(png)
         finally:
-            plt.close(fig)
+            anim.close()
     return paths

@@ -99,6 +99,8 @@ pub struct Dynamics {
     jv: Vec<Vector3<f64>>,
     /// Jω[j·dof + k]: ∂ω_j/∂q̇_k.
     jw: Vec<Vector3<f64>>,
+    /// A[j·dof + k] = Σ_{i≥j} m_i Jv_ik: ∂F_j/∂q̈_k, how joint j's force depends on q̈_k.
+    force_jac: Vec<Vector3<f64>>,
     /// Mass matrix M.
     pub mass: DMatrix<f64>,
     /// Bias forces h.
@@ -119,6 +121,7 @@ impl Dynamics {
             free,
             jv: vec![Vector3::zeros(); n * dof],
             jw: vec![Vector3::zeros(); n * dof],
+            force_jac: vec![Vector3::zeros(); n * dof],
             mass: DMatrix::zeros(dof, dof),
             bias: DVector::zeros(dof),
             time: 0.0,
@@ -178,6 +181,13 @@ impl Dynamics {
                 }
             }
         }
+        let n = chain.bodies.len();
+        for j in (0..n).rev() {
+            for k in 0..dof {
+                let below = if j + 1 < n { self.force_jac[(j + 1) * dof + k] } else { Vector3::zeros() };
+                self.force_jac[j * dof + k] = below + self.jv[j * dof + k] * chain.bodies[j].mass;
+            }
+        }
     }
 
     /// Joint loads for free-joint accelerations `qdd` (backward Newton–Euler pass).
@@ -222,6 +232,12 @@ impl Dynamics {
     ///
     /// Stuck joints have θ̈ = 0 and carry τ* = (M q̈ + h)_k; slipping joints with friction carry
     /// −sgn·M_T(μ) with μ = μ_S inside the stick band and μ_K outside (§6).
+    ///
+    /// The loop is solved by Newton's method on the slipping joints' friction moments τ:
+    /// `g(τ) = τ − φ(τ) = 0` with φ the friction moments that the reactions of q̈(τ) produce.
+    /// The reactions are affine in q̈ (`F_j = F⁰_j + Σ_k A_jk q̈_k`, `A_jk = Σ_{i≥j} m_i Jv_ik`)
+    /// and q̈ is affine in τ, so the Jacobian of φ is exact and cheap; it converges in two or
+    /// three iterations (the map contracts by about r₁μ/L ≈ 0.01 besides).
     pub fn solve(&mut self, chain: &Chain, modes: &[Mode], settings: &LoopSettings) -> Result<&Solution, SimError> {
         let dof = self.free.len();
         let mut sol = std::mem::replace(&mut self.sol, empty_solution());
@@ -237,9 +253,20 @@ impl Dynamics {
             self.sol = sol;
             return Err(SimError::SingularMassMatrix { time: self.time });
         }
-        let has_friction = moving.iter().any(|&k| chain.joints[self.free[k]].friction.is_some());
+        // Slipping joints with friction: the unknowns of the loop (positions in `moving`).
+        let slipping: Vec<usize> = (0..nm).filter(|&a| chain.joints[self.free[moving[a]]].friction.is_some()).collect();
+        let ns = slipping.len();
         sol.tau.iter_mut().for_each(|x| *x = 0.0);
         let mut iterations = 0;
+        // ∂q̈_moving/∂τ_l for each slipping l: columns of M_FF⁻¹ (only needed with friction).
+        let mut minv_cols = vec![0.0; nm * ns];
+        for (c, &a) in slipping.iter().enumerate() {
+            let col = &mut minv_cols[c * nm..(c + 1) * nm];
+            col[a] = 1.0;
+            cholesky_solve(&self.factor[..nm * nm], nm, col);
+        }
+        let mut jac = vec![0.0; ns * ns];
+        let mut resid = vec![0.0; ns];
         loop {
             iterations += 1;
             for (a, &k) in moving.iter().enumerate() {
@@ -251,44 +278,57 @@ impl Dynamics {
                 sol.qdd[k] = self.rhs[a];
             }
             self.loads_into(chain, &sol.qdd, &mut sol.loads);
-            // Friction moments from these reactions.
-            let mut change: f64 = 0.0;
-            let mut scale: f64 = 1.0;
             for k in 0..dof {
                 let joint = &chain.joints[self.free[k]];
-                let load = &sol.loads[self.free[k]];
-                let Some(fr) = &joint.friction else {
-                    sol.static_capacity[k] = 0.0;
-                    continue;
+                sol.static_capacity[k] = match &joint.friction {
+                    Some(fr) => {
+                        let load = &sol.loads[self.free[k]];
+                        fr.capacity(fr.static_friction, load.radial(), load.axial())
+                    }
+                    None => 0.0,
                 };
-                let (radial, axial) = (load.radial(), load.axial());
-                sol.static_capacity[k] = fr.capacity(fr.static_friction, radial, axial);
-                if let Mode::Slip { dir, in_band } = modes[k] {
-                    let mu = if in_band { fr.static_friction } else { fr.kinetic_friction };
-                    let new = -dir.sign() * fr.capacity(mu, radial, axial);
-                    change = change.max((new - sol.tau[k]).abs());
-                    scale = scale.max(new.abs());
-                    sol.tau[k] = new;
+            }
+            if ns == 0 {
+                break;
+            }
+            // Residual g = τ − φ(τ) and its Jacobian I − ∂φ/∂τ.
+            let mut change: f64 = 0.0;
+            let mut scale: f64 = 1.0;
+            for (r, &a) in slipping.iter().enumerate() {
+                let k = moving[a];
+                let i = self.free[k];
+                let fr = chain.joints[i].friction.as_ref().expect("slipping joints have friction");
+                let Mode::Slip { dir, in_band } = modes[k] else { unreachable!("moving joints slip") };
+                let mu = if in_band { fr.static_friction } else { fr.kinetic_friction };
+                let load = &sol.loads[i];
+                let phi = -dir.sign() * fr.capacity(mu, load.radial(), load.axial());
+                resid[r] = sol.tau[k] - phi;
+                change = change.max(resid[r].abs());
+                scale = scale.max(phi.abs());
+                // ∂M_T/∂F, then through F_i = F⁰ + Σ A_im q̈_m and q̈ = M_FF⁻¹(τ − h).
+                let grad = -dir.sign() * fr.capacity_gradient(mu, &load.force, &load.axis);
+                for c in 0..ns {
+                    let mut dphi = 0.0;
+                    for (b, &m) in moving.iter().enumerate() {
+                        dphi += grad.dot(&self.force_jac[i * dof + m]) * minv_cols[c * nm + b];
+                    }
+                    jac[r * ns + c] = if r == c { 1.0 } else { 0.0 } - dphi;
                 }
             }
-            if !has_friction || change <= settings.tol * scale {
+            if change <= settings.tol * scale {
                 break;
             }
             if iterations >= settings.max_iterations {
                 self.sol = sol;
                 return Err(SimError::FrictionLoop { time: self.time, iterations, residual: change });
             }
-        }
-        // A final pass so that q̈, τ and the loads belong to the same friction moments.
-        if has_friction {
-            for (a, &k) in moving.iter().enumerate() {
-                self.rhs[a] = sol.tau[k] - self.bias[k];
+            if !lu_solve(&mut jac, ns, &mut resid) {
+                self.sol = sol;
+                return Err(SimError::FrictionLoop { time: self.time, iterations, residual: change });
             }
-            cholesky_solve(&self.factor[..nm * nm], nm, &mut self.rhs[..nm]);
-            for (a, &k) in moving.iter().enumerate() {
-                sol.qdd[k] = self.rhs[a];
+            for (r, &a) in slipping.iter().enumerate() {
+                sol.tau[moving[a]] -= resid[r];
             }
-            self.loads_into(chain, &sol.qdd, &mut sol.loads);
         }
         // Stuck joints carry τ* = (M q̈ + h)_k = e·N of their joint.
         for k in 0..dof {
@@ -320,6 +360,38 @@ impl Dynamics {
 
 fn empty_solution() -> Solution {
     Solution { qdd: vec![], tau: vec![], static_capacity: vec![], loads: vec![], p_drive: 0.0, p_friction: 0.0, iterations: 0 }
+}
+
+/// Solve A x = b in place by Gaussian elimination with partial pivoting (row-major n×n, `a`
+/// is destroyed). False if A is singular.
+fn lu_solve(a: &mut [f64], n: usize, b: &mut [f64]) -> bool {
+    for c in 0..n {
+        let p = (c..n).max_by(|&i, &j| a[i * n + c].abs().total_cmp(&a[j * n + c].abs())).unwrap_or(c);
+        if !(a[p * n + c].abs() > 0.0) {
+            return false;
+        }
+        if p != c {
+            for k in 0..n {
+                a.swap(c * n + k, p * n + k);
+            }
+            b.swap(c, p);
+        }
+        for i in c + 1..n {
+            let f = a[i * n + c] / a[c * n + c];
+            for k in c..n {
+                a[i * n + k] -= f * a[c * n + k];
+            }
+            b[i] -= f * b[c];
+        }
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for k in i + 1..n {
+            s -= a[i * n + k] * b[k];
+        }
+        b[i] = s / a[i * n + i];
+    }
+    true
 }
 
 /// In-place Cholesky factor (lower triangle, row-major n×n). False if not positive definite.

@@ -106,6 +106,24 @@ impl JointFriction {
     }
 }
 
+impl JointFriction {
+    /// Gradient of [`JointFriction::capacity`] with respect to the joint's force vector F
+    /// (world frame), for the joint axis `axis`: `∂M_T/∂F` [m].
+    pub fn capacity_gradient(&self, mu: f64, force: &nalgebra::Vector3<f64>, axis: &nalgebra::Vector3<f64>) -> nalgebra::Vector3<f64> {
+        let axial = force.dot(axis);
+        let radial = force - axis * axial;
+        let norm = radial.norm();
+        let k = if self.friction_circle { 1.0 / (1.0 + mu * mu).sqrt() } else { 1.0 };
+        let mut g = if norm > 0.0 { radial * (self.journal_radius * mu * k / norm) } else { nalgebra::Vector3::zeros() };
+        if self.ring {
+            let (r1, r2) = (self.journal_radius, self.ring_outer_radius);
+            let c = 2.0 / 3.0 * mu * (r1 * r1 + r1 * r2 + r2 * r2) / (r1 + r2);
+            g += axis * (c * axial.signum());
+        }
+        g
+    }
+}
+
 /// Direction of slip: the sign of θ̇.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Direction {

@@ -27,12 +27,13 @@ impl StepRecord {
         }
         let s = (t - self.t0) / h;
         let (s2, s3) = (s * s, s * s * s);
-        let h00 = 2.0 * s3 - 3.0 * s2 + 1.0;
+        // y0 + h01·(y1 − y0) + … rather than h00·y0 + h01·y1 + …: a component that does not
+        // change in the step (a stuck joint) is reproduced exactly, not to the last ulp.
         let h10 = (s3 - 2.0 * s2 + s) * h;
         let h01 = -2.0 * s3 + 3.0 * s2;
         let h11 = (s3 - s2) * h;
         for i in 0..out.len() {
-            out[i] = h00 * self.y0[i] + h10 * self.f0[i] + h01 * self.y1[i] + h11 * self.f1[i];
+            out[i] = self.y0[i] + h01 * (self.y1[i] - self.y0[i]) + h10 * self.f0[i] + h11 * self.f1[i];
         }
     }
 }

@@ -37,6 +37,17 @@ pub trait System {
     fn begin_step(&mut self, _t0: f64) {}
 }
 
+/// How the local error of a step is estimated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ErrorEstimate {
+    /// Step doubling: one step of h against two of h/2 (11 evaluations a step); the accepted
+    /// value is the Richardson extrapolation (fifth order locally).
+    StepDoubling,
+    /// The tableau's embedded companion with the FSAL stage (RK4: 4 evaluations a step); the
+    /// accepted value is the fourth-order solution.
+    Embedded,
+}
+
 /// Step-size control settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepSettings {
@@ -52,11 +63,21 @@ pub struct StepSettings {
     pub first_step: Option<f64>,
     /// Event location.
     pub locator: EventLocator,
+    /// Error estimate (default step doubling).
+    pub estimate: ErrorEstimate,
 }
 
 impl Default for StepSettings {
     fn default() -> Self {
-        StepSettings { rtol: 1e-9, atol: 1e-12, max_step: 1e-3, min_step: 1e-12, first_step: None, locator: EventLocator::default() }
+        StepSettings {
+            rtol: 1e-9,
+            atol: 1e-12,
+            max_step: 1e-3,
+            min_step: 1e-12,
+            first_step: None,
+            locator: EventLocator::default(),
+            estimate: ErrorEstimate::StepDoubling,
+        }
     }
 }
 
@@ -112,6 +133,8 @@ pub struct Integrator {
     f_half: Vec<f64>,
     y_new: Vec<f64>,
     f_new: Vec<f64>,
+    /// Whether `f_new` already holds f(t_new, y_new) (the embedded estimate computes it).
+    f_new_valid: bool,
     g_new: Vec<f64>,
 }
 
@@ -138,6 +161,7 @@ impl Integrator {
             f_half: vec![0.0; n],
             y_new: vec![0.0; n],
             f_new: vec![0.0; n],
+            f_new_valid: false,
             g_new: vec![0.0; ne],
         };
         it.reset(sys, t0, y0)?;
@@ -169,7 +193,11 @@ impl Integrator {
     /// Take one step, never past `t_stop`.
     pub fn step(&mut self, sys: &mut impl System, t_stop: f64) -> Result<StopReason, SimError> {
         let s = self.settings;
-        let order = self.tableau.order as i32;
+        // Exponent of the step-size update: one over the order of the estimated error term.
+        let order = match s.estimate {
+            ErrorEstimate::StepDoubling => self.tableau.order,
+            ErrorEstimate::Embedded => self.tableau.order_hat,
+        } as i32;
         let mut h = self.h.min(s.max_step);
         sys.begin_step(self.t);
         loop {
@@ -196,6 +224,12 @@ impl Integrator {
     /// One step-doubling attempt of size h from the current point; fills `y_new`, returns the
     /// scaled error norm (≤ 1 is acceptable).
     fn attempt(&mut self, sys: &mut impl System, h: f64) -> Result<f64, SimError> {
+        self.f_new_valid = false;
+        if self.settings.estimate == ErrorEstimate::Embedded {
+            if let Some(b_hat) = self.tableau.b_hat {
+                return self.attempt_embedded(sys, h, b_hat);
+            }
+        }
         let t = self.t;
         let y = std::mem::take(&mut self.y);
         let f = std::mem::take(&mut self.f);
@@ -228,6 +262,43 @@ impl Integrator {
         self.y_half = y_half;
         self.f_half = f_half;
         self.y_new = y_new;
+        result
+    }
+
+    /// One step with the embedded estimate: y_new from the method, f_new = f(t+h, y_new) (the
+    /// FSAL stage), error h·Σ(bᵢ − b̂ᵢ)kᵢ.
+    fn attempt_embedded(&mut self, sys: &mut impl System, h: f64, b_hat: &[f64]) -> Result<f64, SimError> {
+        let t = self.t;
+        let y = std::mem::take(&mut self.y);
+        let f = std::mem::take(&mut self.f);
+        let mut y_new = std::mem::take(&mut self.y_new);
+        let mut f_new = std::mem::take(&mut self.f_new);
+        let result = (|| {
+            self.rk_step(sys, t, &y, &f, h, &mut y_new)?;
+            sys.rhs(t + h, &y_new, &mut f_new)?;
+            self.stats.rhs_evals += 1;
+            let b = self.tableau.b;
+            let ns = b.len();
+            let mut err: f64 = 0.0;
+            for i in 0..y.len() {
+                let mut d = -b_hat[ns] * f_new[i];
+                for j in 0..ns {
+                    d += (b[j] - b_hat[j]) * self.stages[j][i];
+                }
+                let d = h * d;
+                let scale = self.settings.atol + self.settings.rtol * y[i].abs().max(y_new[i].abs());
+                err = err.max(d.abs() / scale);
+            }
+            if err.is_nan() {
+                return Err(SimError::NonFinite { time: t + h, what: "state after a step".into() });
+            }
+            Ok(err)
+        })();
+        self.y = y;
+        self.f = f;
+        self.y_new = y_new;
+        self.f_new = f_new;
+        self.f_new_valid = result.is_ok();
         result
     }
 
@@ -264,8 +335,10 @@ impl Integrator {
     /// Commit the attempted step ending at t_new, unless an event fires inside it.
     fn accept(&mut self, sys: &mut impl System, t_new: f64, lands: bool) -> Result<StopReason, SimError> {
         check_finite(t_new, &self.y_new, "state")?;
-        sys.rhs(t_new, &self.y_new, &mut self.f_new)?;
-        self.stats.rhs_evals += 1;
+        if !self.f_new_valid {
+            sys.rhs(t_new, &self.y_new, &mut self.f_new)?;
+            self.stats.rhs_evals += 1;
+        }
         check_finite(t_new, &self.f_new, "derivative")?;
         let record = StepRecord {
             t0: self.t,

@@ -1,14 +1,23 @@
-"""The README's claims and examples, checked against a run of this state of the code."""
+"""The README's claims and examples, checked against a run of this state of the code: its
+table of results, every Python block and every `cranepy ...` command line."""
 
 import re
+import shlex
+import tomllib
 from pathlib import Path
 
 import polars as pl
 import pytest
 
 import cranepy
+from cranepy.cli import main
 
-README = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+ROOT = Path(__file__).resolve().parents[1]
+README = (ROOT / "README.md").read_text(encoding="utf-8")
+
+
+def _blocks(lang: str) -> list[str]:
+    return re.findall(rf"```{lang}\n(.*?)```", README, flags=re.S)
 
 
 @pytest.fixture(scope="module")
@@ -45,10 +54,35 @@ def test_readme_paper_table(paper):
     assert f"dissipates {-wf:.2f} J" in README
 
 
-def test_readme_quick_start_runs(tmp_path, monkeypatch):
-    block = README.split("## Quick start", 1)[1].split("```python", 1)[1].split("```", 1)[0]
+@pytest.mark.parametrize("i", range(len(_blocks("python"))))
+def test_readme_python_blocks_run(i, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    namespace: dict = {}
-    exec(compile(block, "README quick start", "exec"), namespace)
+    (tmp_path / "out").mkdir()
+    exec(compile(_blocks("python")[i], f"README python block {i}", "exec"), {})
+
+
+def test_readme_quick_start_writes_what_it_says(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "out").mkdir()
+    exec(compile(_blocks("python")[0], "README quick start", "exec"), {})
     assert (tmp_path / "out" / "figures" / "fig6_angles.png").exists()
-    assert isinstance(namespace["r"], cranepy.Result)
+    assert cranepy.Scenario.from_toml(tmp_path / "out" / "my_cycle.toml") == cranepy.Scenario.paper()
+
+
+def test_readme_command_lines_run(tmp_path, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    lines = [l.split("#")[0].strip() for b in _blocks("sh") for l in b.splitlines()]
+    commands = [shlex.split(l)[1:] for l in lines if l.startswith("cranepy ")]
+    assert len(commands) >= 5
+    for argv in commands:
+        argv = [str(tmp_path / a) if a.startswith("out/") else a for a in argv]
+        assert main(argv) == 0, argv
+
+
+def test_readme_toml_block_is_a_valid_scenario(tmp_path):
+    text = _blocks("toml")[0]
+    tomllib.loads(text)
+    path = tmp_path / "readme.toml"
+    path.write_text(text)
+    sc = cranepy.Scenario.from_toml(path)
+    assert sc.slew == cranepy.Trapezoid(start=3.0, end=7.0, peak=0.25, ramp=1.0)

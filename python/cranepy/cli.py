@@ -58,6 +58,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     written = [table_path, events_path, scenario_path]
     if not args.no_plots:
         written += r.plot(out)
+    if args.animate:
+        written.append(_animate(r, out, args.animate))
     last = r.table.row(-1, named=True)
     print(f"{args.scenario}: {r.table.height} rows to t = {last['t']:g} s in {elapsed:.3f} s "
           f"({r.stats['steps']} steps, {r.stats['rejected']} rejected, {r.stats['rhs_evals']} RHS evaluations, "
@@ -83,9 +85,21 @@ def _cmd_plot(args: argparse.Namespace) -> int:
     sc = load_scenario(str(src / "scenario.toml"))
     frame = read(table)
     r = Result(scenario=sc, table=frame, events=events)
-    for p in r.plot(Path(args.out)):
+    written = r.plot(Path(args.out))
+    if args.animate:
+        written.append(_animate(r, Path(args.out), args.animate))
+    for p in written:
         print(f"  wrote {p}")
     return 0
+
+
+def _animate(r: Any, out: Path, fmt: str) -> Path:
+    from .view3d import animate
+
+    try:
+        return animate(r, out / f"animation.{fmt}")
+    except RuntimeError as e:
+        raise CraneError(str(e)) from None
 
 
 def chain_info(sc: Any) -> dict[str, Any]:
@@ -166,11 +180,13 @@ def main(argv: list[str] | None = None) -> int:
     run.add_argument("--format", choices=("parquet", "csv"), default="parquet", help="table format (default parquet)")
     run.add_argument("--force", action="store_true", help="overwrite existing output files")
     run.add_argument("--no-plots", action="store_true", help="write the tables only")
+    run.add_argument("--animate", choices=("gif", "mp4"), help="also write an animation of the run (mp4 needs ffmpeg)")
     run.set_defaults(func=_cmd_run)
     plot = sub.add_parser("plot", help="draw the figures of a finished run",
                           description="Draw the figures from the output folder of `cranepy run`.")
     plot.add_argument("results", help="output folder of `cranepy run` (table, events, scenario.toml)")
     plot.add_argument("--out", required=True, help="folder for the PNG figures")
+    plot.add_argument("--animate", choices=("gif", "mp4"), help="also write an animation of the run (mp4 needs ffmpeg)")
     plot.set_defaults(func=_cmd_plot)
     info = sub.add_parser("info", help="masses, inertias, oscillation periods, friction capacities",
                           description="Masses and inertias of the bodies, the small-oscillation frequencies and "

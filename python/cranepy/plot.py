@@ -173,10 +173,15 @@ FRICTION_FIGURES = {
 
 def save_figures(r: "Result", out: Path, names: list[str] | None = None) -> list[Path]:
     """Draw the figures (all by default; friction ones only with friction) as PNG into
-    ``out``; returns the paths."""
+    ``out``; returns the paths. Names: fig5_drive, fig6_angles, fig7_oxy, fig8_oxz,
+    fig9_energy, reactions, chain_3d (3-D view at chosen instants), friction_moments,
+    stick_slip."""
+    from .view3d import fig_chain_3d
+
     out.mkdir(parents=True, exist_ok=True)
     figures = dict(FIGURES)
     figures["reactions"] = fig_reactions
+    figures["chain_3d"] = fig_chain_3d
     if r.scenario.friction:
         figures.update(FRICTION_FIGURES)
     if names is not None:

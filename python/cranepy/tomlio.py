@@ -191,7 +191,7 @@ def loads(text: str, source: str = "<string>") -> Scenario:
             bodies.append(Body(**b))
         changes["bodies"] = tuple(bodies)
     if "joints" in data:
-        joints = {}
+        joints = dict(Scenario().joints)
         fr_keys = tuple(f.name for f in dataclasses.fields(Friction))
         for j, fr in data["joints"].items():
             if not isinstance(fr, dict):

@@ -109,6 +109,19 @@ pub struct Dynamics {
     factor: Vec<f64>,
     rhs: Vec<f64>,
     sol: Solution,
+    /// Scratch of [`Dynamics::solve`], kept to avoid allocating in the hot path.
+    scratch: Scratch,
+    /// Whether any joint carries friction (else the force Jacobian is not needed).
+    has_friction: bool,
+}
+
+#[derive(Debug, Clone, Default)]
+struct Scratch {
+    moving: Vec<usize>,
+    slipping: Vec<usize>,
+    minv_cols: Vec<f64>,
+    jac: Vec<f64>,
+    resid: Vec<f64>,
 }
 
 impl Dynamics {
@@ -127,6 +140,14 @@ impl Dynamics {
             time: 0.0,
             factor: vec![0.0; dof * dof],
             rhs: vec![0.0; dof],
+            has_friction: chain.joints.iter().any(|j| j.friction.is_some()),
+            scratch: Scratch {
+                moving: Vec::with_capacity(dof),
+                slipping: Vec::with_capacity(dof),
+                minv_cols: vec![0.0; dof * dof],
+                jac: vec![0.0; dof * dof],
+                resid: vec![0.0; dof],
+            },
             sol: Solution {
                 qdd: vec![0.0; dof],
                 tau: vec![0.0; dof],
@@ -147,6 +168,7 @@ impl Dynamics {
         let g = chain.gravity;
         self.mass.fill(0.0);
         self.bias.fill(0.0);
+        let mass = self.mass.as_mut_slice();
         for (j, (bk, body)) in self.kin.bodies.iter().zip(&chain.bodies).enumerate() {
             let m = body.mass;
             let force = (bk.com_acceleration - g) * m;
@@ -174,12 +196,16 @@ impl Dynamics {
                         continue;
                     }
                     let val = m * vk.dot(&self.jv[j * dof + l]) + iwk.dot(&self.jw[j * dof + l]);
-                    self.mass[(k, l)] += val;
+                    // Column-major: (k, l) at k + l·dof.
+                    mass[k + l * dof] += val;
                     if l != k {
-                        self.mass[(l, k)] += val;
+                        mass[l + k * dof] += val;
                     }
                 }
             }
+        }
+        if !self.has_friction {
+            return;
         }
         let n = chain.bodies.len();
         for j in (0..n).rev() {
@@ -192,23 +218,34 @@ impl Dynamics {
 
     /// Joint loads for free-joint accelerations `qdd` (backward Newton–Euler pass).
     pub fn loads_into(&self, chain: &Chain, qdd: &[f64], loads: &mut [JointLoad]) {
-        let dof = self.free.len();
+        Self::loads(&self.kin, &self.jv, &self.jw, self.free.len(), chain, qdd, loads);
+    }
+
+    fn loads(
+        kin: &Kinematics,
+        jv: &[Vector3<f64>],
+        jw: &[Vector3<f64>],
+        dof: usize,
+        chain: &Chain,
+        qdd: &[f64],
+        loads: &mut [JointLoad],
+    ) {
         let g = chain.gravity;
         let n = chain.bodies.len();
         let mut f_next = Vector3::zeros();
         let mut n_next = Vector3::zeros();
         for j in (0..n).rev() {
-            let bk = &self.kin.bodies[j];
+            let bk = &kin.bodies[j];
             let mut a = bk.com_acceleration;
             let mut alpha = bk.alpha;
             for (k, &acc) in qdd.iter().enumerate() {
-                a += self.jv[j * dof + k] * acc;
-                alpha += self.jw[j * dof + k] * acc;
+                a += jv[j * dof + k] * acc;
+                alpha += jw[j * dof + k] * acc;
             }
             let f = (a - g) * chain.bodies[j].mass;
             let mut moment = bk.inertia * alpha + bk.omega.cross(&(bk.inertia * bk.omega)) + (bk.com - bk.origin).cross(&f);
             if j + 1 < n {
-                moment += n_next + (self.kin.bodies[j + 1].origin - bk.origin).cross(&f_next);
+                moment += n_next + (kin.bodies[j + 1].origin - bk.origin).cross(&f_next);
             }
             f_next += f;
             n_next = moment;
@@ -239,10 +276,27 @@ impl Dynamics {
     /// and q̈ is affine in τ, so the Jacobian of φ is exact and cheap; it converges in two or
     /// three iterations (the map contracts by about r₁μ/L ≈ 0.01 besides).
     pub fn solve(&mut self, chain: &Chain, modes: &[Mode], settings: &LoopSettings) -> Result<&Solution, SimError> {
-        let dof = self.free.len();
         let mut sol = std::mem::replace(&mut self.sol, empty_solution());
+        let mut scratch = std::mem::take(&mut self.scratch);
+        let result = self.solve_with(chain, modes, settings, &mut sol, &mut scratch);
+        self.sol = sol;
+        self.scratch = scratch;
+        result.map(|()| &self.sol)
+    }
+
+    fn solve_with(
+        &mut self,
+        chain: &Chain,
+        modes: &[Mode],
+        settings: &LoopSettings,
+        sol: &mut Solution,
+        scratch: &mut Scratch,
+    ) -> Result<(), SimError> {
+        let dof = self.free.len();
+        let Scratch { moving, slipping, minv_cols, jac, resid } = scratch;
         // Factor M restricted to the moving (not stuck) joints once.
-        let moving: Vec<usize> = (0..dof).filter(|&k| modes[k] != Mode::Stick).collect();
+        moving.clear();
+        moving.extend((0..dof).filter(|&k| modes[k] != Mode::Stick));
         let nm = moving.len();
         for (a, &k) in moving.iter().enumerate() {
             for (b, &l) in moving.iter().enumerate() {
@@ -250,23 +304,21 @@ impl Dynamics {
             }
         }
         if !cholesky(&mut self.factor[..nm * nm], nm) {
-            self.sol = sol;
             return Err(SimError::SingularMassMatrix { time: self.time });
         }
         // Slipping joints with friction: the unknowns of the loop (positions in `moving`).
-        let slipping: Vec<usize> = (0..nm).filter(|&a| chain.joints[self.free[moving[a]]].friction.is_some()).collect();
+        slipping.clear();
+        slipping.extend((0..nm).filter(|&a| chain.joints[self.free[moving[a]]].friction.is_some()));
         let ns = slipping.len();
         sol.tau.iter_mut().for_each(|x| *x = 0.0);
         let mut iterations = 0;
         // ∂q̈_moving/∂τ_l for each slipping l: columns of M_FF⁻¹ (only needed with friction).
-        let mut minv_cols = vec![0.0; nm * ns];
+        minv_cols[..nm * ns].iter_mut().for_each(|x| *x = 0.0);
         for (c, &a) in slipping.iter().enumerate() {
             let col = &mut minv_cols[c * nm..(c + 1) * nm];
             col[a] = 1.0;
             cholesky_solve(&self.factor[..nm * nm], nm, col);
         }
-        let mut jac = vec![0.0; ns * ns];
-        let mut resid = vec![0.0; ns];
         loop {
             iterations += 1;
             for (a, &k) in moving.iter().enumerate() {
@@ -277,7 +329,7 @@ impl Dynamics {
             for (a, &k) in moving.iter().enumerate() {
                 sol.qdd[k] = self.rhs[a];
             }
-            self.loads_into(chain, &sol.qdd, &mut sol.loads);
+            Self::loads(&self.kin, &self.jv, &self.jw, dof, chain, &sol.qdd, &mut sol.loads);
             for k in 0..dof {
                 let joint = &chain.joints[self.free[k]];
                 sol.static_capacity[k] = match &joint.friction {
@@ -318,12 +370,7 @@ impl Dynamics {
             if change <= settings.tol * scale {
                 break;
             }
-            if iterations >= settings.max_iterations {
-                self.sol = sol;
-                return Err(SimError::FrictionLoop { time: self.time, iterations, residual: change });
-            }
-            if !lu_solve(&mut jac, ns, &mut resid) {
-                self.sol = sol;
+            if iterations >= settings.max_iterations || !lu_solve(&mut jac[..ns * ns], ns, &mut resid[..ns]) {
                 return Err(SimError::FrictionLoop { time: self.time, iterations, residual: change });
             }
             for (r, &a) in slipping.iter().enumerate() {
@@ -348,8 +395,7 @@ impl Dynamics {
         }
         sol.p_drive = p_drive;
         sol.p_friction = (0..dof).map(|k| sol.tau[k] * kin.rate[self.free[k]]).sum();
-        self.sol = sol;
-        Ok(&self.sol)
+        Ok(())
     }
 
     /// The last solution.

@@ -14,7 +14,7 @@
 //! with q̈_j the prescribed acceleration of a driven joint and 0 for a free one; the free
 //! joints' contributions are added through the Jacobians in [`crate::dynamics`].
 
-use nalgebra::{Matrix3, Rotation3, Vector3};
+use nalgebra::{Matrix3, Rotation3, Unit, Vector3};
 
 use crate::model::{BaseState, Chain, JointKind};
 
@@ -123,7 +123,7 @@ impl Kinematics {
             let origin = o_p + r;
             let origin_velocity = v_p + w_p.cross(&r);
             let origin_acceleration = a_p + al_p.cross(&r) + w_p.cross(&w_p.cross(&r));
-            let rotation = rot_p * Rotation3::from_axis_angle(&joint.axis, self.angle[j]).matrix();
+            let rotation = rotate(&rot_p, &joint.axis, self.angle[j]);
             let qd = self.rate[j];
             let omega = w_p + z * qd;
             let alpha = al_p + z * self.driven_acceleration[j] + w_p.cross(&z) * qd;
@@ -139,7 +139,7 @@ impl Kinematics {
                 com: origin + rho,
                 com_velocity: origin_velocity + omega.cross(&rho),
                 com_acceleration: origin_acceleration + alpha.cross(&rho) + omega.cross(&omega.cross(&rho)),
-                inertia: rotation * body.inertia * rotation.transpose(),
+                inertia: world_inertia(&rotation, &body.inertia),
             };
             self.bodies[j] = bk;
             rot_p = rotation;
@@ -149,5 +149,67 @@ impl Kinematics {
             w_p = omega;
             al_p = alpha;
         }
+    }
+}
+
+/// `R_p · Rot(axis, q)`. For the coordinate axes (the crane's joints) only two columns of R_p
+/// mix, a quarter of the work of a general product; other axes use Rodrigues' formula.
+pub(crate) fn rotate(rot_p: &Matrix3<f64>, axis: &Unit<Vector3<f64>>, q: f64) -> Matrix3<f64> {
+    let (s, c) = q.sin_cos();
+    let (p0, p1, p2) = (rot_p.column(0).into_owned(), rot_p.column(1).into_owned(), rot_p.column(2).into_owned());
+    let a = axis.as_ref();
+    if a.y == 0.0 && a.z == 0.0 && a.x == 1.0 {
+        Matrix3::from_columns(&[p0, p1 * c + p2 * s, p2 * c - p1 * s])
+    } else if a.x == 0.0 && a.z == 0.0 && a.y == 1.0 {
+        Matrix3::from_columns(&[p0 * c - p2 * s, p1, p0 * s + p2 * c])
+    } else if a.x == 0.0 && a.y == 0.0 && a.z == 1.0 {
+        Matrix3::from_columns(&[p0 * c + p1 * s, p1 * c - p0 * s, p2])
+    } else {
+        rot_p * Rotation3::from_axis_angle(axis, q).matrix()
+    }
+}
+
+/// `R I Rᵀ`; for a diagonal I (principal axes along the body axes) as Σ Iᵢ rᵢ rᵢᵀ.
+pub(crate) fn world_inertia(rot: &Matrix3<f64>, inertia: &Matrix3<f64>) -> Matrix3<f64> {
+    let off = inertia[(0, 1)] != 0.0 || inertia[(0, 2)] != 0.0 || inertia[(1, 2)] != 0.0 || inertia[(1, 0)] != 0.0 || inertia[(2, 0)] != 0.0 || inertia[(2, 1)] != 0.0;
+    if off {
+        return rot * inertia * rot.transpose();
+    }
+    let mut out = Matrix3::zeros();
+    for i in 0..3 {
+        let r = rot.column(i);
+        let w = inertia[(i, i)];
+        for a in 0..3 {
+            let wa = w * r[a];
+            for b in a..3 {
+                out[(a, b)] += wa * r[b];
+            }
+        }
+    }
+    for a in 0..3 {
+        for b in 0..a {
+            out[(a, b)] = out[(b, a)];
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fast_rotations_match_the_general_formula() {
+        let base = Rotation3::from_euler_angles(0.3, -1.1, 2.2).into_inner();
+        for axis in [Vector3::x_axis(), Vector3::y_axis(), Vector3::z_axis(), Unit::new_normalize(Vector3::new(1.0, 2.0, -0.5))] {
+            for q in [0.0, 0.7, -2.9] {
+                let general = base * Rotation3::from_axis_angle(&axis, q).matrix();
+                assert!((rotate(&base, &axis, q) - general).abs().max() < 1e-15);
+            }
+        }
+        let i = Matrix3::from_diagonal(&Vector3::new(1.0, 2.5, 3.0));
+        assert!((world_inertia(&base, &i) - base * i * base.transpose()).abs().max() < 1e-14);
+        let full = Matrix3::new(2.0, 0.1, 0.0, 0.1, 3.0, 0.2, 0.0, 0.2, 4.0);
+        assert!((world_inertia(&base, &full) - base * full * base.transpose()).abs().max() < 1e-14);
     }
 }

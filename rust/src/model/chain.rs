@@ -138,7 +138,7 @@ impl Base {
                     position: Vector3::new(rho * c, rho * s, h),
                     velocity: Vector3::new(drho * c - rho * dphi * s, drho * s + rho * dphi * c, dh),
                     acceleration: Vector3::new(ar * c - at * s, ar * s + at * c, ddh),
-                    rotation: *Rotation3::from_axis_angle(&Vector3::z_axis(), phi).matrix(),
+                    rotation: Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0),
                     omega: Vector3::new(0.0, 0.0, dphi),
                     alpha: Vector3::new(0.0, 0.0, ddphi),
                 }

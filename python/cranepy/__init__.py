@@ -14,6 +14,7 @@ from ._engine import __version__
 from .exceptions import CraneError, IntegrationError, ScenarioError
 from .results import Result, simulate
 from .scenario import Body, Constant, Friction, Scenario, Tabulated, Trapezoid
+from .sweep import sweep
 
 __all__ = [
     "Body",
@@ -28,4 +29,5 @@ __all__ = [
     "Trapezoid",
     "__version__",
     "simulate",
+    "sweep",
 ]

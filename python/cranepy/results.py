@@ -56,6 +56,7 @@ class Result:
     table: pl.DataFrame
     events: pl.DataFrame
     stats: dict[str, int] = field(default_factory=dict)
+    summary_data: dict[str, Any] = field(default_factory=dict, repr=False)
 
     def __repr__(self) -> str:
         t = self.table["t"]
@@ -63,30 +64,13 @@ class Result:
                 f"{self.events.height} events, {self.stats.get('steps', 0)} steps)")
 
     def summary(self) -> dict[str, Any]:
-        """Key figures of the run (SI units): per joint (``theta1``, ``theta2``) the peak swing
-        max|θ| [rad], the residual swing max|θ − θ_end| after the drive stops [rad]; the time
-        to rest [s] (from when both joints stay stuck to the end; None if they do not);
-        the energy dissipated by friction −W_friction [J]; the largest reactions [N] and
-        friction moments [N·m]."""
-        tab = self.table
-        t_drive = self.scenario.drive_end()
-        after = tab.filter(pl.col("t") >= t_drive)
-        out: dict[str, Any] = {"drive_end": t_drive}
-        for k in ("theta1", "theta2"):
-            th = tab[k]
-            out[f"peak_{k}"] = float(th.abs().max())
-            out[f"residual_{k}"] = float((after[k] - after[k][-1]).abs().max()) if after.height else 0.0
-        # At rest: both joints stuck on the last row; the instant is the last mode change.
-        rest = None
-        if self.scenario.friction and tab.height and tab["mode1"][-1] == "stick" and tab["mode2"][-1] == "stick":
-            rest = float(self.events["t"].max()) if self.events.height else 0.0
-        out["time_to_rest"] = rest
-        out["energy_dissipated"] = float(-tab["W_friction"][-1])
-        for c in ("F_Omega_radial", "F_P_radial"):
-            out[f"max_{c}"] = float(tab[c].max())
-        for c in ("F_Omega_axial", "F_P_axial", "M_f1", "M_f2"):
-            out[f"max_abs_{c}"] = float(tab[c].abs().max())
-        return out
+        """Key figures of the run (SI units), computed by the engine (the metrics of
+        :func:`cranepy.sweep`, listed in :data:`cranepy.sweep.METRICS`): per joint the peak
+        swing max|θ| [rad] and the residual swing max|θ − θ(t_end)| once the drive has stopped
+        [rad]; ``drive_end`` [s]; ``time_to_rest`` [s] (the last mode change when both joints
+        are stuck at the end, else None); ``energy_dissipated`` −W_friction [J]; the largest
+        reactions [N] and friction moments [N·m]."""
+        return dict(self.summary_data)
 
     def to_parquet(self, path: str | Path) -> None:
         """Write the table to a Parquet file."""
@@ -120,7 +104,8 @@ def _to_result(scenario: Scenario, raw: dict[str, Any]) -> Result:
         "from": pl.Series("from", ev["from"], dtype=_MODE_DTYPE),
         "to": pl.Series("to", ev["to"], dtype=_MODE_DTYPE),
     })
-    return Result(scenario=scenario, table=table, events=events, stats=dict(raw["stats"]))
+    return Result(scenario=scenario, table=table, events=events, stats=dict(raw["stats"]),
+                  summary_data=dict(raw.get("summary", {})))
 
 
 def simulate(scenario: Scenario, progress: bool | None = None) -> Result:

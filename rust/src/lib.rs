@@ -33,7 +33,7 @@
 //! Layers: [`model`] (what the system is), [`drive`] (control inputs), [`kinematics`] and
 //! [`dynamics`] (equations of motion, reactions, energy), [`friction`] (joint moments and
 //! modes), [`integrate`] (RK4, step control, dense output, events), [`simulate`] (the hybrid
-//! loop), [`scenario`] (the crane's scenario as the Python package sends it).
+//! loop), [`summary`] (key figures of a run), [`scenario`] (the crane's scenario as the Python package sends it).
 
 #![warn(missing_docs)]
 
@@ -46,6 +46,7 @@ pub mod kinematics;
 pub mod model;
 pub mod scenario;
 pub mod simulate;
+pub mod summary;
 
 #[cfg(feature = "python")]
 mod python;

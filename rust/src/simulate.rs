@@ -152,7 +152,7 @@ impl From<SimError> for Failure {
 }
 
 /// Capitalised joint name: the point's name in results (`omega` → `Omega`).
-fn point_name(joint: &str) -> String {
+pub(crate) fn point_name(joint: &str) -> String {
     let mut c = joint.chars();
     match c.next() {
         Some(f) => f.to_uppercase().chain(c).collect(),

@@ -7,7 +7,13 @@ use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use rayon::prelude::*;
+
 use crate::dynamics::{Dynamics, LoopSettings};
+use crate::model::Chain;
+use crate::summary::{summarize, Summary};
 use crate::friction::Mode;
 use crate::scenario::CraneScenario;
 use crate::simulate::{simulate_with_progress, Output};
@@ -15,6 +21,26 @@ use crate::simulate::{simulate_with_progress, Output};
 fn prepare(py: Python<'_>, scenario_json: &str) -> PyResult<crate::scenario::Prepared> {
     let sc = CraneScenario::from_json(scenario_json).map_err(|e| errors::model_error(py, &e))?;
     sc.prepare().map_err(|e| errors::model_error(py, &e))
+}
+
+/// The summary as a flat dict with the names of `Result.summary()`.
+fn summary_dict<'py>(py: Python<'py>, chain: &Chain, s: &Summary) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("drive_end", s.drive_end)?;
+    let free: Vec<&crate::model::Joint> = chain.joints.iter().filter(|j| j.is_free()).collect();
+    for (k, j) in free.iter().enumerate() {
+        d.set_item(format!("peak_{}", j.coordinate), s.peak_swing[k])?;
+        d.set_item(format!("residual_{}", j.coordinate), s.residual_swing[k])?;
+    }
+    d.set_item("time_to_rest", s.time_to_rest)?;
+    d.set_item("energy_dissipated", s.energy_dissipated)?;
+    for (k, j) in free.iter().enumerate() {
+        let p = crate::simulate::point_name(&j.name);
+        d.set_item(format!("max_F_{p}_radial"), s.max_radial[k])?;
+        d.set_item(format!("max_abs_F_{p}_axial"), s.max_axial[k])?;
+        d.set_item(format!("max_abs_M_f{}", k + 1), s.max_friction_moment[k])?;
+    }
+    Ok(d)
 }
 
 fn output_dict<'py>(py: Python<'py>, out: Output) -> PyResult<Bound<'py, PyDict>> {
@@ -63,12 +89,117 @@ fn simulate_crane<'py>(py: Python<'py>, scenario_json: &str, progress: Option<Py
         simulate_with_progress(&p.chain, &p.q0, &p.qd0, &p.settings, &mut report)
     });
     match result {
-        Ok(out) => output_dict(py, out),
+        Ok(out) => {
+            let summary = summarize(&p.chain, &out);
+            let d = output_dict(py, out)?;
+            d.set_item("summary", summary_dict(py, &p.chain, &summary)?)?;
+            Ok(d)
+        }
         Err(fail) => {
             let partial = output_dict(py, fail.partial)?;
             Err(errors::sim_error(py, &fail.error, Some(partial.into_any())))
         }
     }
+}
+
+/// One scenario of a sweep: the summary, or the error, and the table when asked for.
+enum SweepItem {
+    Done { chain: Box<Chain>, summary: Summary, output: Option<Output> },
+    Failed { kind: &'static str, message: String, time: Option<f64> },
+}
+
+fn sweep_one(json: &str, keep: bool) -> SweepItem {
+    let prepared = crate::scenario::CraneScenario::from_json(json).and_then(|s| s.prepare());
+    let p = match prepared {
+        Ok(p) => p,
+        Err(e) => return SweepItem::Failed { kind: "ScenarioError", message: e.to_string(), time: None },
+    };
+    match crate::simulate::simulate(&p.chain, &p.q0, &p.qd0, &p.settings) {
+        Ok(out) => {
+            let summary = summarize(&p.chain, &out);
+            SweepItem::Done { chain: Box::new(p.chain), summary, output: keep.then_some(out) }
+        }
+        Err(f) => {
+            let time = match f.error {
+                crate::error::SimError::Model(_) => None,
+                _ => f.partial.table.column("t").and_then(|t| t.last().copied()),
+            };
+            let kind = if matches!(f.error, crate::error::SimError::Model(_)) { "ScenarioError" } else { "IntegrationError" };
+            SweepItem::Failed { kind, message: f.error.to_string(), time }
+        }
+    }
+}
+
+/// Run many crane scenarios (JSON) in parallel on `workers` threads (default: all cores),
+/// with the GIL released. Returns, in input order, a dict per scenario: `summary` (as in
+/// `simulate_crane`) or `error` (message) with `error_type`; `data` (the columns) when
+/// `tables` is set. Results do not depend on the number of workers: each scenario is run on
+/// its own, start to end, by one thread. `progress(done)` is called about every 0.1 s.
+#[pyfunction]
+#[pyo3(signature = (scenario_jsons, workers=None, tables=false, progress=None))]
+fn sweep_crane<'py>(
+    py: Python<'py>,
+    scenario_jsons: Vec<String>,
+    workers: Option<usize>,
+    tables: bool,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<Bound<'py, PyList>> {
+    if workers == Some(0) {
+        return Err(pyo3::exceptions::PyValueError::new_err("workers = 0: must be at least 1"));
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(workers.unwrap_or(0))
+        .build()
+        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+    let done = AtomicUsize::new(0);
+    let items: Vec<SweepItem> = py.detach(|| {
+        std::thread::scope(|scope| {
+            let handle = scope.spawn(|| {
+                pool.install(|| {
+                    scenario_jsons
+                        .par_iter()
+                        .map(|j| {
+                            let r = sweep_one(j, tables);
+                            done.fetch_add(1, Ordering::Relaxed);
+                            r
+                        })
+                        .collect::<Vec<_>>()
+                })
+            });
+            while !handle.is_finished() {
+                std::thread::sleep(std::time::Duration::from_millis(50));
+                if let Some(cb) = &progress {
+                    let n = done.load(Ordering::Relaxed);
+                    Python::attach(|py| {
+                        let _ = cb.call1(py, (n,));
+                    });
+                }
+            }
+            handle.join().unwrap_or_default()
+        })
+    });
+    if items.len() != scenario_jsons.len() {
+        return Err(pyo3::exceptions::PyRuntimeError::new_err("a sweep worker stopped unexpectedly"));
+    }
+    let out = PyList::empty(py);
+    for item in items {
+        let d = PyDict::new(py);
+        match item {
+            SweepItem::Done { chain, summary, output } => {
+                d.set_item("summary", summary_dict(py, &chain, &summary)?)?;
+                if let Some(o) = output {
+                    d.set_item("data", output_dict(py, o)?)?;
+                }
+            }
+            SweepItem::Failed { kind, message, time } => {
+                d.set_item("error", message)?;
+                d.set_item("error_type", kind)?;
+                d.set_item("time", time)?;
+            }
+        }
+        out.append(d)?;
+    }
+    Ok(out)
 }
 
 /// Check a scenario without running it (raises `ScenarioError`).
@@ -118,6 +249,7 @@ fn crane_bodies<'py>(py: Python<'py>, scenario_json: &str) -> PyResult<Bound<'py
 fn _engine(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate_crane, m)?)?;
     m.add_function(wrap_pyfunction!(validate_crane, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep_crane, m)?)?;
     m.add_function(wrap_pyfunction!(crane_dynamics, m)?)?;
     m.add_function(wrap_pyfunction!(crane_bodies, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -1,0 +1,250 @@
+"""Sweeps: many working cycles in one call, in parallel in Rust, or on a Dask cluster.
+
+>>> frame = cranepy.sweep(cranepy.Scenario.paper(),
+...                       grid={"slew.peak": [0.1, 0.2, 0.3], "slew.ramp": [0.5, 1.0]})
+
+Parameters are dotted paths into :class:`~cranepy.Scenario` fields: ``t_end``,
+``slew.peak``, ``bodies[2].density``, ``initial.theta1``, ``joints.omega.static``. A grid is
+the Cartesian product of its lists (the first key varies slowest). The frame has one row per
+scenario, in input order: the parameters, the summary metrics of
+:meth:`cranepy.Result.summary` and ``error`` (null, or why that scenario failed: the sweep
+goes on). Rows are bit-identical whatever the number of workers: every scenario is run start
+to end by one thread.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import re
+import sys
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any
+
+import polars as pl
+
+from . import _engine
+from .exceptions import CraneError, ScenarioError
+from .scenario import Scenario
+
+METRICS = (
+    "drive_end", "peak_theta1", "peak_theta2", "residual_theta1", "residual_theta2", "time_to_rest",
+    "energy_dissipated", "max_F_Omega_radial", "max_F_P_radial", "max_abs_F_Omega_axial", "max_abs_F_P_axial",
+    "max_abs_M_f1", "max_abs_M_f2",
+)
+"""Summary metrics (SI units): ``drive_end`` [s] (when the drive inputs stop changing),
+``peak_theta*`` max|θ| [rad], ``residual_theta*`` max|θ − θ(t_end)| after the drive stops
+[rad], ``time_to_rest`` [s] (null if the chain is still moving at t_end, or without
+friction), ``energy_dissipated`` −W_friction [J], largest radial and |axial| reactions [N],
+largest |friction moment| [N·m]."""
+
+class ParameterPathError(ScenarioError):
+    """A sweep parameter path that does not lead to a Scenario field."""
+
+
+_TOKEN = re.compile(r"\[(\d+)\]|\.?([A-Za-z_]\w*)")
+
+
+def _tokens(path: str) -> list[str | int]:
+    out: list[str | int] = []
+    pos = 0
+    while pos < len(path):
+        m = _TOKEN.match(path, pos)
+        if not m or (pos == 0 and path.startswith(".")):
+            raise ParameterPathError(f"bad parameter path {path!r}: use names, dots and [index], e.g. 'bodies[2].density'",
+                                field=path)
+        out.append(int(m.group(1)) if m.group(1) is not None else m.group(2))
+        pos = m.end()
+    return out
+
+
+def _set(obj: Any, tokens: list[str | int], value: Any, path: str) -> Any:
+    if not tokens:
+        return value
+    tok, rest = tokens[0], tokens[1:]
+    if isinstance(tok, int):
+        if not isinstance(obj, Sequence) or isinstance(obj, str) or not -len(obj) <= tok < len(obj):
+            raise ParameterPathError(f"{path}: index [{tok}] does not exist here", field=path)
+        items = list(obj)
+        items[tok] = _set(items[tok], rest, value, path)
+        return tuple(items)
+    if isinstance(obj, Mapping):
+        if tok not in obj:
+            raise ParameterPathError(f"{path}: no key {tok!r}; allowed: {', '.join(map(str, obj))}", field=path)
+        d = dict(obj)
+        d[tok] = _set(d[tok], rest, value, path)
+        return d
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        names = [f.name for f in dataclasses.fields(obj)]
+        if tok not in names:
+            raise ParameterPathError(f"{path}: {type(obj).__name__} has no field {tok!r}; allowed: {', '.join(names)}",
+                                field=path)
+        return dataclasses.replace(obj, **{tok: _set(getattr(obj, tok), rest, value, path)})
+    raise ParameterPathError(f"{path}: cannot go into {type(obj).__name__} {obj!r} with {tok!r}", field=path)
+
+
+def with_parameters(base: Scenario, params: Mapping[str, Any]) -> Scenario:
+    """``base`` with each dotted path in ``params`` set to its value."""
+    sc: Any = base
+    for path, value in params.items():
+        sc = _set(sc, _tokens(path), value, path)
+    return sc
+
+
+def _run_chunk(jsons: list[str], workers: int | None, tables: bool) -> list[dict[str, Any]]:
+    """Run a chunk of scenarios in this process (used locally and on Dask workers)."""
+    return _engine.sweep_crane(jsons, workers, tables)
+
+
+def sweep(
+    base: Scenario,
+    grid: Mapping[str, Iterable[Any]] | None = None,
+    scenarios: Sequence[Scenario | Mapping[str, Any]] | None = None,
+    metrics: Sequence[str] | None = None,
+    workers: int | None = None,
+    progress: bool | None = None,
+    client: Any = None,
+    chunk_size: int | None = None,
+    tables: bool = False,
+) -> pl.DataFrame | tuple[pl.DataFrame, list[Any]]:
+    """Run many variants of ``base`` and return one row of parameters and metrics each.
+
+    - ``grid``: ``{"slew.peak": [...], "bodies[2].density": [...]}``, the Cartesian product.
+    - ``scenarios``: an explicit list, of Scenarios or of ``{path: value}`` changes to ``base``.
+    - ``metrics``: which of :data:`METRICS` to keep (default all).
+    - ``workers``: threads of the Rust engine (default: all cores; per Dask worker with
+      ``client``).
+    - ``progress``: a tqdm bar with scenarios per second (default: only on a terminal).
+    - ``client``: a ``dask.distributed.Client``: chunks of ``chunk_size`` scenarios (default
+      about 4 chunks per Dask worker thread) go to the cluster and come back in order.
+    - ``tables``: also return the full :class:`~cranepy.Result` of each scenario (None where
+      it failed) as the second element of a tuple; without it, workers keep summaries only.
+
+    A scenario that is invalid or fails part-way gives a row with its ``error`` and null
+    metrics; the sweep goes on.
+    """
+    from .results import _to_result
+
+    if (grid is None) == (scenarios is None):
+        raise ValueError("sweep: give exactly one of grid= or scenarios=")
+    keep = list(METRICS if metrics is None else metrics)
+    unknown = [m for m in keep if m not in METRICS]
+    if unknown:
+        raise ValueError(f"sweep: unknown metrics {unknown}; available: {', '.join(METRICS)}")
+    if workers is not None and (not isinstance(workers, int) or workers < 1):
+        raise ValueError(f"sweep: workers = {workers!r}: must be a whole number ≥ 1")
+
+    param_rows: list[dict[str, Any]] = []
+    built: list[Scenario | ScenarioError] = []
+    if grid is not None:
+        keys = list(grid)
+        for k in keys:
+            _tokens(k)
+        for values in itertools.product(*(list(grid[k]) for k in keys)):
+            params = dict(zip(keys, values))
+            param_rows.append(params)
+            built.append(_build(base, params))
+    else:
+        for i, item in enumerate(scenarios or []):
+            if isinstance(item, Scenario):
+                param_rows.append({"scenario": i})
+                built.append(item)
+            elif isinstance(item, Mapping):
+                for k in item:
+                    _tokens(k)
+                param_rows.append({"scenario": i, **item})
+                built.append(_build(base, item))
+            else:
+                raise TypeError(f"sweep: scenarios[{i}] is a {type(item).__name__}: a Scenario or a mapping expected")
+
+    jsons: list[str] = []
+    index: list[int] = []
+    prepared: list[dict[str, Any] | None] = []
+    for i, sc in enumerate(built):
+        if isinstance(sc, ScenarioError):
+            prepared.append({"error": str(sc), "error_type": "ScenarioError"})
+            continue
+        try:
+            jsons.append(sc.to_engine_json())
+            index.append(i)
+            prepared.append(None)
+        except CraneError as e:
+            prepared.append({"error": str(e), "error_type": type(e).__name__})
+
+    if progress is None:
+        progress = sys.stderr.isatty()
+    raw = _dispatch(jsons, workers, tables, progress, client, chunk_size)
+    for i, r in zip(index, raw):
+        prepared[i] = r
+
+    cols: dict[str, list[Any]] = {}
+    for row in param_rows:
+        for k in row:
+            cols.setdefault(k, [])
+    for k in cols:
+        cols[k] = [row.get(k) for row in param_rows]
+    for m in keep:
+        cols[m] = [None if "summary" not in r else r["summary"].get(m) for r in prepared]  # type: ignore[union-attr]
+    cols["error"] = [r.get("error") for r in prepared]  # type: ignore[union-attr]
+    frame = pl.DataFrame(cols, schema_overrides={m: pl.Float64 for m in keep} | {"error": pl.String},
+                         strict=False)
+    if not tables:
+        return frame
+    results = [
+        _to_result(sc, r["data"]) if isinstance(sc, Scenario) and r is not None and "data" in r else None
+        for sc, r in zip(built, prepared)
+    ]
+    return frame, results
+
+
+def _build(base: Scenario, params: Mapping[str, Any]) -> Scenario | ScenarioError:
+    """The scenario, or the error its values give (recorded); a bad path raises."""
+    try:
+        return with_parameters(base, params)
+    except ParameterPathError:
+        raise
+    except ScenarioError as e:
+        return e
+
+
+def _dispatch(jsons: list[str], workers: int | None, tables: bool, progress: bool, client: Any,
+              chunk_size: int | None) -> list[dict[str, Any]]:
+    if not jsons:
+        return []
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(jsons), unit="scenario", desc="sweep", smoothing=0.1)
+    try:
+        if client is None:
+            def report(n: int) -> None:
+                if bar is not None:
+                    bar.update(n - bar.n)
+
+            out = _engine.sweep_crane(jsons, workers, tables, report if bar is not None else None)
+        else:
+            out = _dispatch_dask(jsons, workers, tables, client, chunk_size, bar)
+        if bar is not None:
+            bar.update(len(jsons) - bar.n)
+        return out
+    finally:
+        if bar is not None:
+            bar.close()
+
+
+def _dispatch_dask(jsons: list[str], workers: int | None, tables: bool, client: Any, chunk_size: int | None,
+                   bar: Any) -> list[dict[str, Any]]:
+    from dask.distributed import as_completed
+
+    if chunk_size is None:
+        threads = sum(client.nthreads().values()) or 1
+        chunk_size = max(1, -(-len(jsons) // (4 * threads)))
+    chunks = [jsons[i:i + chunk_size] for i in range(0, len(jsons), chunk_size)]
+    # Positional: `workers=` is a keyword of client.map itself (where to run).
+    futures = client.map(_run_chunk, chunks, [workers] * len(chunks), [tables] * len(chunks), pure=False)
+    if bar is not None:
+        for fut in as_completed(futures):
+            bar.update(len(chunks[futures.index(fut)]))
+    parts = client.gather(futures)
+    return [r for part in parts for r in part]

@@ -54,11 +54,13 @@ def test_readme_paper_table(paper):
     assert f"dissipates {-wf:.2f} J" in README
 
 
-@pytest.mark.parametrize("i", range(len(_blocks("python"))))
-def test_readme_python_blocks_run(i, tmp_path, monkeypatch):
+def test_readme_python_blocks_run(tmp_path, monkeypatch):
+    # In order, in one namespace, as a reader would type them into one session.
     monkeypatch.chdir(tmp_path)
     (tmp_path / "out").mkdir()
-    exec(compile(_blocks("python")[i], f"README python block {i}", "exec"), {})
+    namespace: dict = {}
+    for i, block in enumerate(_blocks("python")):
+        exec(compile(block, f"README python block {i}", "exec"), namespace)
 
 
 def test_readme_quick_start_writes_what_it_says(tmp_path, monkeypatch):

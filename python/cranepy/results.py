@@ -66,8 +66,8 @@ class Result:
     def summary(self) -> dict[str, Any]:
         """Key figures of the run (SI units), computed by the engine (the metrics of
         :func:`cranepy.sweep`, listed in :data:`cranepy.sweep.METRICS`): per joint the peak
-        swing max|θ| [rad] and the residual swing max|θ − θ(t_end)| once the drive has stopped
-        [rad]; ``drive_end`` [s]; ``time_to_rest`` [s] (the last mode change when both joints
+        swing max|θ| [rad] and the residual swing (half the peak-to-peak range of θ once the
+        drive has stopped) [rad]; ``drive_end`` [s]; ``time_to_rest`` [s] (the last mode change when both joints
         are stuck at the end, else None); ``energy_dissipated`` −W_friction [J]; the largest
         reactions [N] and friction moments [N·m]."""
         return dict(self.summary_data)

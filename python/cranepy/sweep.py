@@ -33,8 +33,8 @@ METRICS = (
     "max_abs_M_f1", "max_abs_M_f2",
 )
 """Summary metrics (SI units): ``drive_end`` [s] (when the drive inputs stop changing),
-``peak_theta*`` max|θ| [rad], ``residual_theta*`` max|θ − θ(t_end)| after the drive stops
-[rad], ``time_to_rest`` [s] (null if the chain is still moving at t_end, or without
+``peak_theta*`` max|θ| [rad], ``residual_theta*`` half the peak-to-peak range of θ after
+the drive stops [rad], ``time_to_rest`` [s] (null if the chain is still moving at t_end, or without
 friction), ``energy_dissipated`` −W_friction [J], largest radial and |axial| reactions [N],
 largest |friction moment| [N·m]."""
 

@@ -11,8 +11,8 @@ pub struct Summary {
     pub drive_end: f64,
     /// max |θ_k| over the run [rad].
     pub peak_swing: Vec<f64>,
-    /// max |θ_k − θ_k(t_end)| over the rows at or after `drive_end` [rad]: the swing left
-    /// once the drive has stopped.
+    /// Half the peak-to-peak range of θ_k over the rows at or after `drive_end` [rad]: the
+    /// amplitude of the swing left once the drive has stopped.
     pub residual_swing: Vec<f64>,
     /// When the chain came to rest for good: the last mode change, if every frictional joint
     /// is stuck on the last row; `None` otherwise (or without friction).
@@ -53,9 +53,10 @@ pub fn summarize(chain: &Chain, out: &Output) -> Summary {
     };
     for (k, j) in free.iter().enumerate() {
         let theta = col(&out.table, &j.coordinate);
-        let end = theta.last().copied().unwrap_or(0.0);
         s.peak_swing.push(max_abs(theta));
-        s.residual_swing.push(theta[first_after.min(theta.len())..].iter().fold(0.0, |m, v| m.max((v - end).abs())));
+        let after = &theta[first_after.min(theta.len())..];
+        let (lo, hi) = after.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+        s.residual_swing.push(if after.is_empty() { 0.0 } else { 0.5 * (hi - lo) });
         let point = crate::simulate::point_name(&j.name);
         s.max_radial.push(col(&out.table, &format!("F_{point}_radial")).iter().fold(0.0, |m: f64, v| m.max(*v)));
         s.max_axial.push(max_abs(col(&out.table, &format!("F_{point}_axial"))));

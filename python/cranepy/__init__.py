@@ -11,7 +11,7 @@ Coulomb friction and exact stick–slip, driven by the crane's working cycle (th
 """
 
 from ._engine import __version__
-from .exceptions import CraneError, IntegrationError, ScenarioError
+from .exceptions import CraneError, IntegrationError, InternalError, ScenarioError
 from .results import Result, simulate
 from .scenario import Body, Constant, Friction, Scenario, Tabulated, Trapezoid
 from .sweep import sweep
@@ -22,6 +22,7 @@ __all__ = [
     "CraneError",
     "Friction",
     "IntegrationError",
+    "InternalError",
     "Result",
     "Scenario",
     "ScenarioError",

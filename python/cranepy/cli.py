@@ -52,7 +52,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
     r = simulate(sc)
     elapsed = time.perf_counter() - t0
     out.mkdir(parents=True, exist_ok=True)
-    _write_atomic(r.table, table_path, args.format)
+    if args.format == "parquet":
+        r.to_parquet(table_path)
+    else:
+        _write_atomic(r.table, table_path, args.format)
     _write_atomic(r.events, events_path, args.format)
     sc.to_toml(scenario_path)
     written = [table_path, events_path, scenario_path]
@@ -82,7 +85,14 @@ def _cmd_plot(args: argparse.Namespace) -> int:
     read = pl.read_parquet if table.suffix == ".parquet" else pl.read_csv
     events_file = table.with_name("events" + table.suffix)
     events = read(events_file) if events_file.exists() else pl.DataFrame()
-    sc = load_scenario(str(src / "scenario.toml"))
+    if (src / "scenario.toml").exists():
+        sc = load_scenario(str(src / "scenario.toml"))
+    elif table.suffix == ".parquet" and "cranepy_scenario" in pl.read_parquet_metadata(table):
+        from . import tomlio
+
+        sc = tomlio.loads(pl.read_parquet_metadata(table)["cranepy_scenario"], f"{table} (metadata)")
+    else:
+        raise CraneError(f"{src}: no scenario.toml and no scenario in the table's metadata")
     frame = read(table)
     r = Result(scenario=sc, table=frame, events=events)
     written = r.plot(Path(args.out))

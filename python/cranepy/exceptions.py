@@ -26,12 +26,20 @@ class IntegrationError(CraneError, RuntimeError):
     ``event_storm``, ``step_limit``), and ``partial`` the :class:`cranepy.Result` up to there."""
 
     def __init__(self, message: str, time: float | None = None, cause: str | None = None,
-                 partial_data: Any = None) -> None:
+                 state: dict[str, float] | None = None, partial_data: Any = None) -> None:
         super().__init__(message)
         self.time = time
         self.cause = cause
+        #: The last accepted state before the failure: ``t`` [s], ``theta1``, ``theta2`` [rad],
+        #: ``dtheta1``, ``dtheta2`` [rad/s].
+        self.state = dict(state or {})
         self.partial_data = partial_data
         self.partial: Any = None
 
 
-__all__ = ["CraneError", "ScenarioError", "IntegrationError"]
+class InternalError(CraneError, RuntimeError):
+    """The engine hit an internal error (a bug, not bad input): please report it with the
+    scenario. No Rust panic reaches Python as anything else."""
+
+
+__all__ = ["CraneError", "IntegrationError", "InternalError", "ScenarioError"]

@@ -73,8 +73,17 @@ class Result:
         return dict(self.summary_data)
 
     def to_parquet(self, path: str | Path) -> None:
-        """Write the table to a Parquet file."""
-        self.table.write_parquet(path)
+        """Write the table to a Parquet file, atomically (a temporary file renamed into place),
+        with the package version and the scenario (TOML) in the file's metadata
+        (``cranepy_version``, ``cranepy_scenario``; read them with
+        ``polars.read_parquet_metadata``)."""
+        from . import __version__, tomlio
+
+        path = Path(path)
+        tmp = path.with_name(path.name + ".tmp")
+        self.table.write_parquet(tmp, metadata={"cranepy_version": __version__,
+                                                "cranepy_scenario": tomlio.dumps(self.scenario)})
+        tmp.replace(path)
 
     def plot(self, out: str | Path, **kwargs: Any) -> list[Path]:
         """Draw the standard figures into the folder ``out``; returns the files written."""

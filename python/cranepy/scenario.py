@@ -181,7 +181,9 @@ class Scenario:
       (0, 0, −L₁), (0, 0, −L₂)).
     - ``t_end`` [s], ``output_step`` [s] (regular output grid), ``rtol``, ``atol`` (local error
       tolerances of the step control), ``max_step`` [s] (default 0.001, the paper's),
-      ``min_step`` [s], ``event_tolerance`` [s] (time tolerance of event location).
+      ``min_step`` [s], ``event_tolerance`` [s] (time tolerance of event location);
+      ``max_rows``: a run whose output grid would have more rows is refused before it starts;
+      ``max_steps``: a run stops with an ``IntegrationError`` after this many steps.
     """
 
     bodies: tuple[Body, Body, Body] = PAPER_BODIES
@@ -203,6 +205,8 @@ class Scenario:
     max_step: float = 1e-3
     min_step: float = 1e-12
     event_tolerance: float = 1e-9
+    max_rows: int = 10_000_000
+    max_steps: int = 100_000_000
 
     def __post_init__(self) -> None:
         bodies = tuple(self.bodies)
@@ -297,6 +301,8 @@ class Scenario:
             "max_step": _num(self.max_step, "max_step"),
             "min_step": _num(self.min_step, "min_step"),
             "event_tolerance": _num(self.event_tolerance, "event_tolerance"),
+            "max_rows": _num(self.max_rows, "max_rows"),
+            "max_steps": _num(self.max_steps, "max_steps"),
         }
 
     def to_engine_json(self) -> str:

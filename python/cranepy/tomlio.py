@@ -33,7 +33,7 @@ from .exceptions import ScenarioError
 from .scenario import Body, Constant, Friction, Scenario, Tabulated, Trapezoid
 
 _PROFILE_KEYS = {"trapezoid": ("start", "end", "peak", "ramp"), "constant": ("value",), "tabulated": ("times", "values")}
-_SCALARS = ("t_end", "output_step", "rtol", "atol", "max_step", "min_step", "event_tolerance", "friction",
+_SCALARS = ("t_end", "output_step", "rtol", "atol", "max_step", "min_step", "event_tolerance", "max_rows", "max_steps", "friction",
             "phi0", "Phi0", "boom_radius", "boom_height", "joint_p", "joint_q")
 
 
@@ -47,7 +47,7 @@ def _fmt(v: Any) -> str:
             return "inf" if v > 0 else "-inf"
         return repr(v)
     if isinstance(v, int):
-        return repr(float(v))
+        return repr(float(v))  # scenario numbers are floats; counts are written by the caller
     if isinstance(v, (list, tuple)):
         return "[" + ", ".join(_fmt(x) for x in v) + "]"
     if isinstance(v, str):
@@ -66,6 +66,8 @@ def dumps(sc: Scenario) -> str:
     for name in ("t_end", "output_step", "rtol", "atol", "max_step", "min_step", "event_tolerance", "friction",
                  "phi0", "Phi0"):
         lines.append(f"{name} = {_fmt(getattr(sc, name))}")
+    for name in ("max_rows", "max_steps"):
+        lines.append(f"{name} = {int(getattr(sc, name))}")
     for name in ("boom_radius", "boom_height"):
         v = getattr(sc, name)
         if not isinstance(v, (Trapezoid, Constant, Tabulated)):

@@ -228,6 +228,20 @@ pub struct CraneScenario {
     /// [s]
     #[serde(default)]
     pub event_tolerance: Option<Num>,
+    /// Largest number of output rows (default 10 million).
+    #[serde(default)]
+    pub max_rows: Option<Num>,
+    /// Largest number of integration steps (default 100 million).
+    #[serde(default)]
+    pub max_steps: Option<Num>,
+}
+
+fn count(field: &str, v: Option<Num>, default: usize) -> Result<usize, ModelError> {
+    match v {
+        None => Ok(default),
+        Some(Num(x)) if x.is_finite() && x >= 1.0 && x.fract() == 0.0 && x <= 1e15 => Ok(x as usize),
+        Some(Num(x)) => Err(ModelError::invalid(field, x, "a whole number ≥ 1")),
+    }
 }
 
 /// A checked scenario, ready to simulate.
@@ -336,7 +350,15 @@ impl CraneScenario {
             step.min_step = m.0;
         }
         step.locator = EventLocator { time_tol: self.event_tolerance.map_or(1e-9, |x| x.0), ..EventLocator::default() };
-        let settings = Settings { t_end: self.t_end.0, output_step: self.output_step.0, step, ..Settings::default() };
+        let defaults = Settings::default();
+        let settings = Settings {
+            t_end: self.t_end.0,
+            output_step: self.output_step.0,
+            step,
+            max_rows: count("max_rows", self.max_rows, defaults.max_rows)?,
+            max_steps: count("max_steps", self.max_steps, defaults.max_steps)?,
+            ..defaults
+        };
         check_settings(&settings)?;
         if settings.output_step > settings.t_end {
             return Err(ModelError::invalid("output_step", settings.output_step, format!("≤ t_end ({} s)", settings.t_end)));

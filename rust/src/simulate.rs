@@ -6,7 +6,7 @@
 //!
 //! Events per free joint with friction (MODEL.md §6), two slots each:
 //!
-//! | mode                | slot 0 (fires when it falls through 0) | slot 1            |
+//! | mode                | slot 0 (fires when it falls below 0)   | slot 1            |
 //! |---------------------|----------------------------------------|-------------------|
 //! | slip, outside band  | `s − ε` (enters the band)              | —                 |
 //! | slip, inside band   | `ε − s` (leaves the band)              | `s` (velocity 0)  |
@@ -35,7 +35,8 @@ pub struct Settings {
     pub friction_loop: LoopSettings,
     /// Mode changes allowed at one instant before [`SimError::EventStorm`] (default 20).
     pub max_events_at_instant: usize,
-    /// Step limit before [`SimError::StepLimit`] (default 100 million).
+    /// Step limit before [`SimError::StepLimit`] (default 100 million: a 30 s run at the
+    /// paper's 1 ms step takes 30 000).
     pub max_steps: usize,
     /// Largest number of output rows; a run that would make more is refused before it starts
     /// (default 10 million).
@@ -143,11 +144,18 @@ pub struct Failure {
     pub error: SimError,
     /// Results up to the failure.
     pub partial: Output,
+    /// The last accepted state before the failure: time [s] and `(q, q̇)` of the free joints
+    /// (empty if the run failed before it started).
+    pub state: (f64, Vec<f64>),
 }
 
 impl From<SimError> for Failure {
     fn from(error: SimError) -> Self {
-        Failure { error, partial: Output { table: Table::default(), events: vec![], stats: Stats::default(), breakpoints: 0 } }
+        Failure {
+            error,
+            partial: Output { table: Table::default(), events: vec![], stats: Stats::default(), breakpoints: 0 },
+            state: (0.0, vec![]),
+        }
     }
 }
 
@@ -304,6 +312,61 @@ impl<'a> Hybrid<'a> {
         // No consistent pair (possible with μ_S > μ_K in coupled joints): take the least
         // inconsistent one; the run goes on and the event table shows the choice.
         Ok(best.map(|(_, m)| m).unwrap_or_else(|| self.modes.clone()))
+    }
+}
+
+impl Hybrid<'_> {
+    /// Joint `k` is at rest (a velocity zero, or `breaking` away from a stick): decide it and
+    /// the stuck joints together, recording the changes.
+    fn settle(
+        &mut self,
+        t: f64,
+        y: &mut [f64],
+        k: usize,
+        breaking: bool,
+        changed: &mut Vec<(usize, EventKind, Mode, Mode)>,
+    ) -> Result<(), SimError> {
+        let rest: Vec<usize> = (0..self.dof).filter(|&j| j == k || self.modes[j] == Mode::Stick).collect();
+        let new = self.decide(t, y, &rest, breaking.then_some(k))?;
+        for &j in &rest {
+            let kind = match (self.modes[j], new[j]) {
+                (a, b) if a == b => continue,
+                (_, Mode::Stick) => EventKind::Stick,
+                (Mode::Stick, _) => EventKind::Breakaway,
+                _ => EventKind::Reversal,
+            };
+            changed.push((j, kind, self.modes[j], new[j]));
+        }
+        self.modes = new;
+        Ok(())
+    }
+
+    /// Make the first slipping joint whose mode disagrees with its velocity agree: moving
+    /// against its slip direction → settled at rest; in/out of the band on the wrong side →
+    /// band change. Returns whether anything changed (`y` may be changed: velocities set to 0).
+    fn normalize(&mut self, t: f64, y: &mut [f64], changed: &mut Vec<(usize, EventKind, Mode, Mode)>) -> Result<bool, SimError> {
+        let d = self.dof;
+        for k in 0..d {
+            let (Some(eps), Mode::Slip { dir, in_band }) = (self.bands[k], self.modes[k]) else { continue };
+            let s = dir.sign() * y[d + k];
+            // The band state flips only when clearly on the wrong side: a band event located
+            // within its time tolerance may leave |θ̇| a hair on either side of ε.
+            let margin = 1e-3 * eps;
+            let new = if s < 0.0 {
+                self.settle(t, y, k, false, changed)?;
+                return Ok(true);
+            } else if in_band && s >= eps + margin {
+                (EventKind::LeaveBand, Mode::Slip { dir, in_band: false })
+            } else if !in_band && s < eps - margin {
+                (EventKind::EnterBand, Mode::Slip { dir, in_band: true })
+            } else {
+                continue;
+            };
+            changed.push((k, new.0, self.modes[k], new.1));
+            self.modes[k] = new.1;
+            return Ok(true);
+        }
+        Ok(false)
     }
 }
 
@@ -526,6 +589,9 @@ pub fn simulate_with_progress(
     let mut events: Vec<Event> = Vec::new();
     let mut y: Vec<f64> = q0.iter().chain(qd0).copied().chain([0.0, 0.0]).collect();
     let mut breakpoints_hit = 0;
+    // The last accepted state, for the error report.
+    let mut last_t = 0.0;
+    let mut last_y: Vec<f64> = y[..2 * dof].to_vec();
     let run = (|| -> Result<Stats, SimError> {
         // Initial modes: frictional joints at rest get consistent modes.
         let rest: Vec<usize> = (0..dof).filter(|&k| sys.bands[k].is_some() && qd0[k] == 0.0).collect();
@@ -548,6 +614,8 @@ pub fn simulate_with_progress(
                 return Err(SimError::StepLimit { time: it.t, limit: settings.max_steps });
             }
             let t_stop = stops.get(next_stop).copied().unwrap_or(settings.t_end);
+            last_t = it.t;
+            last_y.copy_from_slice(&it.y[..2 * dof]);
             let reason = it.step(&mut sys, t_stop)?;
             if it.stats.steps % 256 == 0 && last_report.elapsed().as_secs_f64() > 0.1 {
                 progress(it.t);
@@ -597,19 +665,22 @@ pub fn simulate_with_progress(
                         (old, _) => {
                             // Velocity zero (slip) or breakaway (stick): decide the joints at rest.
                             let breaking = old == Mode::Stick;
-                            let rest: Vec<usize> = (0..dof).filter(|&j| j == k || sys.modes[j] == Mode::Stick).collect();
-                            let new = sys.decide(t, &mut yy, &rest, breaking.then_some(k))?;
-                            for &j in &rest {
-                                let kind = match (sys.modes[j], new[j]) {
-                                    (a, b) if a == b => continue,
-                                    (_, Mode::Stick) => EventKind::Stick,
-                                    (Mode::Stick, _) => EventKind::Breakaway,
-                                    _ => EventKind::Reversal,
-                                };
-                                changed.push((j, kind, sys.modes[j], new[j]));
-                            }
-                            sys.modes = new;
+                            sys.settle(t, &mut yy, k, breaking, &mut changed)?;
                         }
+                    }
+                    it.reset(&mut sys, t, &yy)?;
+                }
+            }
+            if matches!(reason, StopReason::Event { .. }) || !changed.is_empty() {
+                // A mode change at t can leave another joint inconsistent with its mode: its
+                // velocity passed zero or the band edge within the location tolerance of this
+                // event, or it broke away on a round-off τ* the wrong way. Bring every mode in
+                // line with its velocity before going on (bounded like any other instant).
+                for _ in 0..=settings.max_events_at_instant {
+                    let mut yy = it.y.clone();
+                    sys.begin_step(t);
+                    if !sys.normalize(t, &mut yy, &mut changed)? {
+                        break;
                     }
                     it.reset(&mut sys, t, &yy)?;
                 }
@@ -634,6 +705,6 @@ pub fn simulate_with_progress(
     let output = |stats| Output { table: sampler.table, events, stats, breakpoints: breakpoints_hit };
     match run {
         Ok(stats) => Ok(output(stats)),
-        Err(error) => Err(Failure { error, partial: output(Stats::default()) }),
+        Err(error) => Err(Failure { error, partial: output(Stats::default()), state: (last_t, last_y) }),
     }
 }

@@ -17,7 +17,7 @@ impl Default for EventLocator {
 }
 
 impl EventLocator {
-    /// Given g(a) > 0 ≥ g(b), the smallest time in (a, b] known to have g ≤ 0, within
+    /// Given g(a) ≥ 0 > g(b), the smallest time in (a, b] known to have g < 0, within
     /// `time_tol` of the root. `g` may fail (it evaluates the model).
     pub fn locate<E>(
         &self,
@@ -38,7 +38,7 @@ impl EventLocator {
                 t = 0.5 * (a + b);
             }
             let gt = g(t)?;
-            if gt > 0.0 {
+            if gt >= 0.0 {
                 a = t;
                 ga = gt;
                 if side == 1 {

@@ -28,7 +28,8 @@ pub trait System {
     fn n_events(&self) -> usize {
         0
     }
-    /// Event functions at (t, y); an event fires where one goes from > 0 to ≤ 0.
+    /// Event functions at (t, y); an event fires where one goes from ≥ 0 to < 0 (after firing,
+    /// it must be seen > 0 again before it can fire again).
     fn events(&mut self, _t: f64, _y: &[f64], _g: &mut [f64]) -> Result<(), SimError> {
         Ok(())
     }
@@ -121,6 +122,8 @@ pub struct Integrator {
     pub y: Vec<f64>,
     f: Vec<f64>,
     g: Vec<f64>,
+    /// Whether each event can fire (false after it fired, until it is seen > 0).
+    armed: Vec<bool>,
     h: f64,
     /// The last accepted step (for dense output).
     pub last: StepRecord,
@@ -151,6 +154,7 @@ impl Integrator {
             y: y0.to_vec(),
             f: vec![0.0; n],
             g: vec![0.0; ne],
+            armed: vec![true; ne],
             h: settings.first_step.unwrap_or(settings.max_step).min(settings.max_step),
             last: StepRecord::default(),
             stats: Stats::default(),
@@ -181,6 +185,7 @@ impl Integrator {
             sys.events(t, &self.y, &mut self.g)?;
             self.stats.event_evals += 1;
         }
+        self.armed.iter_mut().for_each(|a| *a = true);
         self.last = StepRecord { t0: t, t1: t, y0: y.to_vec(), f0: self.f.clone(), y1: y.to_vec(), f1: self.f.clone() };
         Ok(())
     }
@@ -355,7 +360,7 @@ impl Integrator {
             let mut buf = vec![0.0; self.y.len()];
             let mut gbuf = vec![0.0; self.g.len()];
             for i in 0..self.g.len() {
-                if self.g[i] > 0.0 && self.g_new[i] <= 0.0 {
+                if self.armed[i] && self.g[i] >= 0.0 && self.g_new[i] < 0.0 {
                     let stats = &mut self.stats;
                     let te = self.settings.locator.locate(record.t0, self.g[i], record.t1, self.g_new[i], |t| {
                         sys.begin_step(record.t0);
@@ -392,12 +397,15 @@ impl Integrator {
                 sys.begin_step(te);
                 sys.events(te, &self.y, &mut self.g)?;
                 // The event's own function must become positive again before it can fire.
-                self.g[index] = self.g[index].min(0.0);
+                self.armed[index] = false;
                 self.stats.steps += 1;
                 self.stats.events += 1;
                 return Ok(StopReason::Event { index });
             }
             std::mem::swap(&mut self.g, &mut self.g_new);
+            for (a, &g) in self.armed.iter_mut().zip(&self.g) {
+                *a |= g > 0.0;
+            }
         }
         self.last = record;
         self.t = t_new;

@@ -19,8 +19,9 @@ pub fn model_error(py: Python<'_>, e: &ModelError) -> PyErr {
     }
 }
 
-/// Build the Python exception for a [`SimError`]; `partial` is the table up to the failure.
-pub fn sim_error(py: Python<'_>, e: &SimError, partial: Option<Bound<'_, PyAny>>) -> PyErr {
+/// Build the Python exception for a [`SimError`]; `partial` is the table up to the failure,
+/// `state` the last accepted state (time, names and values).
+pub fn sim_error(py: Python<'_>, e: &SimError, partial: Option<Bound<'_, PyAny>>, state: Option<(f64, Vec<(String, f64)>)>) -> PyErr {
     let (class, time, cause) = match e {
         SimError::Model(m) => return model_error(py, m),
         SimError::StepSizeTooSmall { time, .. } => ("IntegrationError", *time, "step_size_too_small"),
@@ -30,9 +31,20 @@ pub fn sim_error(py: Python<'_>, e: &SimError, partial: Option<Bound<'_, PyAny>>
         SimError::EventStorm { time, .. } => ("IntegrationError", *time, "event_storm"),
         SimError::StepLimit { time, .. } => ("IntegrationError", *time, "step_limit"),
     };
-    match raise(py, class, &e.to_string(), |kw| {
+    let mut message = e.to_string();
+    let state_dict = PyDict::new(py);
+    if let Some((t, values)) = &state {
+        let listed: Vec<String> = values.iter().map(|(n, v)| format!("{n} = {v:.9e}")).collect();
+        message.push_str(&format!("; last accepted state at t = {t} s: {}", listed.join(", ")));
+        let _ = state_dict.set_item("t", *t);
+        for (n, v) in values {
+            let _ = state_dict.set_item(n, *v);
+        }
+    }
+    match raise(py, class, &message, |kw| {
         kw.set_item("time", time)?;
         kw.set_item("cause", cause)?;
+        kw.set_item("state", state_dict)?;
         kw.set_item("partial_data", partial)
     }) {
         Ok(err) | Err(err) => err,
@@ -51,4 +63,20 @@ fn raise(
     fill(&kw)?;
     let exc = cls.call((message,), Some(&kw))?;
     Ok(PyErr::from_value(exc))
+}
+
+/// The Python exception for a panic inside the engine (a bug): `InternalError`.
+pub fn internal_error(py: Python<'_>, what: &str) -> PyErr {
+    match raise(py, "InternalError", &format!("internal error in the engine (please report it): {what}"), |_| Ok(())) {
+        Ok(err) | Err(err) => err,
+    }
+}
+
+/// The text of a caught panic.
+pub fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".into())
 }

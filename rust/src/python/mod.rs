@@ -86,8 +86,11 @@ fn simulate_crane<'py>(py: Python<'py>, scenario_json: &str, progress: Option<Py
                 });
             }
         };
-        simulate_with_progress(&p.chain, &p.q0, &p.qd0, &p.settings, &mut report)
+        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            simulate_with_progress(&p.chain, &p.q0, &p.qd0, &p.settings, &mut report)
+        }))
     });
+    let result = result.map_err(|payload| errors::internal_error(py, &errors::panic_text(payload.as_ref())))?;
     match result {
         Ok(out) => {
             let summary = summarize(&p.chain, &out);
@@ -96,8 +99,21 @@ fn simulate_crane<'py>(py: Python<'py>, scenario_json: &str, progress: Option<Py
             Ok(d)
         }
         Err(fail) => {
+            let names: Vec<String> = p
+                .chain
+                .joints
+                .iter()
+                .filter(|j| j.is_free())
+                .map(|j| j.coordinate.clone())
+                .collect();
+            let (t, y) = &fail.state;
+            let state = (!y.is_empty()).then(|| {
+                let mut values: Vec<(String, f64)> = names.iter().cloned().zip(y.iter().copied()).collect();
+                values.extend(names.iter().map(|n| format!("d{n}")).zip(y[names.len()..].iter().copied()));
+                (*t, values)
+            });
             let partial = output_dict(py, fail.partial)?;
-            Err(errors::sim_error(py, &fail.error, Some(partial.into_any())))
+            Err(errors::sim_error(py, &fail.error, Some(partial.into_any()), state))
         }
     }
 }
@@ -114,7 +130,14 @@ fn sweep_one(json: &str, keep: bool) -> SweepItem {
         Ok(p) => p,
         Err(e) => return SweepItem::Failed { kind: "ScenarioError", message: e.to_string(), time: None },
     };
-    match crate::simulate::simulate(&p.chain, &p.q0, &p.qd0, &p.settings) {
+    let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| crate::simulate::simulate(&p.chain, &p.q0, &p.qd0, &p.settings)));
+    let run = match run {
+        Ok(r) => r,
+        Err(payload) => {
+            return SweepItem::Failed { kind: "InternalError", message: format!("internal error in the engine (please report it): {}", errors::panic_text(payload.as_ref())), time: None }
+        }
+    };
+    match run {
         Ok(out) => {
             let summary = summarize(&p.chain, &out);
             SweepItem::Done { chain: Box::new(p.chain), summary, output: keep.then_some(out) }

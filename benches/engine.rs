@@ -18,12 +18,31 @@ fn rhs(c: &mut Criterion) {
     for friction in [false, true] {
         let chain = Chain::crane(CraneSpec::paper(friction)).unwrap();
         let mut d = Dynamics::new(&chain);
-        let modes = [Mode::Slip { dir: Direction::Forward, in_band: false }, Mode::Slip { dir: Direction::Backward, in_band: false }];
+        let modes = [
+            Mode::Slip {
+                dir: Direction::Forward,
+                in_band: false,
+            },
+            Mode::Slip {
+                dir: Direction::Backward,
+                in_band: false,
+            },
+        ];
         let settings = LoopSettings::default();
-        let name = if friction { "rhs/crane_friction" } else { "rhs/crane" };
+        let name = if friction {
+            "rhs/crane_friction"
+        } else {
+            "rhs/crane"
+        };
         c.bench_function(name, |b| {
             b.iter(|| {
-                d.update(&chain, std::hint::black_box(5.3), 5.3, &[0.05, -0.1], &[0.2, 0.4]);
+                d.update(
+                    &chain,
+                    std::hint::black_box(5.3),
+                    5.3,
+                    &[0.05, -0.1],
+                    &[0.2, 0.4],
+                );
                 std::hint::black_box(d.solve(&chain, &modes, &settings).unwrap().qdd[0])
             })
         });
@@ -40,9 +59,21 @@ fn paper(c: &mut Criterion) {
     for friction in [false, true] {
         let chain = Chain::crane(CraneSpec::paper(friction)).unwrap();
         let s = Settings::default();
-        g.bench_function(if friction { "30s_friction" } else { "30s_frictionless" }, |b| {
-            b.iter(|| simulate(&chain, &[0.0, 0.0], &[0.0, 0.0], &s).unwrap().table.rows())
-        });
+        g.bench_function(
+            if friction {
+                "30s_friction"
+            } else {
+                "30s_frictionless"
+            },
+            |b| {
+                b.iter(|| {
+                    simulate(&chain, &[0.0, 0.0], &[0.0, 0.0], &s)
+                        .unwrap()
+                        .table
+                        .rows()
+                })
+            },
+        );
     }
     g.finish();
 }

@@ -33,14 +33,33 @@ pub enum Profile {
 impl Profile {
     /// A trapezoid, checked: finite values, `end > start`,
     /// `0 < ramp ≤ (end − start)/2`. `field` names it in errors.
-    pub fn trapezoid(field: &str, start: f64, end: f64, peak: f64, ramp: f64) -> Result<Self, ModelError> {
-        for (name, v) in [("start", start), ("end", end), ("peak", peak), ("ramp", ramp)] {
+    pub fn trapezoid(
+        field: &str,
+        start: f64,
+        end: f64,
+        peak: f64,
+        ramp: f64,
+    ) -> Result<Self, ModelError> {
+        for (name, v) in [
+            ("start", start),
+            ("end", end),
+            ("peak", peak),
+            ("ramp", ramp),
+        ] {
             if !v.is_finite() {
-                return Err(ModelError::invalid(format!("{field}.{name}"), v, "a finite number"));
+                return Err(ModelError::invalid(
+                    format!("{field}.{name}"),
+                    v,
+                    "a finite number",
+                ));
             }
         }
         if end <= start {
-            return Err(ModelError::invalid(format!("{field}.end"), end, format!("greater than start = {start}")));
+            return Err(ModelError::invalid(
+                format!("{field}.end"),
+                end,
+                format!("greater than start = {start}"),
+            ));
         }
         if ramp <= 0.0 || ramp > 0.5 * (end - start) {
             return Err(ModelError::invalid(
@@ -49,13 +68,22 @@ impl Profile {
                 format!("0 < ramp <= (end - start)/2 = {}", 0.5 * (end - start)),
             ));
         }
-        Ok(Profile::Trapezoid { start, end, peak, ramp })
+        Ok(Profile::Trapezoid {
+            start,
+            end,
+            peak,
+            ramp,
+        })
     }
 
     /// A constant, checked to be finite.
     pub fn constant(field: &str, value: f64) -> Result<Self, ModelError> {
         if !value.is_finite() {
-            return Err(ModelError::invalid(field.to_string(), value, "a finite number"));
+            return Err(ModelError::invalid(
+                field.to_string(),
+                value,
+                "a finite number",
+            ));
         }
         Ok(Profile::Constant(value))
     }
@@ -82,7 +110,12 @@ impl Profile {
     pub fn eval_at(&self, t: f64, anchor: f64) -> (f64, f64, f64, f64) {
         match self {
             Profile::Constant(c) => (*c, 0.0, 0.0, c * t),
-            Profile::Trapezoid { start, end, peak, ramp } => trapezoid_eval(*start, *end, *peak, *ramp, t, anchor),
+            Profile::Trapezoid {
+                start,
+                end,
+                peak,
+                ramp,
+            } => trapezoid_eval(*start, *end, *peak, *ramp, t, anchor),
             Profile::Tabulated(p) => p.eval(t, anchor),
         }
     }
@@ -91,7 +124,9 @@ impl Profile {
     pub fn breakpoints(&self) -> Vec<f64> {
         match self {
             Profile::Constant(_) => vec![],
-            Profile::Trapezoid { start, end, ramp, .. } => {
+            Profile::Trapezoid {
+                start, end, ramp, ..
+            } => {
                 let mut b = vec![*start, start + ramp, end - ramp, *end];
                 b.dedup();
                 b
@@ -150,14 +185,26 @@ impl Pchip {
             ));
         }
         if times.len() < 2 {
-            return Err(ModelError::invalid(format!("{field}.times"), times.len() as f64, "at least 2 points"));
+            return Err(ModelError::invalid(
+                format!("{field}.times"),
+                times.len() as f64,
+                "at least 2 points",
+            ));
         }
         for (i, (&t, &v)) in times.iter().zip(values).enumerate() {
             if !t.is_finite() {
-                return Err(ModelError::invalid(format!("{field}.times[{i}]"), t, "a finite number"));
+                return Err(ModelError::invalid(
+                    format!("{field}.times[{i}]"),
+                    t,
+                    "a finite number",
+                ));
             }
             if !v.is_finite() {
-                return Err(ModelError::invalid(format!("{field}.values[{i}]"), v, "a finite number"));
+                return Err(ModelError::invalid(
+                    format!("{field}.values[{i}]"),
+                    v,
+                    "a finite number",
+                ));
             }
             if i > 0 && t <= times[i - 1] {
                 return Err(ModelError::invalid(
@@ -168,7 +215,9 @@ impl Pchip {
             }
         }
         let n = times.len();
-        let delta: Vec<f64> = (0..n - 1).map(|i| (values[i + 1] - values[i]) / (times[i + 1] - times[i])).collect();
+        let delta: Vec<f64> = (0..n - 1)
+            .map(|i| (values[i + 1] - values[i]) / (times[i + 1] - times[i]))
+            .collect();
         let mut slopes = vec![0.0; n];
         for i in 1..n - 1 {
             let (d0, d1) = (delta[i - 1], delta[i]);
@@ -185,10 +234,16 @@ impl Pchip {
         for i in 0..n - 1 {
             let h = times[i + 1] - times[i];
             // ∫ of a cubic Hermite over its segment: h(y0+y1)/2 + h²(m0−m1)/12.
-            cumulative[i + 1] =
-                cumulative[i] + 0.5 * h * (values[i] + values[i + 1]) + h * h * (slopes[i] - slopes[i + 1]) / 12.0;
+            cumulative[i + 1] = cumulative[i]
+                + 0.5 * h * (values[i] + values[i + 1])
+                + h * h * (slopes[i] - slopes[i + 1]) / 12.0;
         }
-        Ok(Pchip { times: times.to_vec(), values: values.to_vec(), slopes, cumulative })
+        Ok(Pchip {
+            times: times.to_vec(),
+            values: values.to_vec(),
+            slopes,
+            cumulative,
+        })
     }
 
     /// (f, f', f'', ∫₀ᵗ f) on the segment that contains `anchor`.
@@ -208,24 +263,36 @@ impl Pchip {
         let i = self.times.partition_point(|&x| x <= anchor) - 1;
         let h = self.times[i + 1] - self.times[i];
         let s = (t - self.times[i]) / h;
-        let (y0, y1, m0, m1) = (self.values[i], self.values[i + 1], self.slopes[i] * h, self.slopes[i + 1] * h);
+        let (y0, y1, m0, m1) = (
+            self.values[i],
+            self.values[i + 1],
+            self.slopes[i] * h,
+            self.slopes[i + 1] * h,
+        );
         let (s2, s3) = (s * s, s * s * s);
         let h00 = 2.0 * s3 - 3.0 * s2 + 1.0;
         let h10 = s3 - 2.0 * s2 + s;
         let h01 = -2.0 * s3 + 3.0 * s2;
         let h11 = s3 - s2;
         let f = h00 * y0 + h10 * m0 + h01 * y1 + h11 * m1;
-        let df = ((6.0 * s2 - 6.0 * s) * y0 + (3.0 * s2 - 4.0 * s + 1.0) * m0 + (-6.0 * s2 + 6.0 * s) * y1
+        let df = ((6.0 * s2 - 6.0 * s) * y0
+            + (3.0 * s2 - 4.0 * s + 1.0) * m0
+            + (-6.0 * s2 + 6.0 * s) * y1
             + (3.0 * s2 - 2.0 * s) * m1)
             / h;
-        let ddf = ((12.0 * s - 6.0) * y0 + (6.0 * s - 4.0) * m0 + (-12.0 * s + 6.0) * y1 + (6.0 * s - 2.0) * m1) / (h * h);
+        let ddf = ((12.0 * s - 6.0) * y0
+            + (6.0 * s - 4.0) * m0
+            + (-12.0 * s + 6.0) * y1
+            + (6.0 * s - 2.0) * m1)
+            / (h * h);
         // ∫₀ˢ of the Hermite basis, times h.
         let s4 = s2 * s2;
         let i00 = 0.5 * s4 - s3 + s;
         let i10 = 0.25 * s4 - 2.0 / 3.0 * s3 + 0.5 * s2;
         let i01 = -0.5 * s4 + s3;
         let i11 = 0.25 * s4 - s3 / 3.0;
-        let integral = before + self.cumulative[i] + h * (i00 * y0 + i10 * m0 + i01 * y1 + i11 * m1);
+        let integral =
+            before + self.cumulative[i] + h * (i00 * y0 + i10 * m0 + i01 * y1 + i11 * m1);
         (f, df, ddf, integral)
     }
 }

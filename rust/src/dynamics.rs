@@ -84,7 +84,10 @@ pub struct LoopSettings {
 
 impl Default for LoopSettings {
     fn default() -> Self {
-        LoopSettings { tol: 1e-13, max_iterations: 100 }
+        LoopSettings {
+            tol: 1e-13,
+            max_iterations: 100,
+        }
     }
 }
 
@@ -210,7 +213,11 @@ impl Dynamics {
         let n = chain.bodies.len();
         for j in (0..n).rev() {
             for k in 0..dof {
-                let below = if j + 1 < n { self.force_jac[(j + 1) * dof + k] } else { Vector3::zeros() };
+                let below = if j + 1 < n {
+                    self.force_jac[(j + 1) * dof + k]
+                } else {
+                    Vector3::zeros()
+                };
                 self.force_jac[j * dof + k] = below + self.jv[j * dof + k] * chain.bodies[j].mass;
             }
         }
@@ -218,7 +225,15 @@ impl Dynamics {
 
     /// Joint loads for free-joint accelerations `qdd` (backward Newton–Euler pass).
     pub fn loads_into(&self, chain: &Chain, qdd: &[f64], loads: &mut [JointLoad]) {
-        Self::loads(&self.kin, &self.jv, &self.jw, self.free.len(), chain, qdd, loads);
+        Self::loads(
+            &self.kin,
+            &self.jv,
+            &self.jw,
+            self.free.len(),
+            chain,
+            qdd,
+            loads,
+        );
     }
 
     fn loads(
@@ -243,13 +258,19 @@ impl Dynamics {
                 alpha += jw[j * dof + k] * acc;
             }
             let f = (a - g) * chain.bodies[j].mass;
-            let mut moment = bk.inertia * alpha + bk.omega.cross(&(bk.inertia * bk.omega)) + (bk.com - bk.origin).cross(&f);
+            let mut moment = bk.inertia * alpha
+                + bk.omega.cross(&(bk.inertia * bk.omega))
+                + (bk.com - bk.origin).cross(&f);
             if j + 1 < n {
                 moment += n_next + (kin.bodies[j + 1].origin - bk.origin).cross(&f_next);
             }
             f_next += f;
             n_next = moment;
-            loads[j] = JointLoad { force: f_next, moment: n_next, axis: bk.axis };
+            loads[j] = JointLoad {
+                force: f_next,
+                moment: n_next,
+                axis: bk.axis,
+            };
         }
     }
 
@@ -258,7 +279,8 @@ impl Dynamics {
         let mut ek = 0.0;
         let mut ep = 0.0;
         for (bk, body) in self.kin.bodies.iter().zip(&chain.bodies) {
-            ek += 0.5 * body.mass * bk.com_velocity.norm_squared() + 0.5 * bk.omega.dot(&(bk.inertia * bk.omega));
+            ek += 0.5 * body.mass * bk.com_velocity.norm_squared()
+                + 0.5 * bk.omega.dot(&(bk.inertia * bk.omega));
             ep -= body.mass * chain.gravity.dot(&bk.com);
         }
         (ek, ep)
@@ -275,7 +297,12 @@ impl Dynamics {
     /// The reactions are affine in q̈ (`F_j = F⁰_j + Σ_k A_jk q̈_k`, `A_jk = Σ_{i≥j} m_i Jv_ik`)
     /// and q̈ is affine in τ, so the Jacobian of φ is exact and cheap; it converges in two or
     /// three iterations (the map contracts by about r₁μ/L ≈ 0.01 besides).
-    pub fn solve(&mut self, chain: &Chain, modes: &[Mode], settings: &LoopSettings) -> Result<&Solution, SimError> {
+    pub fn solve(
+        &mut self,
+        chain: &Chain,
+        modes: &[Mode],
+        settings: &LoopSettings,
+    ) -> Result<&Solution, SimError> {
         let mut sol = std::mem::replace(&mut self.sol, empty_solution());
         let mut scratch = std::mem::take(&mut self.scratch);
         let result = self.solve_with(chain, modes, settings, &mut sol, &mut scratch);
@@ -293,7 +320,13 @@ impl Dynamics {
         scratch: &mut Scratch,
     ) -> Result<(), SimError> {
         let dof = self.free.len();
-        let Scratch { moving, slipping, minv_cols, jac, resid } = scratch;
+        let Scratch {
+            moving,
+            slipping,
+            minv_cols,
+            jac,
+            resid,
+        } = scratch;
         // Factor M restricted to the moving (not stuck) joints once.
         moving.clear();
         moving.extend((0..dof).filter(|&k| modes[k] != Mode::Stick));
@@ -329,7 +362,15 @@ impl Dynamics {
             for (a, &k) in moving.iter().enumerate() {
                 sol.qdd[k] = self.rhs[a];
             }
-            Self::loads(&self.kin, &self.jv, &self.jw, dof, chain, &sol.qdd, &mut sol.loads);
+            Self::loads(
+                &self.kin,
+                &self.jv,
+                &self.jw,
+                dof,
+                chain,
+                &sol.qdd,
+                &mut sol.loads,
+            );
             for k in 0..dof {
                 let joint = &chain.joints[self.free[k]];
                 sol.static_capacity[k] = match &joint.friction {
@@ -349,9 +390,18 @@ impl Dynamics {
             for (r, &a) in slipping.iter().enumerate() {
                 let k = moving[a];
                 let i = self.free[k];
-                let fr = chain.joints[i].friction.as_ref().expect("slipping joints have friction");
-                let Mode::Slip { dir, in_band } = modes[k] else { unreachable!("moving joints slip") };
-                let mu = if in_band { fr.static_friction } else { fr.kinetic_friction };
+                let fr = chain.joints[i]
+                    .friction
+                    .as_ref()
+                    .expect("slipping joints have friction");
+                let Mode::Slip { dir, in_band } = modes[k] else {
+                    unreachable!("moving joints slip")
+                };
+                let mu = if in_band {
+                    fr.static_friction
+                } else {
+                    fr.kinetic_friction
+                };
                 let load = &sol.loads[i];
                 let phi = -dir.sign() * fr.capacity(mu, load.radial(), load.axial());
                 resid[r] = sol.tau[k] - phi;
@@ -370,8 +420,14 @@ impl Dynamics {
             if change <= settings.tol * scale {
                 break;
             }
-            if iterations >= settings.max_iterations || !lu_solve(&mut jac[..ns * ns], ns, &mut resid[..ns]) {
-                return Err(SimError::FrictionLoop { time: self.time, iterations, residual: change });
+            if iterations >= settings.max_iterations
+                || !lu_solve(&mut jac[..ns * ns], ns, &mut resid[..ns])
+            {
+                return Err(SimError::FrictionLoop {
+                    time: self.time,
+                    iterations,
+                    residual: change,
+                });
             }
             for (r, &a) in slipping.iter().enumerate() {
                 sol.tau[moving[a]] -= resid[r];
@@ -387,7 +443,8 @@ impl Dynamics {
         // Power: the base's wrench on body 0 plus the driven joints (MODEL.md §3).
         let kin = &self.kin;
         let l0 = &sol.loads[0];
-        let mut p_drive = l0.force.dot(&kin.bodies[0].origin_velocity) + l0.moment.dot(&kin.base.omega);
+        let mut p_drive =
+            l0.force.dot(&kin.bodies[0].origin_velocity) + l0.moment.dot(&kin.base.omega);
         for (i, joint) in chain.joints.iter().enumerate() {
             if !joint.is_free() {
                 p_drive += sol.loads[i].torque() * kin.rate[i];
@@ -405,14 +462,24 @@ impl Dynamics {
 }
 
 fn empty_solution() -> Solution {
-    Solution { qdd: vec![], tau: vec![], static_capacity: vec![], loads: vec![], p_drive: 0.0, p_friction: 0.0, iterations: 0 }
+    Solution {
+        qdd: vec![],
+        tau: vec![],
+        static_capacity: vec![],
+        loads: vec![],
+        p_drive: 0.0,
+        p_friction: 0.0,
+        iterations: 0,
+    }
 }
 
 /// Solve A x = b in place by Gaussian elimination with partial pivoting (row-major n×n, `a`
 /// is destroyed). False if A is singular.
 fn lu_solve(a: &mut [f64], n: usize, b: &mut [f64]) -> bool {
     for c in 0..n {
-        let p = (c..n).max_by(|&i, &j| a[i * n + c].abs().total_cmp(&a[j * n + c].abs())).unwrap_or(c);
+        let p = (c..n)
+            .max_by(|&i, &j| a[i * n + c].abs().total_cmp(&a[j * n + c].abs()))
+            .unwrap_or(c);
         if !(a[p * n + c].abs() > 0.0) {
             return false;
         }

@@ -29,12 +29,19 @@ pub enum ModelError {
 impl ModelError {
     /// Shorthand for [`ModelError::Invalid`].
     pub fn invalid(field: impl Into<String>, value: f64, allowed: impl Into<String>) -> Self {
-        ModelError::Invalid { field: field.into(), value, allowed: allowed.into() }
+        ModelError::Invalid {
+            field: field.into(),
+            value,
+            allowed: allowed.into(),
+        }
     }
 
     /// Shorthand for [`ModelError::Structure`].
     pub fn structure(field: impl Into<String>, message: impl Into<String>) -> Self {
-        ModelError::Structure { field: field.into(), message: message.into() }
+        ModelError::Structure {
+            field: field.into(),
+            message: message.into(),
+        }
     }
 }
 

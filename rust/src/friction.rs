@@ -61,10 +61,18 @@ impl JointFriction {
             }
         }
         if self.static_friction < 0.0 {
-            return Err(ModelError::invalid(f("static"), self.static_friction, "≥ 0"));
+            return Err(ModelError::invalid(
+                f("static"),
+                self.static_friction,
+                "≥ 0",
+            ));
         }
         if self.kinetic_friction < 0.0 {
-            return Err(ModelError::invalid(f("kinetic"), self.kinetic_friction, "≥ 0"));
+            return Err(ModelError::invalid(
+                f("kinetic"),
+                self.kinetic_friction,
+                "≥ 0",
+            ));
         }
         if self.kinetic_friction > self.static_friction {
             return Err(ModelError::invalid(
@@ -74,7 +82,11 @@ impl JointFriction {
             ));
         }
         if self.journal_radius <= 0.0 {
-            return Err(ModelError::invalid(f("journal_radius"), self.journal_radius, "> 0 m"));
+            return Err(ModelError::invalid(
+                f("journal_radius"),
+                self.journal_radius,
+                "> 0 m",
+            ));
         }
         if self.ring_outer_radius <= self.journal_radius {
             return Err(ModelError::invalid(
@@ -84,7 +96,11 @@ impl JointFriction {
             ));
         }
         if self.stick_band <= 0.0 {
-            return Err(ModelError::invalid(f("stick_band"), self.stick_band, "> 0 rad/s"));
+            return Err(ModelError::invalid(
+                f("stick_band"),
+                self.stick_band,
+                "> 0 rad/s",
+            ));
         }
         Ok(())
     }
@@ -93,7 +109,11 @@ impl JointFriction {
     /// of the radial reaction |R⊥| and the axial force |F_ax| [N].
     pub fn capacity(&self, mu: f64, radial: f64, axial: f64) -> f64 {
         // Eq. 8: T ⊥ N, |T| = μ|N|, R⊥ = T + N  ⇒  |N| = |R⊥|/√(1+μ²).
-        let normal = if self.friction_circle { radial / (1.0 + mu * mu).sqrt() } else { radial };
+        let normal = if self.friction_circle {
+            radial / (1.0 + mu * mu).sqrt()
+        } else {
+            radial
+        };
         // Eq. 9: journal, M_T1 = r₁|T|.
         let journal = self.journal_radius * mu * normal;
         if !self.ring {
@@ -109,12 +129,25 @@ impl JointFriction {
 impl JointFriction {
     /// Gradient of [`JointFriction::capacity`] with respect to the joint's force vector F
     /// (world frame), for the joint axis `axis`: `∂M_T/∂F` [m].
-    pub fn capacity_gradient(&self, mu: f64, force: &nalgebra::Vector3<f64>, axis: &nalgebra::Vector3<f64>) -> nalgebra::Vector3<f64> {
+    pub fn capacity_gradient(
+        &self,
+        mu: f64,
+        force: &nalgebra::Vector3<f64>,
+        axis: &nalgebra::Vector3<f64>,
+    ) -> nalgebra::Vector3<f64> {
         let axial = force.dot(axis);
         let radial = force - axis * axial;
         let norm = radial.norm();
-        let k = if self.friction_circle { 1.0 / (1.0 + mu * mu).sqrt() } else { 1.0 };
-        let mut g = if norm > 0.0 { radial * (self.journal_radius * mu * k / norm) } else { nalgebra::Vector3::zeros() };
+        let k = if self.friction_circle {
+            1.0 / (1.0 + mu * mu).sqrt()
+        } else {
+            1.0
+        };
+        let mut g = if norm > 0.0 {
+            radial * (self.journal_radius * mu * k / norm)
+        } else {
+            nalgebra::Vector3::zeros()
+        };
         if self.ring {
             let (r1, r2) = (self.journal_radius, self.ring_outer_radius);
             let c = 2.0 / 3.0 * mu * (r1 * r1 + r1 * r2 + r2 * r2) / (r1 + r2);
@@ -171,14 +204,23 @@ impl Mode {
     pub fn label(self) -> &'static str {
         match self {
             Mode::Stick => "stick",
-            Mode::Slip { dir: Direction::Forward, .. } => "slip+",
-            Mode::Slip { dir: Direction::Backward, .. } => "slip-",
+            Mode::Slip {
+                dir: Direction::Forward,
+                ..
+            } => "slip+",
+            Mode::Slip {
+                dir: Direction::Backward,
+                ..
+            } => "slip-",
         }
     }
 
     /// The mode a joint with velocity `v` has when slipping.
     pub fn slipping(v: f64, band: f64) -> Self {
-        Mode::Slip { dir: Direction::of(v), in_band: v.abs() < band }
+        Mode::Slip {
+            dir: Direction::of(v),
+            in_band: v.abs() < band,
+        }
     }
 
     /// Integer code for array output: 0 stick, 1 slip+, −1 slip−.
@@ -196,23 +238,44 @@ mod tests {
 
     #[test]
     fn ring_formula_is_the_annulus() {
-        let f = JointFriction { friction_circle: false, ..JointFriction::PAPER_OMEGA };
+        let f = JointFriction {
+            friction_circle: false,
+            ..JointFriction::PAPER_OMEGA
+        };
         let (r1, r2, mu, fax): (f64, f64, f64, f64) = (0.05, 0.06, 0.2, 1000.0);
         let annulus = 2.0 / 3.0 * mu * fax * (r2.powi(3) - r1.powi(3)) / (r2 * r2 - r1 * r1);
         assert!((f.capacity(mu, 0.0, fax) - annulus).abs() < 1e-12);
         assert!((f.capacity(mu, 100.0, 0.0) - r1 * mu * 100.0).abs() < 1e-12);
-        let g = JointFriction { ring: false, ..JointFriction::PAPER_OMEGA };
-        assert!((g.capacity(mu, 100.0, fax) - r1 * mu * 100.0 / (1.0 + mu * mu).sqrt()).abs() < 1e-12);
+        let g = JointFriction {
+            ring: false,
+            ..JointFriction::PAPER_OMEGA
+        };
+        assert!(
+            (g.capacity(mu, 100.0, fax) - r1 * mu * 100.0 / (1.0 + mu * mu).sqrt()).abs() < 1e-12
+        );
     }
 
     #[test]
     fn validation_names_joint_and_field() {
-        let bad = JointFriction { kinetic_friction: 0.5, ..JointFriction::PAPER_P };
+        let bad = JointFriction {
+            kinetic_friction: 0.5,
+            ..JointFriction::PAPER_P
+        };
         let e = bad.validate("joints.P").unwrap_err().to_string();
         assert!(e.contains("joints.P.kinetic"), "{e}");
-        let bad = JointFriction { ring_outer_radius: 0.04, ..JointFriction::PAPER_P };
-        assert!(bad.validate("joints.P").unwrap_err().to_string().contains("ring_outer_radius"));
-        let bad = JointFriction { stick_band: f64::NAN, ..JointFriction::PAPER_P };
+        let bad = JointFriction {
+            ring_outer_radius: 0.04,
+            ..JointFriction::PAPER_P
+        };
+        assert!(bad
+            .validate("joints.P")
+            .unwrap_err()
+            .to_string()
+            .contains("ring_outer_radius"));
+        let bad = JointFriction {
+            stick_band: f64::NAN,
+            ..JointFriction::PAPER_P
+        };
         assert!(bad.validate("joints.P").is_err());
         assert!(JointFriction::PAPER_OMEGA.validate("joints.omega").is_ok());
     }

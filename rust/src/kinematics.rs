@@ -115,8 +115,14 @@ impl Kinematics {
             }
         }
         let base = self.base;
-        let (mut rot_p, mut o_p, mut v_p, mut a_p, mut w_p, mut al_p) =
-            (base.rotation, base.position, base.velocity, base.acceleration, base.omega, base.alpha);
+        let (mut rot_p, mut o_p, mut v_p, mut a_p, mut w_p, mut al_p) = (
+            base.rotation,
+            base.position,
+            base.velocity,
+            base.acceleration,
+            base.omega,
+            base.alpha,
+        );
         for (j, (joint, body)) in chain.joints.iter().zip(&chain.bodies).enumerate() {
             let r = rot_p * joint.offset;
             let z = rot_p * joint.axis.into_inner();
@@ -138,7 +144,9 @@ impl Kinematics {
                 alpha,
                 com: origin + rho,
                 com_velocity: origin_velocity + omega.cross(&rho),
-                com_acceleration: origin_acceleration + alpha.cross(&rho) + omega.cross(&omega.cross(&rho)),
+                com_acceleration: origin_acceleration
+                    + alpha.cross(&rho)
+                    + omega.cross(&omega.cross(&rho)),
                 inertia: world_inertia(&rotation, &body.inertia),
             };
             self.bodies[j] = bk;
@@ -156,7 +164,11 @@ impl Kinematics {
 /// mix, a quarter of the work of a general product; other axes use Rodrigues' formula.
 pub(crate) fn rotate(rot_p: &Matrix3<f64>, axis: &Unit<Vector3<f64>>, q: f64) -> Matrix3<f64> {
     let (s, c) = q.sin_cos();
-    let (p0, p1, p2) = (rot_p.column(0).into_owned(), rot_p.column(1).into_owned(), rot_p.column(2).into_owned());
+    let (p0, p1, p2) = (
+        rot_p.column(0).into_owned(),
+        rot_p.column(1).into_owned(),
+        rot_p.column(2).into_owned(),
+    );
     let a = axis.as_ref();
     if a.y == 0.0 && a.z == 0.0 && a.x == 1.0 {
         Matrix3::from_columns(&[p0, p1 * c + p2 * s, p2 * c - p1 * s])
@@ -171,7 +183,12 @@ pub(crate) fn rotate(rot_p: &Matrix3<f64>, axis: &Unit<Vector3<f64>>, q: f64) ->
 
 /// `R I Rᵀ`; for a diagonal I (principal axes along the body axes) as Σ Iᵢ rᵢ rᵢᵀ.
 pub(crate) fn world_inertia(rot: &Matrix3<f64>, inertia: &Matrix3<f64>) -> Matrix3<f64> {
-    let off = inertia[(0, 1)] != 0.0 || inertia[(0, 2)] != 0.0 || inertia[(1, 2)] != 0.0 || inertia[(1, 0)] != 0.0 || inertia[(2, 0)] != 0.0 || inertia[(2, 1)] != 0.0;
+    let off = inertia[(0, 1)] != 0.0
+        || inertia[(0, 2)] != 0.0
+        || inertia[(1, 2)] != 0.0
+        || inertia[(1, 0)] != 0.0
+        || inertia[(2, 0)] != 0.0
+        || inertia[(2, 1)] != 0.0;
     if off {
         return rot * inertia * rot.transpose();
     }
@@ -201,15 +218,30 @@ mod tests {
     #[test]
     fn fast_rotations_match_the_general_formula() {
         let base = Rotation3::from_euler_angles(0.3, -1.1, 2.2).into_inner();
-        for axis in [Vector3::x_axis(), Vector3::y_axis(), Vector3::z_axis(), Unit::new_normalize(Vector3::new(1.0, 2.0, -0.5))] {
+        for axis in [
+            Vector3::x_axis(),
+            Vector3::y_axis(),
+            Vector3::z_axis(),
+            Unit::new_normalize(Vector3::new(1.0, 2.0, -0.5)),
+        ] {
             for q in [0.0, 0.7, -2.9] {
                 let general = base * Rotation3::from_axis_angle(&axis, q).matrix();
                 assert!((rotate(&base, &axis, q) - general).abs().max() < 1e-15);
             }
         }
         let i = Matrix3::from_diagonal(&Vector3::new(1.0, 2.5, 3.0));
-        assert!((world_inertia(&base, &i) - base * i * base.transpose()).abs().max() < 1e-14);
+        assert!(
+            (world_inertia(&base, &i) - base * i * base.transpose())
+                .abs()
+                .max()
+                < 1e-14
+        );
         let full = Matrix3::new(2.0, 0.1, 0.0, 0.1, 3.0, 0.2, 0.0, 0.2, 4.0);
-        assert!((world_inertia(&base, &full) - base * full * base.transpose()).abs().max() < 1e-14);
+        assert!(
+            (world_inertia(&base, &full) - base * full * base.transpose())
+                .abs()
+                .max()
+                < 1e-14
+        );
     }
 }

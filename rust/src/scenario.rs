@@ -82,8 +82,15 @@ pub enum ProfileData {
 impl ProfileData {
     fn build(&self, field: &str) -> Result<Profile, ModelError> {
         match self {
-            ProfileData::Trapezoid { start, end, peak, ramp } => Profile::trapezoid(field, start.0, end.0, peak.0, ramp.0),
-            ProfileData::Constant { value } => Profile::constant(&format!("{field}.value"), value.0),
+            ProfileData::Trapezoid {
+                start,
+                end,
+                peak,
+                ramp,
+            } => Profile::trapezoid(field, start.0, end.0, peak.0, ramp.0),
+            ProfileData::Constant { value } => {
+                Profile::constant(&format!("{field}.value"), value.0)
+            }
             ProfileData::Tabulated { times, values } => {
                 let t: Vec<f64> = times.iter().map(|x| x.0).collect();
                 let v: Vec<f64> = values.iter().map(|x| x.0).collect();
@@ -239,7 +246,9 @@ pub struct CraneScenario {
 fn count(field: &str, v: Option<Num>, default: usize) -> Result<usize, ModelError> {
     match v {
         None => Ok(default),
-        Some(Num(x)) if x.is_finite() && x >= 1.0 && x.fract() == 0.0 && x <= 1e15 => Ok(x as usize),
+        Some(Num(x)) if x.is_finite() && x >= 1.0 && x.fract() == 0.0 && x <= 1e15 => {
+            Ok(x as usize)
+        }
         Some(Num(x)) => Err(ModelError::invalid(field, x, "a whole number ≥ 1")),
     }
 }
@@ -288,21 +297,40 @@ impl CraneScenario {
     /// Check every field and build the chain, settings and initial state.
     pub fn prepare(&self) -> Result<Prepared, ModelError> {
         if self.bodies.len() != 3 {
-            return Err(ModelError::structure("bodies", format!("three bodies (link, gripper, load) expected, got {}", self.bodies.len())));
+            return Err(ModelError::structure(
+                "bodies",
+                format!(
+                    "three bodies (link, gripper, load) expected, got {}",
+                    self.bodies.len()
+                ),
+            ));
         }
         let mut bodies = Vec::with_capacity(3);
         for (i, b) in self.bodies.iter().enumerate() {
             let field = format!("bodies[{i}]");
             bodies.push(match b {
-                BodyData::Cuboid { dims, density } => Body::cuboid(&field, [dims[0].0, dims[1].0, dims[2].0], density.0)?,
-                BodyData::Mass { mass, centre, inertia, length } => {
+                BodyData::Cuboid { dims, density } => {
+                    Body::cuboid(&field, [dims[0].0, dims[1].0, dims[2].0], density.0)?
+                }
+                BodyData::Mass {
+                    mass,
+                    centre,
+                    inertia,
+                    length,
+                } => {
                     let mut m = Matrix3::zeros();
                     for r in 0..3 {
                         for c in 0..3 {
                             m[(r, c)] = inertia[r][c].0;
                         }
                     }
-                    Body::from_mass(&field, mass.0, vec3(&format!("{field}.centre"), centre)?, m, length.0)?
+                    Body::from_mass(
+                        &field,
+                        mass.0,
+                        vec3(&format!("{field}.centre"), centre)?,
+                        m,
+                        length.0,
+                    )?
                 }
             });
         }
@@ -320,13 +348,29 @@ impl CraneScenario {
         let height = value_input("boom_height", &self.boom_height)?;
         let phi0 = finite("phi0", self.phi0.map_or(0.0, |x| x.0))?;
         let big_phi0 = finite("Phi0", self.big_phi0.map_or(0.0, |x| x.0))?;
-        let slew = Input::Rate { initial: phi0, rate: self.slew.build("slew")? };
-        let rotation = Input::Rate { initial: big_phi0, rate: self.rotation.build("rotation")? };
+        let slew = Input::Rate {
+            initial: phi0,
+            rate: self.slew.build("slew")?,
+        };
+        let rotation = Input::Rate {
+            initial: big_phi0,
+            rate: self.rotation.build("rotation")?,
+        };
         let f_omega = friction("joints.omega", &self.joints.omega)?;
         let f_p = friction("joints.P", &self.joints.p)?;
-        let joint_p = self.joint_p.as_ref().map(|v| vec3("joint_p", v)).transpose()?;
-        let joint_q = self.joint_q.as_ref().map(|v| vec3("joint_q", v)).transpose()?;
-        let [b1, b2, b3]: [Body; 3] = bodies.try_into().map_err(|_| ModelError::structure("bodies", "three bodies"))?;
+        let joint_p = self
+            .joint_p
+            .as_ref()
+            .map(|v| vec3("joint_p", v))
+            .transpose()?;
+        let joint_q = self
+            .joint_q
+            .as_ref()
+            .map(|v| vec3("joint_q", v))
+            .transpose()?;
+        let [b1, b2, b3]: [Body; 3] = bodies
+            .try_into()
+            .map_err(|_| ModelError::structure("bodies", "three bodies"))?;
         let chain = Chain::crane(CraneSpec {
             bodies: [b1, b2, b3],
             joint_p,
@@ -335,11 +379,21 @@ impl CraneScenario {
             rotation,
             radius,
             height,
-            friction: if self.friction { [Some(f_omega), Some(f_p)] } else { [None, None] },
+            friction: if self.friction {
+                [Some(f_omega), Some(f_p)]
+            } else {
+                [None, None]
+            },
         })?;
         let i = &self.initial;
-        let q0 = vec![finite("initial.theta1", i.theta1.0)?, finite("initial.theta2", i.theta2.0)?];
-        let qd0 = vec![finite("initial.dtheta1", i.dtheta1.0)?, finite("initial.dtheta2", i.dtheta2.0)?];
+        let q0 = vec![
+            finite("initial.theta1", i.theta1.0)?,
+            finite("initial.theta2", i.theta2.0)?,
+        ];
+        let qd0 = vec![
+            finite("initial.dtheta1", i.dtheta1.0)?,
+            finite("initial.dtheta2", i.dtheta2.0)?,
+        ];
         let mut step = StepSettings {
             rtol: self.rtol.0,
             atol: self.atol.0,
@@ -349,7 +403,10 @@ impl CraneScenario {
         if let Some(m) = self.min_step {
             step.min_step = m.0;
         }
-        step.locator = EventLocator { time_tol: self.event_tolerance.map_or(1e-9, |x| x.0), ..EventLocator::default() };
+        step.locator = EventLocator {
+            time_tol: self.event_tolerance.map_or(1e-9, |x| x.0),
+            ..EventLocator::default()
+        };
         let defaults = Settings::default();
         let settings = Settings {
             t_end: self.t_end.0,
@@ -361,8 +418,17 @@ impl CraneScenario {
         };
         check_settings(&settings)?;
         if settings.output_step > settings.t_end {
-            return Err(ModelError::invalid("output_step", settings.output_step, format!("≤ t_end ({} s)", settings.t_end)));
+            return Err(ModelError::invalid(
+                "output_step",
+                settings.output_step,
+                format!("≤ t_end ({} s)", settings.t_end),
+            ));
         }
-        Ok(Prepared { chain, q0, qd0, settings })
+        Ok(Prepared {
+            chain,
+            q0,
+            qd0,
+            settings,
+        })
     }
 }

@@ -115,7 +115,10 @@ pub struct Table {
 impl Table {
     /// The column called `name`.
     pub fn column(&self, name: &str) -> Option<&[f64]> {
-        self.names.iter().position(|n| n == name).map(|i| self.columns[i].as_slice())
+        self.names
+            .iter()
+            .position(|n| n == name)
+            .map(|i| self.columns[i].as_slice())
     }
 
     /// Number of rows.
@@ -153,7 +156,12 @@ impl From<SimError> for Failure {
     fn from(error: SimError) -> Self {
         Failure {
             error,
-            partial: Output { table: Table::default(), events: vec![], stats: Stats::default(), breakpoints: 0 },
+            partial: Output {
+                table: Table::default(),
+                events: vec![],
+                stats: Stats::default(),
+                breakpoints: 0,
+            },
             state: (0.0, vec![]),
         }
     }
@@ -235,23 +243,37 @@ struct Hybrid<'a> {
 impl<'a> Hybrid<'a> {
     fn solve_at(&mut self, t: f64, y: &[f64]) -> Result<&Solution, SimError> {
         let d = self.dof;
-        self.dynamics.update(self.chain, t, self.anchor, &y[..d], &y[d..2 * d]);
-        self.dynamics.solve(self.chain, &self.modes, &self.loop_settings)
+        self.dynamics
+            .update(self.chain, t, self.anchor, &y[..d], &y[d..2 * d]);
+        self.dynamics
+            .solve(self.chain, &self.modes, &self.loop_settings)
     }
 
     /// Choose consistent modes for the joints in `rest` (all at zero velocity, which `y` is
     /// set to), others as they are; `must_slip` cannot stay stuck (it is breaking away).
     /// Candidates are tried from the most stuck; the first consistent one wins: every stuck
     /// joint within its static capacity, every slipping one accelerating the way it slips.
-    fn decide(&mut self, t: f64, y: &mut [f64], rest: &[usize], must_slip: Option<usize>) -> Result<Vec<Mode>, SimError> {
+    fn decide(
+        &mut self,
+        t: f64,
+        y: &mut [f64],
+        rest: &[usize],
+        must_slip: Option<usize>,
+    ) -> Result<Vec<Mode>, SimError> {
         let d = self.dof;
         for &k in rest {
             y[d + k] = 0.0;
         }
         let options = |k: usize| -> Vec<Mode> {
             let slips = [
-                Mode::Slip { dir: Direction::Forward, in_band: true },
-                Mode::Slip { dir: Direction::Backward, in_band: true },
+                Mode::Slip {
+                    dir: Direction::Forward,
+                    in_band: true,
+                },
+                Mode::Slip {
+                    dir: Direction::Backward,
+                    in_band: true,
+                },
             ];
             if Some(k) == must_slip {
                 slips.to_vec()
@@ -274,7 +296,8 @@ impl<'a> Hybrid<'a> {
                 .collect();
         }
         // Most stuck first; stable, so forward before backward among equals.
-        candidates.sort_by_key(|c| std::cmp::Reverse(c.iter().filter(|m| **m == Mode::Stick).count()));
+        candidates
+            .sort_by_key(|c| std::cmp::Reverse(c.iter().filter(|m| **m == Mode::Stick).count()));
         let saved = self.modes.clone();
         let mut best: Option<(f64, Vec<Mode>)> = None;
         for cand in candidates {
@@ -326,7 +349,9 @@ impl Hybrid<'_> {
         breaking: bool,
         changed: &mut Vec<(usize, EventKind, Mode, Mode)>,
     ) -> Result<(), SimError> {
-        let rest: Vec<usize> = (0..self.dof).filter(|&j| j == k || self.modes[j] == Mode::Stick).collect();
+        let rest: Vec<usize> = (0..self.dof)
+            .filter(|&j| j == k || self.modes[j] == Mode::Stick)
+            .collect();
         let new = self.decide(t, y, &rest, breaking.then_some(k))?;
         for &j in &rest {
             let kind = match (self.modes[j], new[j]) {
@@ -344,10 +369,17 @@ impl Hybrid<'_> {
     /// Make the first slipping joint whose mode disagrees with its velocity agree: moving
     /// against its slip direction → settled at rest; in/out of the band on the wrong side →
     /// band change. Returns whether anything changed (`y` may be changed: velocities set to 0).
-    fn normalize(&mut self, t: f64, y: &mut [f64], changed: &mut Vec<(usize, EventKind, Mode, Mode)>) -> Result<bool, SimError> {
+    fn normalize(
+        &mut self,
+        t: f64,
+        y: &mut [f64],
+        changed: &mut Vec<(usize, EventKind, Mode, Mode)>,
+    ) -> Result<bool, SimError> {
         let d = self.dof;
         for k in 0..d {
-            let (Some(eps), Mode::Slip { dir, in_band }) = (self.bands[k], self.modes[k]) else { continue };
+            let (Some(eps), Mode::Slip { dir, in_band }) = (self.bands[k], self.modes[k]) else {
+                continue;
+            };
             let s = dir.sign() * y[d + k];
             // The band state flips only when clearly on the wrong side: a band event located
             // within its time tolerance may leave |θ̇| a hair on either side of ε.
@@ -356,7 +388,13 @@ impl Hybrid<'_> {
                 self.settle(t, y, k, false, changed)?;
                 return Ok(true);
             } else if in_band && s >= eps + margin {
-                (EventKind::LeaveBand, Mode::Slip { dir, in_band: false })
+                (
+                    EventKind::LeaveBand,
+                    Mode::Slip {
+                        dir,
+                        in_band: false,
+                    },
+                )
             } else if !in_band && s < eps - margin {
                 (EventKind::EnterBand, Mode::Slip { dir, in_band: true })
             } else {
@@ -378,10 +416,8 @@ impl System for Hybrid<'_> {
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), SimError> {
         let d = self.dof;
         let sol = self.solve_at(t, y)?;
-        for k in 0..d {
-            dy[k] = y[d + k];
-            dy[d + k] = sol.qdd[k];
-        }
+        dy[..d].copy_from_slice(&y[d..2 * d]);
+        dy[d..2 * d].copy_from_slice(&sol.qdd);
         dy[2 * d] = sol.p_drive;
         dy[2 * d + 1] = sol.p_friction;
         for k in 0..d {
@@ -490,8 +526,15 @@ impl Sampler {
     }
 
     /// Rows whose times fall in the step (up to and including its end).
-    fn sample_step(&mut self, sys: &mut Hybrid, rec: &StepRecord, buf: &mut [f64]) -> Result<(), SimError> {
-        while self.next < self.count && self.time(self.next) <= rec.t1 + 1e-12 * rec.t1.abs().max(1.0) {
+    fn sample_step(
+        &mut self,
+        sys: &mut Hybrid,
+        rec: &StepRecord,
+        buf: &mut [f64],
+    ) -> Result<(), SimError> {
+        while self.next < self.count
+            && self.time(self.next) <= rec.t1 + 1e-12 * rec.t1.abs().max(1.0)
+        {
             let t = self.time(self.next).min(rec.t1).max(rec.t0);
             rec.interpolate(t, buf);
             sys.begin_step(rec.t0);
@@ -520,7 +563,11 @@ pub fn check_settings(s: &Settings) -> Result<(), crate::error::ModelError> {
         ));
     }
     if s.step.min_step > s.step.max_step {
-        return Err(crate::error::ModelError::invalid("min_step", s.step.min_step, format!("≤ max_step ({})", s.step.max_step)));
+        return Err(crate::error::ModelError::invalid(
+            "min_step",
+            s.step.min_step,
+            format!("≤ max_step ({})", s.step.max_step),
+        ));
     }
     Ok(())
 }
@@ -531,7 +578,12 @@ pub fn row_count(s: &Settings) -> usize {
 }
 
 /// Simulate `chain` from the free joints' angles `q0` and rates `qd0` at t = 0.
-pub fn simulate(chain: &Chain, q0: &[f64], qd0: &[f64], settings: &Settings) -> Result<Output, Failure> {
+pub fn simulate(
+    chain: &Chain,
+    q0: &[f64],
+    qd0: &[f64],
+    settings: &Settings,
+) -> Result<Output, Failure> {
     simulate_with_progress(chain, q0, qd0, settings, &mut |_| {})
 }
 
@@ -549,7 +601,11 @@ pub fn simulate_with_progress(
     if q0.len() != dof || qd0.len() != dof {
         return Err(SimError::from(crate::error::ModelError::structure(
             "initial",
-            format!("{dof} angles and {dof} rates expected, got {} and {}", q0.len(), qd0.len()),
+            format!(
+                "{dof} angles and {dof} rates expected, got {} and {}",
+                q0.len(),
+                qd0.len()
+            ),
         ))
         .into());
     }
@@ -559,12 +615,16 @@ pub fn simulate_with_progress(
     }
     for (i, j) in chain.joints.iter().enumerate() {
         if let Some(f) = &j.friction {
-            f.validate(&format!("joints.{}", j.name)).map_err(SimError::from)?;
+            f.validate(&format!("joints.{}", j.name))
+                .map_err(SimError::from)?;
             let _ = i;
         }
     }
     let free = chain.free_joints();
-    let bands: Vec<Option<f64>> = free.iter().map(|&i| chain.joints[i].friction.map(|f| f.stick_band)).collect();
+    let bands: Vec<Option<f64>> = free
+        .iter()
+        .map(|&i| chain.joints[i].friction.map(|f| f.stick_band))
+        .collect();
     let modes: Vec<Mode> = (0..dof)
         .map(|k| Mode::slipping(qd0[k], bands[k].unwrap_or(0.0)))
         .collect();
@@ -580,7 +640,10 @@ pub fn simulate_with_progress(
     let names = column_names(chain);
     let count = row_count(settings);
     let mut sampler = Sampler {
-        table: Table { columns: vec![Vec::with_capacity(count); names.len()], names },
+        table: Table {
+            columns: vec![Vec::with_capacity(count); names.len()],
+            names,
+        },
         next: 0,
         count,
         dt: settings.output_step,
@@ -594,12 +657,20 @@ pub fn simulate_with_progress(
     let mut last_y: Vec<f64> = y[..2 * dof].to_vec();
     let run = (|| -> Result<Stats, SimError> {
         // Initial modes: frictional joints at rest get consistent modes.
-        let rest: Vec<usize> = (0..dof).filter(|&k| sys.bands[k].is_some() && qd0[k] == 0.0).collect();
+        let rest: Vec<usize> = (0..dof)
+            .filter(|&k| sys.bands[k].is_some() && qd0[k] == 0.0)
+            .collect();
         if !rest.is_empty() {
             sys.begin_step(0.0);
             let new = sys.decide(0.0, &mut y, &rest, None)?;
             for &k in &rest {
-                events.push(Event { t: 0.0, joint: chain.joints[free[k]].name.clone(), kind: EventKind::Initial, from: sys.modes[k], to: new[k] });
+                events.push(Event {
+                    t: 0.0,
+                    joint: chain.joints[free[k]].name.clone(),
+                    kind: EventKind::Initial,
+                    from: sys.modes[k],
+                    to: new[k],
+                });
             }
             sys.modes = new;
         }
@@ -611,7 +682,10 @@ pub fn simulate_with_progress(
         let (mut instant, mut at_instant) = (f64::NAN, 0usize);
         while it.t < settings.t_end {
             if it.stats.steps >= settings.max_steps {
-                return Err(SimError::StepLimit { time: it.t, limit: settings.max_steps });
+                return Err(SimError::StepLimit {
+                    time: it.t,
+                    limit: settings.max_steps,
+                });
             }
             let t_stop = stops.get(next_stop).copied().unwrap_or(settings.t_end);
             last_t = it.t;
@@ -632,7 +706,8 @@ pub fn simulate_with_progress(
                         next_stop += 1;
                         breakpoints_hit += 1;
                         // Accelerations jump here: a stuck joint may break away after the jump.
-                        let stuck: Vec<usize> = (0..dof).filter(|&k| sys.modes[k] == Mode::Stick).collect();
+                        let stuck: Vec<usize> =
+                            (0..dof).filter(|&k| sys.modes[k] == Mode::Stick).collect();
                         if !stuck.is_empty() {
                             let mut yy = it.y.clone();
                             sys.begin_step(t);
@@ -654,13 +729,35 @@ pub fn simulate_with_progress(
                     let mut yy = it.y.clone();
                     sys.begin_step(t);
                     match (sys.modes[k], slot) {
-                        (Mode::Slip { dir, in_band: false }, _) => {
-                            changed.push((k, EventKind::EnterBand, sys.modes[k], Mode::Slip { dir, in_band: true }));
+                        (
+                            Mode::Slip {
+                                dir,
+                                in_band: false,
+                            },
+                            _,
+                        ) => {
+                            changed.push((
+                                k,
+                                EventKind::EnterBand,
+                                sys.modes[k],
+                                Mode::Slip { dir, in_band: true },
+                            ));
                             sys.modes[k] = Mode::Slip { dir, in_band: true };
                         }
                         (Mode::Slip { dir, in_band: true }, 0) => {
-                            changed.push((k, EventKind::LeaveBand, sys.modes[k], Mode::Slip { dir, in_band: false }));
-                            sys.modes[k] = Mode::Slip { dir, in_band: false };
+                            changed.push((
+                                k,
+                                EventKind::LeaveBand,
+                                sys.modes[k],
+                                Mode::Slip {
+                                    dir,
+                                    in_band: false,
+                                },
+                            ));
+                            sys.modes[k] = Mode::Slip {
+                                dir,
+                                in_band: false,
+                            };
                         }
                         (old, _) => {
                             // Velocity zero (slip) or breakaway (stick): decide the joints at rest.
@@ -693,18 +790,36 @@ pub fn simulate_with_progress(
                     at_instant = changed.len();
                 }
                 if at_instant > settings.max_events_at_instant {
-                    return Err(SimError::EventStorm { time: t, count: at_instant });
+                    return Err(SimError::EventStorm {
+                        time: t,
+                        count: at_instant,
+                    });
                 }
             }
             for (k, kind, from, to) in changed {
-                events.push(Event { t, joint: chain.joints[free[k]].name.clone(), kind, from, to });
+                events.push(Event {
+                    t,
+                    joint: chain.joints[free[k]].name.clone(),
+                    kind,
+                    from,
+                    to,
+                });
             }
         }
         Ok(it.stats)
     })();
-    let output = |stats| Output { table: sampler.table, events, stats, breakpoints: breakpoints_hit };
+    let output = |stats| Output {
+        table: sampler.table,
+        events,
+        stats,
+        breakpoints: breakpoints_hit,
+    };
     match run {
         Ok(stats) => Ok(output(stats)),
-        Err(error) => Err(Failure { error, partial: output(Stats::default()), state: (last_t, last_y) }),
+        Err(error) => Err(Failure {
+            error,
+            partial: output(Stats::default()),
+            state: (last_t, last_y),
+        }),
     }
 }

@@ -38,7 +38,11 @@ fn max_abs(x: &[f64]) -> f64 {
 /// Summarise `out`, a run of `chain`.
 pub fn summarize(chain: &Chain, out: &Output) -> Summary {
     let t = col(&out.table, "t");
-    let drive_end = chain.breakpoints(0.0, f64::INFINITY).last().copied().unwrap_or(0.0);
+    let drive_end = chain
+        .breakpoints(0.0, f64::INFINITY)
+        .last()
+        .copied()
+        .unwrap_or(0.0);
     let free: Vec<&crate::model::Joint> = chain.joints.iter().filter(|j| j.is_free()).collect();
     let first_after = t.iter().position(|&x| x >= drive_end).unwrap_or(t.len());
     let mut s = Summary {
@@ -55,15 +59,38 @@ pub fn summarize(chain: &Chain, out: &Output) -> Summary {
         let theta = col(&out.table, &j.coordinate);
         s.peak_swing.push(max_abs(theta));
         let after = &theta[first_after.min(theta.len())..];
-        let (lo, hi) = after.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
-        s.residual_swing.push(if after.is_empty() { 0.0 } else { 0.5 * (hi - lo) });
+        let (lo, hi) = after
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+                (lo.min(v), hi.max(v))
+            });
+        s.residual_swing.push(if after.is_empty() {
+            0.0
+        } else {
+            0.5 * (hi - lo)
+        });
         let point = crate::simulate::point_name(&j.name);
-        s.max_radial.push(col(&out.table, &format!("F_{point}_radial")).iter().fold(0.0, |m: f64, v| m.max(*v)));
-        s.max_axial.push(max_abs(col(&out.table, &format!("F_{point}_axial"))));
-        s.max_friction_moment.push(max_abs(col(&out.table, &format!("M_f{}", k + 1))));
+        s.max_radial.push(
+            col(&out.table, &format!("F_{point}_radial"))
+                .iter()
+                .fold(0.0, |m: f64, v| m.max(*v)),
+        );
+        s.max_axial
+            .push(max_abs(col(&out.table, &format!("F_{point}_axial"))));
+        s.max_friction_moment
+            .push(max_abs(col(&out.table, &format!("M_f{}", k + 1))));
     }
-    let frictional: Vec<usize> = free.iter().enumerate().filter(|(_, j)| j.friction.is_some()).map(|(k, _)| k).collect();
-    if !frictional.is_empty() && frictional.iter().all(|k| col(&out.table, &format!("mode{}", k + 1)).last() == Some(&0.0)) {
+    let frictional: Vec<usize> = free
+        .iter()
+        .enumerate()
+        .filter(|(_, j)| j.friction.is_some())
+        .map(|(k, _)| k)
+        .collect();
+    if !frictional.is_empty()
+        && frictional
+            .iter()
+            .all(|k| col(&out.table, &format!("mode{}", k + 1)).last() == Some(&0.0))
+    {
         s.time_to_rest = Some(out.events.last().map_or(0.0, |e| e.t));
     }
     s

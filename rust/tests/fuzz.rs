@@ -12,7 +12,10 @@ use nalgebra::{Rotation3, Vector3};
 use proptest::prelude::*;
 
 fn cases() -> u32 {
-    std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(64)
+    std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(64)
 }
 
 #[derive(Debug, Clone)]
@@ -32,23 +35,40 @@ fn chain_case() -> impl Strategy<Value = ChainCase> {
             prop::collection::vec(prop::array::uniform3(1e-3f64..5.0), n),
             prop::collection::vec(1.0f64..2e4, n),
             prop::collection::vec(prop::array::uniform3(-1.0f64..1.0), n),
-            prop::collection::vec(prop::option::of((0.0f64..0.8, 0.0f64..1.0, 1e-3f64..0.2, 1e-8f64..1e-2)), n),
+            prop::collection::vec(
+                prop::option::of((0.0f64..0.8, 0.0f64..1.0, 1e-3f64..0.2, 1e-8f64..1e-2)),
+                n,
+            ),
             prop::collection::vec(-3.2f64..3.2, n),
             prop::collection::vec(-10.0f64..10.0, n),
             prop::option::of((0.0f64..2.0, 0.05f64..1.0, -1.0f64..1.0)),
         )
-            .prop_map(|(dims, density, axes, friction, q0, qd0, slew)| ChainCase { dims, density, axes, friction, q0, qd0, slew })
+            .prop_map(|(dims, density, axes, friction, q0, qd0, slew)| ChainCase {
+                dims,
+                density,
+                axes,
+                friction,
+                q0,
+                qd0,
+                slew,
+            })
     })
 }
 
 fn build(c: &ChainCase) -> Chain {
     let n = c.dims.len();
-    let bodies: Vec<Body> = (0..n).map(|i| Body::cuboid("b", c.dims[i], c.density[i]).unwrap()).collect();
+    let bodies: Vec<Body> = (0..n)
+        .map(|i| Body::cuboid("b", c.dims[i], c.density[i]).unwrap())
+        .collect();
     let joints: Vec<Joint> = (0..n)
         .map(|i| {
             let a = Vector3::from(c.axes[i]);
             let axis = if a.norm() > 1e-3 { a } else { Vector3::x() };
-            let offset = if i == 0 { Vector3::zeros() } else { Vector3::new(0.0, 0.0, -c.dims[i - 1][2]) };
+            let offset = if i == 0 {
+                Vector3::zeros()
+            } else {
+                Vector3::new(0.0, 0.0, -c.dims[i - 1][2])
+            };
             let mut j = Joint::free(&format!("j{i}"), &format!("theta{}", i + 1), axis, offset);
             j.friction = c.friction[i].map(|(ms, ratio, r1, eps)| JointFriction {
                 static_friction: ms,
@@ -63,9 +83,20 @@ fn build(c: &ChainCase) -> Chain {
         })
         .collect();
     let base = match c.slew {
-        None => Base::Fixed { position: Vector3::zeros(), rotation: Rotation3::identity() },
+        None => Base::Fixed {
+            position: Vector3::zeros(),
+            rotation: Rotation3::identity(),
+        },
         Some((start, ramp, peak)) => Base::BoomTip {
-            slew: Input::Rate { initial: 0.0, rate: Profile::Trapezoid { start, end: start + 2.0 * ramp + 0.1, peak, ramp } },
+            slew: Input::Rate {
+                initial: 0.0,
+                rate: Profile::Trapezoid {
+                    start,
+                    end: start + 2.0 * ramp + 0.1,
+                    peak,
+                    ramp,
+                },
+            },
             radius: Input::fixed(2.0),
             height: Input::fixed(5.0),
         },

@@ -32,7 +32,12 @@ fn settings(t_end: f64, output_step: f64) -> Settings {
     Settings {
         t_end,
         output_step,
-        step: StepSettings { rtol: 1e-11, atol: 1e-13, max_step: 1e-2, ..StepSettings::default() },
+        step: StepSettings {
+            rtol: 1e-11,
+            atol: 1e-13,
+            max_step: 1e-2,
+            ..StepSettings::default()
+        },
         ..Settings::default()
     }
 }
@@ -49,7 +54,10 @@ fn single_pendulum_period_matches_elliptic_integral() {
     let zeros = down_crossings(&out, "theta1");
     assert!(zeros.len() >= 4);
     let measured = (zeros[zeros.len() - 1] - zeros[0]) / (zeros.len() - 1) as f64;
-    assert!((measured - period).abs() < 1e-7 * period, "period {measured} vs exact {period}");
+    assert!(
+        (measured - period).abs() < 1e-7 * period,
+        "period {measured} vs exact {period}"
+    );
 }
 
 #[test]
@@ -63,12 +71,21 @@ fn crane_small_oscillation_frequencies() {
     // pendulum; depth of the centres below Ω:
     let depth1 = [l1 / 2.0, l1 + l2 / 2.0, l1 + l2 + h3 / 2.0];
     let num1: f64 = (0..3).map(|i| bodies[i].mass * GRAVITY * depth1[i]).sum();
-    let den1: f64 = (0..3).map(|i| bodies[i].inertia[(1, 1)] + bodies[i].mass * depth1[i].powi(2)).sum();
+    let den1: f64 = (0..3)
+        .map(|i| bodies[i].inertia[(1, 1)] + bodies[i].mass * depth1[i].powi(2))
+        .sum();
     // About P (x axis): bodies II and III.
     let depth2 = [l2 / 2.0, l2 + h3 / 2.0];
-    let num2: f64 = (0..2).map(|i| bodies[i + 1].mass * GRAVITY * depth2[i]).sum();
-    let den2: f64 = (0..2).map(|i| bodies[i + 1].inertia[(0, 0)] + bodies[i + 1].mass * depth2[i].powi(2)).sum();
-    let expected = [2.0 * std::f64::consts::PI * (den1 / num1).sqrt(), 2.0 * std::f64::consts::PI * (den2 / num2).sqrt()];
+    let num2: f64 = (0..2)
+        .map(|i| bodies[i + 1].mass * GRAVITY * depth2[i])
+        .sum();
+    let den2: f64 = (0..2)
+        .map(|i| bodies[i + 1].inertia[(0, 0)] + bodies[i + 1].mass * depth2[i].powi(2))
+        .sum();
+    let expected = [
+        2.0 * std::f64::consts::PI * (den1 / num1).sqrt(),
+        2.0 * std::f64::consts::PI * (den2 / num2).sqrt(),
+    ];
     let chain = Chain::crane(spec).unwrap();
     for (k, name) in ["theta1", "theta2"].iter().enumerate() {
         let mut q0 = [0.0, 0.0];
@@ -76,10 +93,17 @@ fn crane_small_oscillation_frequencies() {
         let out = simulate(&chain, &q0, &[0.0, 0.0], &settings(12.0, 1e-4)).unwrap();
         let zeros = down_crossings(&out, name);
         let measured = (zeros[zeros.len() - 1] - zeros[0]) / (zeros.len() - 1) as f64;
-        assert!((measured - expected[k]).abs() < 1e-6 * expected[k], "{name}: period {measured} vs {}", expected[k]);
+        assert!(
+            (measured - expected[k]).abs() < 1e-6 * expected[k],
+            "{name}: period {measured} vs {}",
+            expected[k]
+        );
         // The other coordinate stays at rest: the modes are decoupled.
         let other = out.table.column(["theta2", "theta1"][k]).unwrap();
-        assert!(other.iter().all(|x| x.abs() < 1e-12), "{name} excites the other mode");
+        assert!(
+            other.iter().all(|x| x.abs() < 1e-12),
+            "{name} excites the other mode"
+        );
     }
 }
 
@@ -91,7 +115,11 @@ fn planar_double_rod_mass_matrix_is_exact() {
     for &(t1, t2) in &[(0.0, 0.0), (0.3, -0.7), (1.2, 2.0), (-2.5, 0.4)] {
         d.update(&chain, 0.0, 0.0, &[t1, t2], &[0.0, 0.0]);
         let ml2 = m * l * l;
-        let exact = [ml2 * (5.0 / 3.0 + f64::cos(t2)), ml2 * (1.0 / 3.0 + 0.5 * f64::cos(t2)), ml2 / 3.0];
+        let exact = [
+            ml2 * (5.0 / 3.0 + f64::cos(t2)),
+            ml2 * (1.0 / 3.0 + 0.5 * f64::cos(t2)),
+            ml2 / 3.0,
+        ];
         assert!((d.mass[(0, 0)] - exact[0]).abs() < 1e-12);
         assert!((d.mass[(0, 1)] - exact[1]).abs() < 1e-12);
         assert!((d.mass[(1, 0)] - exact[1]).abs() < 1e-12);
@@ -115,7 +143,11 @@ fn energy_is_conserved_in_free_motion() {
     let s = Settings {
         t_end: 60.0,
         output_step: 0.01,
-        step: StepSettings { rtol: 1e-10, atol: 1e-12, ..StepSettings::default() },
+        step: StepSettings {
+            rtol: 1e-10,
+            atol: 1e-12,
+            ..StepSettings::default()
+        },
         ..Settings::default()
     };
     let out = simulate(&chain, &[0.3, -0.2], &[0.1, 0.4], &s).unwrap();
@@ -123,7 +155,10 @@ fn energy_is_conserved_in_free_motion() {
     let ek = out.table.column("E_kin").unwrap();
     let scale = ek.iter().cloned().fold(0.0, f64::max);
     let drift = e.iter().map(|x| (x - e[0]).abs()).fold(0.0, f64::max);
-    assert!(drift < 1e-9 * scale, "energy drift {drift} J against kinetic scale {scale} J");
+    assert!(
+        drift < 1e-9 * scale,
+        "energy drift {drift} J against kinetic scale {scale} J"
+    );
     // And in absolute terms, relative to the total energy.
     assert!(drift < 1e-9 * e[0].abs());
 }
@@ -137,7 +172,12 @@ fn drive_work_equals_energy_change() {
     let scale = e.iter().map(|x| (x - e[0]).abs()).fold(0.0, f64::max);
     assert!(scale > 1.0, "the drive must do work ({scale} J)");
     for i in 0..e.len() {
-        assert!((e[i] - e[0] - w[i]).abs() < 1e-8 * scale, "row {i}: ΔE {} vs W {}", e[i] - e[0], w[i]);
+        assert!(
+            (e[i] - e[0] - w[i]).abs() < 1e-8 * scale,
+            "row {i}: ΔE {} vs W {}",
+            e[i] - e[0],
+            w[i]
+        );
     }
     // The inputs end where MODEL.md §8 says.
     let phi = out.table.column("phi").unwrap();
@@ -163,7 +203,9 @@ impl System for Plain {
         let n = self.chain.dof();
         self.d.update(&self.chain, t, self.anchor, &y[..n], &y[n..]);
         let modes = vec![Mode::slipping(1.0, 0.0); n];
-        let sol = self.d.solve(&self.chain, &modes, &LoopSettings::default())?;
+        let sol = self
+            .d
+            .solve(&self.chain, &modes, &LoopSettings::default())?;
         dy[..n].copy_from_slice(&y[n..]);
         dy[n..].copy_from_slice(&sol.qdd);
         Ok(())
@@ -176,7 +218,11 @@ impl System for Plain {
 #[test]
 fn rk4_converges_with_fourth_order() {
     let chain = Chain::planar_rods(2, 1.0, 1.0);
-    let mut sys = Plain { d: Dynamics::new(&chain), chain, anchor: 0.0 };
+    let mut sys = Plain {
+        d: Dynamics::new(&chain),
+        chain,
+        anchor: 0.0,
+    };
     let y0 = [0.5, -0.3, 0.0, 0.2];
     let t_end = 2.0;
     let reference = fixed_step(&mut sys, RK4, 0.0, &y0, t_end / 16000.0, 16000).unwrap();
@@ -184,11 +230,17 @@ fn rk4_converges_with_fourth_order() {
         .iter()
         .map(|&n| {
             let y = fixed_step(&mut sys, RK4, 0.0, &y0, t_end / n as f64, n).unwrap();
-            y.iter().zip(&reference).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max)
+            y.iter()
+                .zip(&reference)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max)
         })
         .collect();
     for w in errs.windows(2) {
         let order = (w[0] / w[1]).log2();
-        assert!((order - 4.0).abs() < 0.1, "observed order {order} (errors {errs:?})");
+        assert!(
+            (order - 4.0).abs() < 0.1,
+            "observed order {order} (errors {errs:?})"
+        );
     }
 }

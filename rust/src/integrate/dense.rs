@@ -33,7 +33,8 @@ impl StepRecord {
         let h01 = -2.0 * s3 + 3.0 * s2;
         let h11 = (s3 - s2) * h;
         for i in 0..out.len() {
-            out[i] = self.y0[i] + h01 * (self.y1[i] - self.y0[i]) + h10 * self.f0[i] + h11 * self.f1[i];
+            out[i] =
+                self.y0[i] + h01 * (self.y1[i] - self.y0[i]) + h10 * self.f0[i] + h11 * self.f1[i];
         }
     }
 }

@@ -12,7 +12,10 @@ pub struct EventLocator {
 
 impl Default for EventLocator {
     fn default() -> Self {
-        EventLocator { time_tol: 1e-9, max_iterations: 100 }
+        EventLocator {
+            time_tol: 1e-9,
+            max_iterations: 100,
+        }
     }
 }
 
@@ -64,7 +67,10 @@ mod tests {
 
     #[test]
     fn finds_cosine_root() {
-        let loc = EventLocator { time_tol: 1e-12, ..Default::default() };
+        let loc = EventLocator {
+            time_tol: 1e-12,
+            ..Default::default()
+        };
         let r: Result<f64, ()> = loc.locate(0.0, 1.0, 2.0, 2f64.cos(), |t| Ok(t.cos()));
         assert!((r.unwrap() - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
     }

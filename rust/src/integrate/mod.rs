@@ -143,7 +143,12 @@ pub struct Integrator {
 
 impl Integrator {
     /// Start at (t0, y0).
-    pub fn new(sys: &mut impl System, t0: f64, y0: &[f64], settings: StepSettings) -> Result<Self, SimError> {
+    pub fn new(
+        sys: &mut impl System,
+        t0: f64,
+        y0: &[f64],
+        settings: StepSettings,
+    ) -> Result<Self, SimError> {
         let n = sys.dim();
         let ne = sys.n_events();
         let tableau = RK4;
@@ -155,7 +160,10 @@ impl Integrator {
             f: vec![0.0; n],
             g: vec![0.0; ne],
             armed: vec![true; ne],
-            h: settings.first_step.unwrap_or(settings.max_step).min(settings.max_step),
+            h: settings
+                .first_step
+                .unwrap_or(settings.max_step)
+                .min(settings.max_step),
             last: StepRecord::default(),
             stats: Stats::default(),
             stages: vec![vec![0.0; n]; tableau.stages()],
@@ -186,7 +194,14 @@ impl Integrator {
             self.stats.event_evals += 1;
         }
         self.armed.iter_mut().for_each(|a| *a = true);
-        self.last = StepRecord { t0: t, t1: t, y0: y.to_vec(), f0: self.f.clone(), y1: y.to_vec(), f1: self.f.clone() };
+        self.last = StepRecord {
+            t0: t,
+            t1: t,
+            y0: y.to_vec(),
+            f0: self.f.clone(),
+            y1: y.to_vec(),
+            f1: self.f.clone(),
+        };
         Ok(())
     }
 
@@ -212,7 +227,11 @@ impl Integrator {
             let h_try = if lands { remaining } else { h };
             let err = self.attempt(sys, h_try)?;
             if err <= 1.0 {
-                let factor = if err == 0.0 { 5.0 } else { (0.9 * err.powf(-1.0 / (order as f64 + 1.0))).clamp(0.2, 5.0) };
+                let factor = if err == 0.0 {
+                    5.0
+                } else {
+                    (0.9 * err.powf(-1.0 / (order as f64 + 1.0))).clamp(0.2, 5.0)
+                };
                 // Do not let a short landing step shrink the next proposal.
                 self.h = (if lands { h.max(h_try) } else { h_try } * factor).min(s.max_step);
                 let t_new = if lands { t_stop } else { self.t + h_try };
@@ -221,7 +240,11 @@ impl Integrator {
             self.stats.rejected += 1;
             h = h_try * (0.9 * err.powf(-1.0 / (order as f64 + 1.0))).clamp(0.1, 0.9);
             if h < s.min_step {
-                return Err(SimError::StepSizeTooSmall { time: self.t, step: h, min_step: s.min_step });
+                return Err(SimError::StepSizeTooSmall {
+                    time: self.t,
+                    step: h,
+                    min_step: s.min_step,
+                });
             }
         }
     }
@@ -253,11 +276,15 @@ impl Integrator {
             for i in 0..y.len() {
                 let d = (y_new[i] - y_full[i]) / denom;
                 y_new[i] += d;
-                let scale = self.settings.atol + self.settings.rtol * y[i].abs().max(y_new[i].abs());
+                let scale =
+                    self.settings.atol + self.settings.rtol * y[i].abs().max(y_new[i].abs());
                 err = err.max(d.abs() / scale);
             }
             if err.is_nan() {
-                return Err(SimError::NonFinite { time: t + h, what: "state after a step".into() });
+                return Err(SimError::NonFinite {
+                    time: t + h,
+                    what: "state after a step".into(),
+                });
             }
             Ok(err)
         })();
@@ -272,7 +299,12 @@ impl Integrator {
 
     /// One step with the embedded estimate: y_new from the method, f_new = f(t+h, y_new) (the
     /// FSAL stage), error h·Σ(bᵢ − b̂ᵢ)kᵢ.
-    fn attempt_embedded(&mut self, sys: &mut impl System, h: f64, b_hat: &[f64]) -> Result<f64, SimError> {
+    fn attempt_embedded(
+        &mut self,
+        sys: &mut impl System,
+        h: f64,
+        b_hat: &[f64],
+    ) -> Result<f64, SimError> {
         let t = self.t;
         let y = std::mem::take(&mut self.y);
         let f = std::mem::take(&mut self.f);
@@ -291,11 +323,15 @@ impl Integrator {
                     d += (b[j] - b_hat[j]) * self.stages[j][i];
                 }
                 let d = h * d;
-                let scale = self.settings.atol + self.settings.rtol * y[i].abs().max(y_new[i].abs());
+                let scale =
+                    self.settings.atol + self.settings.rtol * y[i].abs().max(y_new[i].abs());
                 err = err.max(d.abs() / scale);
             }
             if err.is_nan() {
-                return Err(SimError::NonFinite { time: t + h, what: "state after a step".into() });
+                return Err(SimError::NonFinite {
+                    time: t + h,
+                    what: "state after a step".into(),
+                });
             }
             Ok(err)
         })();
@@ -308,7 +344,15 @@ impl Integrator {
     }
 
     /// One explicit RK step with the tableau, given k₁ = f(t, y).
-    fn rk_step(&mut self, sys: &mut impl System, t: f64, y: &[f64], k1: &[f64], h: f64, out: &mut [f64]) -> Result<(), SimError> {
+    fn rk_step(
+        &mut self,
+        sys: &mut impl System,
+        t: f64,
+        y: &[f64],
+        k1: &[f64],
+        h: f64,
+        out: &mut [f64],
+    ) -> Result<(), SimError> {
         let tab = self.tableau;
         let n = y.len();
         self.stages[0].copy_from_slice(k1);
@@ -338,7 +382,12 @@ impl Integrator {
     }
 
     /// Commit the attempted step ending at t_new, unless an event fires inside it.
-    fn accept(&mut self, sys: &mut impl System, t_new: f64, lands: bool) -> Result<StopReason, SimError> {
+    fn accept(
+        &mut self,
+        sys: &mut impl System,
+        t_new: f64,
+        lands: bool,
+    ) -> Result<StopReason, SimError> {
         check_finite(t_new, &self.y_new, "state")?;
         if !self.f_new_valid {
             sys.rhs(t_new, &self.y_new, &mut self.f_new)?;
@@ -362,13 +411,19 @@ impl Integrator {
             for i in 0..self.g.len() {
                 if self.armed[i] && self.g[i] >= 0.0 && self.g_new[i] < 0.0 {
                     let stats = &mut self.stats;
-                    let te = self.settings.locator.locate(record.t0, self.g[i], record.t1, self.g_new[i], |t| {
-                        sys.begin_step(record.t0);
-                        record.interpolate(t, &mut buf);
-                        sys.events(t, &buf, &mut gbuf)?;
-                        stats.event_evals += 1;
-                        Ok::<f64, SimError>(gbuf[i])
-                    })?;
+                    let te = self.settings.locator.locate(
+                        record.t0,
+                        self.g[i],
+                        record.t1,
+                        self.g_new[i],
+                        |t| {
+                            sys.begin_step(record.t0);
+                            record.interpolate(t, &mut buf);
+                            sys.events(t, &buf, &mut gbuf)?;
+                            stats.event_evals += 1;
+                            Ok::<f64, SimError>(gbuf[i])
+                        },
+                    )?;
                     if first.map_or(true, |(t, _)| te < t) {
                         first = Some((te, i));
                     }
@@ -390,7 +445,14 @@ impl Integrator {
                 let mut f_ev = vec![0.0; self.y.len()];
                 sys.rhs(te, &y_ev, &mut f_ev)?;
                 self.stats.rhs_evals += 1;
-                self.last = StepRecord { t0: self.t, t1: te, y0: self.y.clone(), f0: self.f.clone(), y1: y_ev.clone(), f1: f_ev.clone() };
+                self.last = StepRecord {
+                    t0: self.t,
+                    t1: te,
+                    y0: self.y.clone(),
+                    f0: self.f.clone(),
+                    y1: y_ev.clone(),
+                    f1: f_ev.clone(),
+                };
                 self.t = te;
                 self.y = y_ev;
                 self.f = f_ev;
@@ -422,14 +484,33 @@ impl Integrator {
             }
         }
         self.stats.steps += 1;
-        Ok(if lands { StopReason::StopTime } else { StopReason::InternalStep })
+        Ok(if lands {
+            StopReason::StopTime
+        } else {
+            StopReason::InternalStep
+        })
     }
 }
 
 /// Integrate with a fixed step and no error control (for convergence studies and comparisons
 /// with fixed-step codes): `steps` steps of `h` with `tableau` from (t0, y0). Returns y at the end.
-pub fn fixed_step(sys: &mut impl System, tableau: Tableau, t0: f64, y0: &[f64], h: f64, steps: usize) -> Result<Vec<f64>, SimError> {
-    let mut it = Integrator::new(sys, t0, y0, StepSettings { max_step: h, ..StepSettings::default() })?;
+pub fn fixed_step(
+    sys: &mut impl System,
+    tableau: Tableau,
+    t0: f64,
+    y0: &[f64],
+    h: f64,
+    steps: usize,
+) -> Result<Vec<f64>, SimError> {
+    let mut it = Integrator::new(
+        sys,
+        t0,
+        y0,
+        StepSettings {
+            max_step: h,
+            ..StepSettings::default()
+        },
+    )?;
     it.tableau = tableau;
     let mut y_next = vec![0.0; y0.len()];
     for _ in 0..steps {
@@ -448,7 +529,10 @@ fn check_finite(t: f64, v: &[f64], what: &str) -> Result<(), SimError> {
     if v.iter().all(|x| x.is_finite()) {
         Ok(())
     } else {
-        Err(SimError::NonFinite { time: t, what: what.into() })
+        Err(SimError::NonFinite {
+            time: t,
+            what: what.into(),
+        })
     }
 }
 
@@ -480,7 +564,18 @@ mod tests {
     fn oscillator_events_at_pi_multiples() {
         // y = sin t: v = cos t falls through 0 at π/2 + 2πk.
         let mut sys = Osc;
-        let mut it = Integrator::new(&mut sys, 0.0, &[0.0, 1.0], StepSettings { max_step: 0.05, rtol: 1e-12, atol: 1e-14, ..Default::default() }).unwrap();
+        let mut it = Integrator::new(
+            &mut sys,
+            0.0,
+            &[0.0, 1.0],
+            StepSettings {
+                max_step: 0.05,
+                rtol: 1e-12,
+                atol: 1e-14,
+                ..Default::default()
+            },
+        )
+        .unwrap();
         let mut found = vec![];
         while it.t < 20.0 {
             if let StopReason::Event { .. } = it.step(&mut sys, 20.0).unwrap() {
@@ -493,6 +588,10 @@ mod tests {
             assert!((t - exact).abs() < 2e-9, "event {k} at {t}, exact {exact}");
         }
         // Global error: roughly the local tolerance times the number of steps.
-        assert!((it.y[0] - 20f64.sin()).abs() < 1e-9, "y(20) error {}", it.y[0] - 20f64.sin());
+        assert!(
+            (it.y[0] - 20f64.sin()).abs() < 1e-9,
+            "y(20) error {}",
+            it.y[0] - 20f64.sin()
+        );
     }
 }

@@ -27,8 +27,15 @@ impl Body {
         positive(format!("{field}.density"), density)?;
         let [a, b, c] = dims;
         let mass = density * a * b * c;
-        let inertia = Matrix3::from_diagonal(&Vector3::new(b * b + c * c, a * a + c * c, a * a + b * b)) * (mass / 12.0);
-        Ok(Body { mass, com: Vector3::new(0.0, 0.0, -0.5 * c), inertia, length: c })
+        let inertia =
+            Matrix3::from_diagonal(&Vector3::new(b * b + c * c, a * a + c * c, a * a + b * b))
+                * (mass / 12.0);
+        Ok(Body {
+            mass,
+            com: Vector3::new(0.0, 0.0, -0.5 * c),
+            inertia,
+            length: c,
+        })
     }
 
     /// A body from its mass properties, checked: mass > 0, finite centre, a symmetric inertia
@@ -50,12 +57,19 @@ impl Body {
         finite(format!("{field}.length"), length)?;
         let asym = (inertia - inertia.transpose()).abs().max();
         if asym > 1e-12 * inertia.abs().max() {
-            return Err(ModelError::structure(format!("{field}.inertia"), "must be symmetric"));
+            return Err(ModelError::structure(
+                format!("{field}.inertia"),
+                "must be symmetric",
+            ));
         }
         let eig = inertia.symmetric_eigenvalues();
         let (lo, hi) = (eig.min(), eig.max());
         if !(lo > 0.0) {
-            return Err(ModelError::invalid(format!("{field}.inertia"), lo, "positive definite (smallest eigenvalue > 0)"));
+            return Err(ModelError::invalid(
+                format!("{field}.inertia"),
+                lo,
+                "positive definite (smallest eigenvalue > 0)",
+            ));
         }
         // Principal moments of a real body obey I_a ≤ I_b + I_c.
         let sum = eig.sum();
@@ -66,7 +80,12 @@ impl Body {
                 "a physical inertia: each principal moment at most the sum of the other two",
             ));
         }
-        Ok(Body { mass, com, inertia, length })
+        Ok(Body {
+            mass,
+            com,
+            inertia,
+            length,
+        })
     }
 }
 
@@ -86,7 +105,10 @@ mod tests {
 
     #[test]
     fn rejects_bad_bodies() {
-        assert!(Body::cuboid("bodies[1]", [0.1, -1.0, 1.0], 7700.0).unwrap_err().to_string().contains("bodies[1].dims[1]"));
+        assert!(Body::cuboid("bodies[1]", [0.1, -1.0, 1.0], 7700.0)
+            .unwrap_err()
+            .to_string()
+            .contains("bodies[1].dims[1]"));
         assert!(Body::cuboid("b", [0.1, 1.0, 1.0], f64::NAN).is_err());
         let bad = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 3.0));
         assert!(Body::from_mass("b", 1.0, Vector3::zeros(), bad, 1.0).is_err());

@@ -53,7 +53,13 @@ impl Joint {
     }
 
     /// A driven joint.
-    pub fn driven(name: &str, coordinate: &str, axis: Vector3<f64>, offset: Vector3<f64>, angle: Input) -> Self {
+    pub fn driven(
+        name: &str,
+        coordinate: &str,
+        axis: Vector3<f64>,
+        offset: Vector3<f64>,
+        angle: Input,
+    ) -> Self {
         Joint {
             name: name.into(),
             coordinate: coordinate.into(),
@@ -126,7 +132,11 @@ impl Base {
                 omega: Vector3::zeros(),
                 alpha: Vector3::zeros(),
             },
-            Base::BoomTip { slew, radius, height } => {
+            Base::BoomTip {
+                slew,
+                radius,
+                height,
+            } => {
                 let (phi, dphi, ddphi) = slew.eval_at(t, anchor);
                 let (rho, drho, ddrho) = radius.eval_at(t, anchor);
                 let (h, dh, ddh) = height.eval_at(t, anchor);
@@ -136,7 +146,11 @@ impl Base {
                 let at = 2.0 * drho * dphi + rho * ddphi;
                 BaseState {
                     position: Vector3::new(rho * c, rho * s, h),
-                    velocity: Vector3::new(drho * c - rho * dphi * s, drho * s + rho * dphi * c, dh),
+                    velocity: Vector3::new(
+                        drho * c - rho * dphi * s,
+                        drho * s + rho * dphi * c,
+                        dh,
+                    ),
                     acceleration: Vector3::new(ar * c - at * s, ar * s + at * c, ddh),
                     rotation: Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0),
                     omega: Vector3::new(0.0, 0.0, dphi),
@@ -149,7 +163,11 @@ impl Base {
     fn inputs(&self) -> Vec<&Input> {
         match self {
             Base::Fixed { .. } => vec![],
-            Base::BoomTip { slew, radius, height } => vec![slew, radius, height],
+            Base::BoomTip {
+                slew,
+                radius,
+                height,
+            } => vec![slew, radius, height],
         }
     }
 }
@@ -195,16 +213,44 @@ impl CraneSpec {
     /// 0.5 rad/s from 7 to 10 s (0.5 s ramps), Table II friction when `friction` is set.
     pub fn paper(friction: bool) -> Self {
         use crate::drive::Profile;
-        let cuboid = |d: [f64; 3], rho: f64| Body::cuboid("bodies", d, rho).expect("paper bodies are valid");
+        let cuboid =
+            |d: [f64; 3], rho: f64| Body::cuboid("bodies", d, rho).expect("paper bodies are valid");
         CraneSpec {
-            bodies: [cuboid([0.1, 0.15, 1.0], 7700.0), cuboid([0.15, 0.1, 0.9], 7700.0), cuboid([3.0, 0.4, 0.6], 900.0)],
+            bodies: [
+                cuboid([0.1, 0.15, 1.0], 7700.0),
+                cuboid([0.15, 0.1, 0.9], 7700.0),
+                cuboid([3.0, 0.4, 0.6], 900.0),
+            ],
             joint_p: None,
             joint_q: None,
-            slew: Input::Rate { initial: 0.0, rate: Profile::Trapezoid { start: 3.0, end: 7.0, peak: 0.25, ramp: 1.0 } },
-            rotation: Input::Rate { initial: 0.0, rate: Profile::Trapezoid { start: 7.0, end: 10.0, peak: 0.5, ramp: 0.5 } },
+            slew: Input::Rate {
+                initial: 0.0,
+                rate: Profile::Trapezoid {
+                    start: 3.0,
+                    end: 7.0,
+                    peak: 0.25,
+                    ramp: 1.0,
+                },
+            },
+            rotation: Input::Rate {
+                initial: 0.0,
+                rate: Profile::Trapezoid {
+                    start: 7.0,
+                    end: 10.0,
+                    peak: 0.5,
+                    ramp: 0.5,
+                },
+            },
             radius: Input::fixed(2.898),
             height: Input::fixed(5.298),
-            friction: if friction { [Some(JointFriction::PAPER_OMEGA), Some(JointFriction::PAPER_P)] } else { [None, None] },
+            friction: if friction {
+                [
+                    Some(JointFriction::PAPER_OMEGA),
+                    Some(JointFriction::PAPER_P),
+                ]
+            } else {
+                [None, None]
+            },
         }
     }
 }
@@ -214,7 +260,14 @@ impl Chain {
     /// only on free joints, position inputs smooth.
     pub fn new(base: Base, joints: Vec<Joint>, bodies: Vec<Body>) -> Result<Self, ModelError> {
         if joints.len() != bodies.len() || bodies.is_empty() {
-            return Err(ModelError::structure("joints", format!("one joint per body ({} bodies, {} joints)", bodies.len(), joints.len())));
+            return Err(ModelError::structure(
+                "joints",
+                format!(
+                    "one joint per body ({} bodies, {} joints)",
+                    bodies.len(),
+                    joints.len()
+                ),
+            ));
         }
         for (i, j) in joints.iter().enumerate() {
             for k in 0..3 {
@@ -222,7 +275,10 @@ impl Chain {
                 crate::error::finite(format!("joints[{i}].axis[{k}]"), j.axis[k])?;
             }
             if j.friction.is_some() && !j.is_free() {
-                return Err(ModelError::structure(format!("joints[{i}].friction"), "only a free joint can carry friction"));
+                return Err(ModelError::structure(
+                    format!("joints[{i}].friction"),
+                    "only a free joint can carry friction",
+                ));
             }
         }
         if let Base::BoomTip { radius, height, .. } = &base {
@@ -234,7 +290,12 @@ impl Chain {
                 }
             }
         }
-        Ok(Chain { base, joints, bodies, gravity: Vector3::new(0.0, 0.0, -GRAVITY) })
+        Ok(Chain {
+            base,
+            joints,
+            bodies,
+            gravity: Vector3::new(0.0, 0.0, -GRAVITY),
+        })
     }
 
     /// The crane's chain: Ω free about y of the lifting plane, P free about x of body I, Q
@@ -249,7 +310,11 @@ impl Chain {
         jp.friction = spec.friction[1];
         let jq = Joint::driven("Q", "Phi", Vector3::z(), q, spec.rotation);
         Chain::new(
-            Base::BoomTip { slew: spec.slew, radius: spec.radius, height: spec.height },
+            Base::BoomTip {
+                slew: spec.slew,
+                radius: spec.radius,
+                height: spec.height,
+            },
             vec![omega, jp, jq],
             vec![b1, b2, b3],
         )
@@ -265,8 +330,16 @@ impl Chain {
             length,
         };
         Chain {
-            base: Base::Fixed { position: Vector3::zeros(), rotation: Rotation3::identity() },
-            joints: vec![Joint::free("pivot", "theta1", Vector3::y(), Vector3::zeros())],
+            base: Base::Fixed {
+                position: Vector3::zeros(),
+                rotation: Rotation3::identity(),
+            },
+            joints: vec![Joint::free(
+                "pivot",
+                "theta1",
+                Vector3::y(),
+                Vector3::zeros(),
+            )],
             bodies: vec![body],
             gravity: Vector3::new(0.0, 0.0, -GRAVITY),
         }
@@ -278,17 +351,33 @@ impl Chain {
             mass,
             com: Vector3::new(0.0, 0.0, -0.5 * length),
             // Thin rod: m l²/12 about x and y, a small value about its own axis.
-            inertia: Matrix3::from_diagonal(&Vector3::new(mass * length * length / 12.0, mass * length * length / 12.0, 1e-6 * mass * length * length)),
+            inertia: Matrix3::from_diagonal(&Vector3::new(
+                mass * length * length / 12.0,
+                mass * length * length / 12.0,
+                1e-6 * mass * length * length,
+            )),
             length,
         };
         let joints = (0..n)
             .map(|i| {
-                let offset = if i == 0 { Vector3::zeros() } else { Vector3::new(0.0, 0.0, -length) };
-                Joint::free(&format!("j{i}"), &format!("theta{}", i + 1), Vector3::y(), offset)
+                let offset = if i == 0 {
+                    Vector3::zeros()
+                } else {
+                    Vector3::new(0.0, 0.0, -length)
+                };
+                Joint::free(
+                    &format!("j{i}"),
+                    &format!("theta{}", i + 1),
+                    Vector3::y(),
+                    offset,
+                )
             })
             .collect();
         Chain {
-            base: Base::Fixed { position: Vector3::zeros(), rotation: Rotation3::identity() },
+            base: Base::Fixed {
+                position: Vector3::zeros(),
+                rotation: Rotation3::identity(),
+            },
             joints,
             bodies: vec![rod; n],
             gravity: Vector3::new(0.0, 0.0, -GRAVITY),
@@ -302,7 +391,12 @@ impl Chain {
 
     /// Indices (into `joints`) of the free joints, in order.
     pub fn free_joints(&self) -> Vec<usize> {
-        self.joints.iter().enumerate().filter(|(_, j)| j.is_free()).map(|(i, _)| i).collect()
+        self.joints
+            .iter()
+            .enumerate()
+            .filter(|(_, j)| j.is_free())
+            .map(|(i, _)| i)
+            .collect()
     }
 
     /// All breakpoints of all inputs in `[t0, t1]`, sorted, without duplicates.

@@ -21,21 +21,36 @@ pub fn model_error(py: Python<'_>, e: &ModelError) -> PyErr {
 
 /// Build the Python exception for a [`SimError`]; `partial` is the table up to the failure,
 /// `state` the last accepted state (time, names and values).
-pub fn sim_error(py: Python<'_>, e: &SimError, partial: Option<Bound<'_, PyAny>>, state: Option<(f64, Vec<(String, f64)>)>) -> PyErr {
+pub fn sim_error(
+    py: Python<'_>,
+    e: &SimError,
+    partial: Option<Bound<'_, PyAny>>,
+    state: Option<(f64, Vec<(String, f64)>)>,
+) -> PyErr {
     let (class, time, cause) = match e {
         SimError::Model(m) => return model_error(py, m),
-        SimError::StepSizeTooSmall { time, .. } => ("IntegrationError", *time, "step_size_too_small"),
+        SimError::StepSizeTooSmall { time, .. } => {
+            ("IntegrationError", *time, "step_size_too_small")
+        }
         SimError::FrictionLoop { time, .. } => ("IntegrationError", *time, "friction_loop"),
         SimError::NonFinite { time, .. } => ("IntegrationError", *time, "non_finite"),
-        SimError::SingularMassMatrix { time } => ("IntegrationError", *time, "singular_mass_matrix"),
+        SimError::SingularMassMatrix { time } => {
+            ("IntegrationError", *time, "singular_mass_matrix")
+        }
         SimError::EventStorm { time, .. } => ("IntegrationError", *time, "event_storm"),
         SimError::StepLimit { time, .. } => ("IntegrationError", *time, "step_limit"),
     };
     let mut message = e.to_string();
     let state_dict = PyDict::new(py);
     if let Some((t, values)) = &state {
-        let listed: Vec<String> = values.iter().map(|(n, v)| format!("{n} = {v:.9e}")).collect();
-        message.push_str(&format!("; last accepted state at t = {t} s: {}", listed.join(", ")));
+        let listed: Vec<String> = values
+            .iter()
+            .map(|(n, v)| format!("{n} = {v:.9e}"))
+            .collect();
+        message.push_str(&format!(
+            "; last accepted state at t = {t} s: {}",
+            listed.join(", ")
+        ));
         let _ = state_dict.set_item("t", *t);
         for (n, v) in values {
             let _ = state_dict.set_item(n, *v);
@@ -67,7 +82,12 @@ fn raise(
 
 /// The Python exception for a panic inside the engine (a bug): `InternalError`.
 pub fn internal_error(py: Python<'_>, what: &str) -> PyErr {
-    match raise(py, "InternalError", &format!("internal error in the engine (please report it): {what}"), |_| Ok(())) {
+    match raise(
+        py,
+        "InternalError",
+        &format!("internal error in the engine (please report it): {what}"),
+        |_| Ok(()),
+    ) {
         Ok(err) | Err(err) => err,
     }
 }

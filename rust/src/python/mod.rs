@@ -12,11 +12,11 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use rayon::prelude::*;
 
 use crate::dynamics::{Dynamics, LoopSettings};
-use crate::model::Chain;
-use crate::summary::{summarize, Summary};
 use crate::friction::Mode;
+use crate::model::Chain;
 use crate::scenario::CraneScenario;
 use crate::simulate::{simulate_with_progress, Output};
+use crate::summary::{summarize, Summary};
 
 fn prepare(py: Python<'_>, scenario_json: &str) -> PyResult<crate::scenario::Prepared> {
     let sc = CraneScenario::from_json(scenario_json).map_err(|e| errors::model_error(py, &e))?;
@@ -53,11 +53,39 @@ fn output_dict<'py>(py: Python<'py>, out: Output) -> PyResult<Bound<'py, PyDict>
     d.set_item("names", names)?;
     d.set_item("columns", cols)?;
     let ev = PyDict::new(py);
-    ev.set_item("t", out.events.iter().map(|e| e.t).collect::<Vec<_>>().into_pyarray(py))?;
-    ev.set_item("joint", out.events.iter().map(|e| e.joint.clone()).collect::<Vec<_>>())?;
-    ev.set_item("kind", out.events.iter().map(|e| e.kind.label()).collect::<Vec<_>>())?;
-    ev.set_item("from", out.events.iter().map(|e| e.from.label()).collect::<Vec<_>>())?;
-    ev.set_item("to", out.events.iter().map(|e| e.to.label()).collect::<Vec<_>>())?;
+    ev.set_item(
+        "t",
+        out.events
+            .iter()
+            .map(|e| e.t)
+            .collect::<Vec<_>>()
+            .into_pyarray(py),
+    )?;
+    ev.set_item(
+        "joint",
+        out.events
+            .iter()
+            .map(|e| e.joint.clone())
+            .collect::<Vec<_>>(),
+    )?;
+    ev.set_item(
+        "kind",
+        out.events
+            .iter()
+            .map(|e| e.kind.label())
+            .collect::<Vec<_>>(),
+    )?;
+    ev.set_item(
+        "from",
+        out.events
+            .iter()
+            .map(|e| e.from.label())
+            .collect::<Vec<_>>(),
+    )?;
+    ev.set_item(
+        "to",
+        out.events.iter().map(|e| e.to.label()).collect::<Vec<_>>(),
+    )?;
     d.set_item("events", ev)?;
     let st = PyDict::new(py);
     st.set_item("steps", out.stats.steps)?;
@@ -76,7 +104,11 @@ fn output_dict<'py>(py: Python<'py>, out: Output) -> PyResult<Bound<'py, PyDict>
 /// with the simulated time about every 0.1 s of wall time (errors in it are ignored).
 #[pyfunction]
 #[pyo3(signature = (scenario_json, progress=None))]
-fn simulate_crane<'py>(py: Python<'py>, scenario_json: &str, progress: Option<Py<PyAny>>) -> PyResult<Bound<'py, PyDict>> {
+fn simulate_crane<'py>(
+    py: Python<'py>,
+    scenario_json: &str,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
     let p = prepare(py, scenario_json)?;
     let result = py.detach(|| {
         let mut report = |t: f64| {
@@ -90,7 +122,8 @@ fn simulate_crane<'py>(py: Python<'py>, scenario_json: &str, progress: Option<Py
             simulate_with_progress(&p.chain, &p.q0, &p.qd0, &p.settings, &mut report)
         }))
     });
-    let result = result.map_err(|payload| errors::internal_error(py, &errors::panic_text(payload.as_ref())))?;
+    let result = result
+        .map_err(|payload| errors::internal_error(py, &errors::panic_text(payload.as_ref())))?;
     match result {
         Ok(out) => {
             let summary = summarize(&p.chain, &out);
@@ -108,47 +141,93 @@ fn simulate_crane<'py>(py: Python<'py>, scenario_json: &str, progress: Option<Py
                 .collect();
             let (t, y) = &fail.state;
             let state = (!y.is_empty()).then(|| {
-                let mut values: Vec<(String, f64)> = names.iter().cloned().zip(y.iter().copied()).collect();
-                values.extend(names.iter().map(|n| format!("d{n}")).zip(y[names.len()..].iter().copied()));
+                let mut values: Vec<(String, f64)> =
+                    names.iter().cloned().zip(y.iter().copied()).collect();
+                values.extend(
+                    names
+                        .iter()
+                        .map(|n| format!("d{n}"))
+                        .zip(y[names.len()..].iter().copied()),
+                );
                 (*t, values)
             });
             let partial = output_dict(py, fail.partial)?;
-            Err(errors::sim_error(py, &fail.error, Some(partial.into_any()), state))
+            Err(errors::sim_error(
+                py,
+                &fail.error,
+                Some(partial.into_any()),
+                state,
+            ))
         }
     }
 }
 
 /// One scenario of a sweep: the summary, or the error, and the table when asked for.
 enum SweepItem {
-    Done { chain: Box<Chain>, summary: Summary, output: Option<Output> },
-    Failed { kind: &'static str, message: String, time: Option<f64> },
+    Done {
+        chain: Box<Chain>,
+        summary: Summary,
+        output: Option<Output>,
+    },
+    Failed {
+        kind: &'static str,
+        message: String,
+        time: Option<f64>,
+    },
 }
 
 fn sweep_one(json: &str, keep: bool) -> SweepItem {
     let prepared = crate::scenario::CraneScenario::from_json(json).and_then(|s| s.prepare());
     let p = match prepared {
         Ok(p) => p,
-        Err(e) => return SweepItem::Failed { kind: "ScenarioError", message: e.to_string(), time: None },
+        Err(e) => {
+            return SweepItem::Failed {
+                kind: "ScenarioError",
+                message: e.to_string(),
+                time: None,
+            }
+        }
     };
-    let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| crate::simulate::simulate(&p.chain, &p.q0, &p.qd0, &p.settings)));
+    let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        crate::simulate::simulate(&p.chain, &p.q0, &p.qd0, &p.settings)
+    }));
     let run = match run {
         Ok(r) => r,
         Err(payload) => {
-            return SweepItem::Failed { kind: "InternalError", message: format!("internal error in the engine (please report it): {}", errors::panic_text(payload.as_ref())), time: None }
+            return SweepItem::Failed {
+                kind: "InternalError",
+                message: format!(
+                    "internal error in the engine (please report it): {}",
+                    errors::panic_text(payload.as_ref())
+                ),
+                time: None,
+            }
         }
     };
     match run {
         Ok(out) => {
             let summary = summarize(&p.chain, &out);
-            SweepItem::Done { chain: Box::new(p.chain), summary, output: keep.then_some(out) }
+            SweepItem::Done {
+                chain: Box::new(p.chain),
+                summary,
+                output: keep.then_some(out),
+            }
         }
         Err(f) => {
             let time = match f.error {
                 crate::error::SimError::Model(_) => None,
                 _ => f.partial.table.column("t").and_then(|t| t.last().copied()),
             };
-            let kind = if matches!(f.error, crate::error::SimError::Model(_)) { "ScenarioError" } else { "IntegrationError" };
-            SweepItem::Failed { kind, message: f.error.to_string(), time }
+            let kind = if matches!(f.error, crate::error::SimError::Model(_)) {
+                "ScenarioError"
+            } else {
+                "IntegrationError"
+            };
+            SweepItem::Failed {
+                kind,
+                message: f.error.to_string(),
+                time,
+            }
         }
     }
 }
@@ -168,7 +247,9 @@ fn sweep_crane<'py>(
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyList>> {
     if workers == Some(0) {
-        return Err(pyo3::exceptions::PyValueError::new_err("workers = 0: must be at least 1"));
+        return Err(pyo3::exceptions::PyValueError::new_err(
+            "workers = 0: must be at least 1",
+        ));
     }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(workers.unwrap_or(0))
@@ -202,19 +283,29 @@ fn sweep_crane<'py>(
         })
     });
     if items.len() != scenario_jsons.len() {
-        return Err(pyo3::exceptions::PyRuntimeError::new_err("a sweep worker stopped unexpectedly"));
+        return Err(pyo3::exceptions::PyRuntimeError::new_err(
+            "a sweep worker stopped unexpectedly",
+        ));
     }
     let out = PyList::empty(py);
     for item in items {
         let d = PyDict::new(py);
         match item {
-            SweepItem::Done { chain, summary, output } => {
+            SweepItem::Done {
+                chain,
+                summary,
+                output,
+            } => {
                 d.set_item("summary", summary_dict(py, &chain, &summary)?)?;
                 if let Some(o) = output {
                     d.set_item("data", output_dict(py, o)?)?;
                 }
             }
-            SweepItem::Failed { kind, message, time } => {
+            SweepItem::Failed {
+                kind,
+                message,
+                time,
+            } => {
                 d.set_item("error", message)?;
                 d.set_item("error_type", kind)?;
                 d.set_item("time", time)?;
@@ -244,10 +335,21 @@ fn crane_dynamics<'py>(
     let p = prepare(py, scenario_json)?;
     let mut d = Dynamics::new(&p.chain);
     d.update(&p.chain, t, t, &q, &qd);
-    let m = vec![vec![d.mass[(0, 0)], d.mass[(0, 1)]], vec![d.mass[(1, 0)], d.mass[(1, 1)]]];
+    let m = vec![
+        vec![d.mass[(0, 0)], d.mass[(0, 1)]],
+        vec![d.mass[(1, 0)], d.mass[(1, 1)]],
+    ];
     let h = vec![d.bias[0], d.bias[1]];
-    let _ = d.solve(&p.chain, &[Mode::slipping(1.0, 0.0); 2], &LoopSettings::default());
-    Ok((PyArray2::from_vec2(py, &m).map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?, h.into_pyarray(py)))
+    let _ = d.solve(
+        &p.chain,
+        &[Mode::slipping(1.0, 0.0); 2],
+        &LoopSettings::default(),
+    );
+    Ok((
+        PyArray2::from_vec2(py, &m)
+            .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?,
+        h.into_pyarray(py),
+    ))
 }
 
 /// Masses [kg], centres [m] and inertia tensors [kg·m²] of the scenario's bodies (body frame).
@@ -259,7 +361,9 @@ fn crane_bodies<'py>(py: Python<'py>, scenario_json: &str) -> PyResult<Bound<'py
         let d = PyDict::new(py);
         d.set_item("mass", b.mass)?;
         d.set_item("centre", b.com.iter().copied().collect::<Vec<_>>())?;
-        let rows: Vec<Vec<f64>> = (0..3).map(|r| (0..3).map(|c| b.inertia[(r, c)]).collect()).collect();
+        let rows: Vec<Vec<f64>> = (0..3)
+            .map(|r| (0..3).map(|c| b.inertia[(r, c)]).collect())
+            .collect();
         d.set_item("inertia", rows)?;
         d.set_item("length", b.length)?;
         out.append(d)?;

@@ -30,9 +30,10 @@ test-python:  ## pytest with hypothesis (HYPOTHESIS_PROFILE=ci|thorough, default
 bench: setup  ## criterion benchmarks
 	cargo bench
 
-lint:  ## rustfmt, clippy
+lint:  ## rustfmt, clippy (pure Rust and with the Python bindings)
 	cargo fmt --check
 	cargo clippy --all-targets -- -D warnings
+	cargo clippy --features python -- -D warnings
 
 clean:  ## remove build products and the venv
 	rm -rf target $(VENV) out

@@ -322,6 +322,9 @@ fn validate_crane(py: Python<'_>, scenario_json: &str) -> PyResult<()> {
     prepare(py, scenario_json).map(|_| ())
 }
 
+/// (M, h) as NumPy arrays.
+type MassAndBias<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>);
+
 /// M(q, t) and h(q, q̇, t) of the crane's chain (frictionless), for checks against an
 /// independent derivation.
 #[pyfunction]
@@ -331,7 +334,7 @@ fn crane_dynamics<'py>(
     t: f64,
     q: [f64; 2],
     qd: [f64; 2],
-) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>)> {
+) -> PyResult<MassAndBias<'py>> {
     let p = prepare(py, scenario_json)?;
     let mut d = Dynamics::new(&p.chain);
     d.update(&p.chain, t, t, &q, &qd);

@@ -116,6 +116,9 @@ pub struct Dynamics {
     scratch: Scratch,
     /// Whether any joint carries friction (else the force Jacobian is not needed).
     has_friction: bool,
+    /// Whether [`Dynamics::solve`] must compute the joint loads even when nothing in the
+    /// motion needs them (true by default; the integrator's RHS turns it off).
+    pub loads_wanted: bool,
 }
 
 #[derive(Debug, Clone, Default)]
@@ -144,6 +147,7 @@ impl Dynamics {
             factor: vec![0.0; dof * dof],
             rhs: vec![0.0; dof],
             has_friction: chain.joints.iter().any(|j| j.friction.is_some()),
+            loads_wanted: true,
             scratch: Scratch {
                 moving: Vec::with_capacity(dof),
                 slipping: Vec::with_capacity(dof),
@@ -343,6 +347,13 @@ impl Dynamics {
         slipping.clear();
         slipping.extend((0..nm).filter(|&a| chain.joints[self.free[moving[a]]].friction.is_some()));
         let ns = slipping.len();
+        // Reactions are needed for friction, for the drive's power (a moving base or driven
+        // joint) and when asked for (output rows).
+        let kin = &self.kin;
+        let drive_moves = kin.base.velocity != Vector3::zeros()
+            || kin.base.omega != Vector3::zeros()
+            || chain.joints.iter().zip(&kin.rate).any(|(j, &r)| !j.is_free() && r != 0.0);
+        let need_loads = self.loads_wanted || self.has_friction || drive_moves;
         sol.tau.iter_mut().for_each(|x| *x = 0.0);
         let mut iterations = 0;
         // ∂q̈_moving/∂τ_l for each slipping l: columns of M_FF⁻¹ (only needed with friction).
@@ -362,15 +373,13 @@ impl Dynamics {
             for (a, &k) in moving.iter().enumerate() {
                 sol.qdd[k] = self.rhs[a];
             }
-            Self::loads(
-                &self.kin,
-                &self.jv,
-                &self.jw,
-                dof,
-                chain,
-                &sol.qdd,
-                &mut sol.loads,
-            );
+            if !need_loads {
+                // No friction and no drive power possible: the reactions are not needed here.
+                sol.loads.iter_mut().for_each(|l| *l = JointLoad::default());
+                sol.static_capacity.iter_mut().for_each(|c| *c = 0.0);
+                break;
+            }
+            Self::loads(&self.kin, &self.jv, &self.jw, dof, chain, &sol.qdd, &mut sol.loads);
             for k in 0..dof {
                 let joint = &chain.joints[self.free[k]];
                 sol.static_capacity[k] = match &joint.friction {

@@ -181,34 +181,20 @@ pub(crate) fn rotate(rot_p: &Matrix3<f64>, axis: &Unit<Vector3<f64>>, q: f64) ->
     }
 }
 
-/// `R I Rᵀ`; for a diagonal I (principal axes along the body axes) as Σ Iᵢ rᵢ rᵢᵀ.
+/// `R I Rᵀ`; for a diagonal I (principal axes along the body axes) as `(R·diag) Rᵀ`, the
+/// diagonal scaling R's columns.
 pub(crate) fn world_inertia(rot: &Matrix3<f64>, inertia: &Matrix3<f64>) -> Matrix3<f64> {
-    let off = inertia[(0, 1)] != 0.0
-        || inertia[(0, 2)] != 0.0
-        || inertia[(1, 2)] != 0.0
-        || inertia[(1, 0)] != 0.0
-        || inertia[(2, 0)] != 0.0
-        || inertia[(2, 1)] != 0.0;
-    if off {
-        return rot * inertia * rot.transpose();
-    }
-    let mut out = Matrix3::zeros();
-    for i in 0..3 {
-        let r = rot.column(i);
-        let w = inertia[(i, i)];
-        for a in 0..3 {
-            let wa = w * r[a];
-            for b in a..3 {
-                out[(a, b)] += wa * r[b];
-            }
+    let off_diagonal = inertia.m12 != 0.0 || inertia.m13 != 0.0 || inertia.m23 != 0.0 || inertia.m21 != 0.0 || inertia.m31 != 0.0 || inertia.m32 != 0.0;
+    if !off_diagonal {
+        let d = inertia.diagonal();
+        let mut scaled = *rot;
+        for i in 0..3 {
+            scaled.column_mut(i).scale_mut(d[i]);
         }
+        scaled * rot.transpose()
+    } else {
+        rot * inertia * rot.transpose()
     }
-    for a in 0..3 {
-        for b in 0..a {
-            out[(a, b)] = out[(b, a)];
-        }
-    }
-    out
 }
 
 #[cfg(test)]

@@ -11,7 +11,7 @@ use serde::{Deserialize, Deserializer};
 use crate::drive::{Input, Profile};
 use crate::error::{finite, ModelError};
 use crate::friction::JointFriction;
-use crate::integrate::{EventLocator, StepSettings};
+use crate::integrate::{ErrorEstimate, EventLocator, StepSettings};
 use crate::model::{Body, Chain, CraneSpec};
 use crate::simulate::{check_settings, Settings};
 
@@ -238,6 +238,9 @@ pub struct CraneScenario {
     /// Largest number of output rows (default 10 million).
     #[serde(default)]
     pub max_rows: Option<Num>,
+    /// Error estimate of the step control: `"step-doubling"` (default) or `"embedded"`.
+    #[serde(default)]
+    pub error_estimate: Option<String>,
     /// Largest number of integration steps (default 100 million).
     #[serde(default)]
     pub max_steps: Option<Num>,
@@ -403,6 +406,16 @@ impl CraneScenario {
         if let Some(m) = self.min_step {
             step.min_step = m.0;
         }
+        step.estimate = match self.error_estimate.as_deref() {
+            None | Some("step-doubling") => ErrorEstimate::StepDoubling,
+            Some("embedded") => ErrorEstimate::Embedded,
+            Some(other) => {
+                return Err(ModelError::structure(
+                    "error_estimate",
+                    format!("{other:?}: must be \"step-doubling\" or \"embedded\""),
+                ))
+            }
+        };
         step.locator = EventLocator {
             time_tol: self.event_tolerance.map_or(1e-9, |x| x.0),
             ..EventLocator::default()

@@ -415,7 +415,13 @@ impl System for Hybrid<'_> {
 
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), SimError> {
         let d = self.dof;
-        let sol = self.solve_at(t, y)?;
+        // The RHS needs reactions only for friction and the drive's power (decided in solve);
+        // output rows and event functions ask for them by default.
+        self.dynamics.loads_wanted = false;
+        let result = self.solve_at(t, y).map(|_| ());
+        self.dynamics.loads_wanted = true;
+        result?;
+        let sol = self.dynamics.solution();
         dy[..d].copy_from_slice(&y[d..2 * d]);
         dy[d..2 * d].copy_from_slice(&sol.qdd);
         dy[2 * d] = sol.p_drive;
@@ -429,7 +435,12 @@ impl System for Hybrid<'_> {
     }
 
     fn n_events(&self) -> usize {
-        2 * self.dof
+        // Only joints with friction have events.
+        if self.bands.iter().any(Option::is_some) {
+            2 * self.dof
+        } else {
+            0
+        }
     }
 
     fn events(&mut self, t: f64, y: &[f64], g: &mut [f64]) -> Result<(), SimError> {
@@ -695,8 +706,7 @@ pub fn simulate_with_progress(
                 progress(it.t);
                 last_report = std::time::Instant::now();
             }
-            let rec = it.last.clone();
-            sampler.sample_step(&mut sys, &rec, &mut buf)?;
+            sampler.sample_step(&mut sys, &it.last, &mut buf)?;
             let t = it.t;
             let mut changed: Vec<(usize, EventKind, Mode, Mode)> = Vec::new();
             match reason {

@@ -127,6 +127,13 @@ pub struct Integrator {
     h: f64,
     /// The last accepted step (for dense output).
     pub last: StepRecord,
+    /// The step being accepted (swapped with `last`, so that no step allocates).
+    pending: StepRecord,
+    /// Error norm of the last accepted step (for the PI step-size controller).
+    err_prev: f64,
+    /// Rounding error of `t` (Neumaier): `t + t_comp` is the time the steps add up to, so a
+    /// long run of equal steps does not drift (30 000 steps of 1 ms would by ~5e-11 s).
+    t_comp: f64,
     /// Work counters.
     pub stats: Stats,
     stages: Vec<Vec<f64>>,
@@ -139,6 +146,7 @@ pub struct Integrator {
     /// Whether `f_new` already holds f(t_new, y_new) (the embedded estimate computes it).
     f_new_valid: bool,
     g_new: Vec<f64>,
+    g_scratch: Vec<f64>,
 }
 
 impl Integrator {
@@ -165,6 +173,9 @@ impl Integrator {
                 .unwrap_or(settings.max_step)
                 .min(settings.max_step),
             last: StepRecord::default(),
+            pending: StepRecord { y0: vec![0.0; n], f0: vec![0.0; n], y1: vec![0.0; n], f1: vec![0.0; n], ..StepRecord::default() },
+            t_comp: 0.0,
+            err_prev: 1.0,
             stats: Stats::default(),
             stages: vec![vec![0.0; n]; tableau.stages()],
             tmp: vec![0.0; n],
@@ -175,6 +186,7 @@ impl Integrator {
             f_new: vec![0.0; n],
             f_new_valid: false,
             g_new: vec![0.0; ne],
+            g_scratch: vec![0.0; ne],
         };
         it.reset(sys, t0, y0)?;
         Ok(it)
@@ -227,14 +239,25 @@ impl Integrator {
             let h_try = if lands { remaining } else { h };
             let err = self.attempt(sys, h_try)?;
             if err <= 1.0 {
+                // PI control (Gustafsson; Hairer–Wanner II §IV.2): the previous accepted error
+                // damps the oscillation of step sizes that plain control shows, fewer rejections.
+                let k = order as f64 + 1.0;
                 let factor = if err == 0.0 {
                     5.0
                 } else {
-                    (0.9 * err.powf(-1.0 / (order as f64 + 1.0))).clamp(0.2, 5.0)
+                    (0.9 * err.powf(-0.7 / k) * self.err_prev.powf(0.4 / k)).clamp(0.2, 5.0)
                 };
+                self.err_prev = err.max(1e-4);
                 // Do not let a short landing step shrink the next proposal.
                 self.h = (if lands { h.max(h_try) } else { h_try } * factor).min(s.max_step);
-                let t_new = if lands { t_stop } else { self.t + h_try };
+                let t_new = if lands {
+                    // t_stop − t is exact (Sterbenz), so the compensation carries over.
+                    t_stop
+                } else {
+                    let (sum, err) = two_sum(self.t, h_try + self.t_comp);
+                    self.t_comp = err;
+                    sum
+                };
                 return self.accept(sys, t_new, lands);
             }
             self.stats.rejected += 1;
@@ -394,20 +417,21 @@ impl Integrator {
             self.stats.rhs_evals += 1;
         }
         check_finite(t_new, &self.f_new, "derivative")?;
-        let record = StepRecord {
-            t0: self.t,
-            t1: t_new,
-            y0: self.y.clone(),
-            f0: self.f.clone(),
-            y1: self.y_new.clone(),
-            f1: self.f_new.clone(),
-        };
+        let mut record = std::mem::take(&mut self.pending);
+        record.t0 = self.t;
+        record.t1 = t_new;
+        record.y0.copy_from_slice(&self.y);
+        record.f0.copy_from_slice(&self.f);
+        record.y1.copy_from_slice(&self.y_new);
+        record.f1.copy_from_slice(&self.f_new);
         if !self.g.is_empty() {
             sys.events(t_new, &self.y_new, &mut self.g_new)?;
             self.stats.event_evals += 1;
             let mut first: Option<(f64, usize)> = None;
-            let mut buf = vec![0.0; self.y.len()];
-            let mut gbuf = vec![0.0; self.g.len()];
+            let mut buf = std::mem::take(&mut self.y_half);
+            let mut gbuf = std::mem::take(&mut self.g_scratch);
+            buf.resize(self.y.len(), 0.0);
+            gbuf.resize(self.g.len(), 0.0);
             for i in 0..self.g.len() {
                 if self.armed[i] && self.g[i] >= 0.0 && self.g_new[i] < 0.0 {
                     let stats = &mut self.stats;
@@ -429,6 +453,8 @@ impl Integrator {
                     }
                 }
             }
+            self.y_half = buf;
+            self.g_scratch = gbuf;
             if let Some((te, index)) = first {
                 // Retake the step to end exactly at the event.
                 let h = te - self.t;
@@ -462,6 +488,7 @@ impl Integrator {
                 self.armed[index] = false;
                 self.stats.steps += 1;
                 self.stats.events += 1;
+                self.pending = record;
                 return Ok(StopReason::Event { index });
             }
             std::mem::swap(&mut self.g, &mut self.g_new);
@@ -469,7 +496,11 @@ impl Integrator {
                 *a |= g > 0.0;
             }
         }
-        self.last = record;
+        self.pending = std::mem::replace(&mut self.last, record);
+        if self.pending.y0.len() != self.y.len() {
+            let n = self.y.len();
+            self.pending = StepRecord { y0: vec![0.0; n], f0: vec![0.0; n], y1: vec![0.0; n], f1: vec![0.0; n], ..StepRecord::default() };
+        }
         self.t = t_new;
         std::mem::swap(&mut self.y, &mut self.y_new);
         std::mem::swap(&mut self.f, &mut self.f_new);
@@ -523,6 +554,13 @@ pub fn fixed_step(
         sys.rhs(it.t, &it.y, &mut it.f)?;
     }
     Ok(it.y)
+}
+
+/// a + b = sum + err exactly (Knuth's TwoSum).
+fn two_sum(a: f64, b: f64) -> (f64, f64) {
+    let sum = a + b;
+    let bb = sum - a;
+    (sum, (a - (sum - bb)) + (b - bb))
 }
 
 fn check_finite(t: f64, v: &[f64], what: &str) -> Result<(), SimError> {

@@ -96,11 +96,12 @@ def _to_result(scenario: Scenario, raw: dict[str, Any]) -> Result:
     cols: dict[str, Any] = {}
     for name, arr in zip(raw["names"], raw["columns"]):
         if name.startswith("mode"):
-            codes = np.asarray(arr).astype(np.int8)
-            labels = np.where(codes == 0, "stick", np.where(codes > 0, "slip+", "slip-"))
-            series = pl.Series(name, labels, dtype=_MODE_DTYPE)
-            if not scenario.friction:
-                series = pl.Series(name, [None] * len(labels), dtype=_MODE_DTYPE)
+            # The engine's codes 0, +1, −1 straight into the Enum, without Python strings.
+            if scenario.friction:
+                series = pl.Series(name, np.asarray(arr).astype(np.int8)).replace_strict(
+                    {0: "stick", 1: "slip+", -1: "slip-"}, return_dtype=_MODE_DTYPE)
+            else:
+                series = pl.Series(name, [None] * len(arr), dtype=_MODE_DTYPE)
             cols[name] = series
         else:
             cols[name] = pl.Series(name, arr)

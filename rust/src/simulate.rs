@@ -369,11 +369,16 @@ impl Hybrid<'_> {
     /// Make the first slipping joint whose mode disagrees with its velocity agree: moving
     /// against its slip direction → settled at rest; in/out of the band on the wrong side →
     /// band change. Returns whether anything changed (`y` may be changed: velocities set to 0).
+    ///
+    /// `just`: the joint whose event was handled at this instant. Its band state flips only
+    /// when clearly on the wrong side (a band event located within its time tolerance may leave
+    /// |θ̇| a hair on either side of ε); every other joint is held to the exact edge.
     fn normalize(
         &mut self,
         t: f64,
         y: &mut [f64],
         changed: &mut Vec<(usize, EventKind, Mode, Mode)>,
+        just: Option<usize>,
     ) -> Result<bool, SimError> {
         let d = self.dof;
         for k in 0..d {
@@ -381,9 +386,7 @@ impl Hybrid<'_> {
                 continue;
             };
             let s = dir.sign() * y[d + k];
-            // The band state flips only when clearly on the wrong side: a band event located
-            // within its time tolerance may leave |θ̇| a hair on either side of ε.
-            let margin = 1e-3 * eps;
+            let margin = if just == Some(k) { 1e-3 * eps } else { 0.0 };
             let new = if s < 0.0 {
                 self.settle(t, y, k, false, changed)?;
                 return Ok(true);
@@ -786,7 +789,11 @@ pub fn simulate_with_progress(
                 for _ in 0..=settings.max_events_at_instant {
                     let mut yy = it.y.clone();
                     sys.begin_step(t);
-                    if !sys.normalize(t, &mut yy, &mut changed)? {
+                    let just = match reason {
+                        StopReason::Event { index } => Some(index / 2),
+                        _ => None,
+                    };
+                    if !sys.normalize(t, &mut yy, &mut changed, just)? {
                         break;
                     }
                     it.reset(&mut sys, t, &yy)?;

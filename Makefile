@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 OUT ?= out/paper
 
-.PHONY: help setup run test test-rust test-python bench lint clean
+.PHONY: help setup run test test-rust test-python bench bench-quick lint clean
 
 help:  ## this list
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-12s %s\n", $$1, $$2}'
@@ -27,8 +27,12 @@ test-rust:  ## pure-Rust unit and integration tests (no Python needed)
 test-python:  ## pytest with hypothesis (HYPOTHESIS_PROFILE=ci|thorough, default ci)
 	$(BIN)/python -m pytest -q
 
-bench: setup  ## criterion benchmarks
+bench: setup  ## criterion benchmarks, then the comparison with MuJoCo and SciPy (needs '.[bench]')
 	cargo bench
+	$(BIN)/python benches/compare.py
+
+bench-quick:  ## the short variant: every criterion bench once, briefly (CI)
+	CRANEPY_BENCH_QUICK=1 cargo bench --bench engine --bench growth -- --warm-up-time 0.1 --measurement-time 0.3
 
 lint:  ## rustfmt, clippy (pure Rust and with the Python bindings)
 	cargo fmt --check

@@ -36,30 +36,29 @@ def _col(r: "Result", name: str) -> np.ndarray:
     return r.table[name].to_numpy()
 
 
-def fig_drive(r: "Result") -> "Figure":
-    """Fig. 5: the kinematic forcing, φ̇ and Φ̇ against time."""
+def _against_time(r: "Result", series: tuple[tuple[str, str], ...], ylabel: str, title: str) -> "Figure":
+    """Columns (name, legend label) against time on one axis."""
     fig, ax = plt.subplots()
     t = _col(r, "t")
-    ax.plot(t, _col(r, "dphi"), label="φ̇ (slewing)")
-    ax.plot(t, _col(r, "dPhi"), label="Φ̇ (rotator)")
+    for name, label in series:
+        ax.plot(t, _col(r, name), label=label)
     ax.set_xlabel("time t [s]")
-    ax.set_ylabel("angular velocity [rad/s]")
-    ax.set_title("Kinematic forcing (paper Fig. 5)")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
     ax.legend()
     return fig
+
+
+def fig_drive(r: "Result") -> "Figure":
+    """Fig. 5: the kinematic forcing, φ̇ and Φ̇ against time."""
+    return _against_time(r, (("dphi", "φ̇ (slewing)"), ("dPhi", "Φ̇ (rotator)")),
+                         "angular velocity [rad/s]", "Kinematic forcing (paper Fig. 5)")
 
 
 def fig_angles(r: "Result") -> "Figure":
     """Fig. 6: the response θ₁, θ₂ against time."""
-    fig, ax = plt.subplots()
-    t = _col(r, "t")
-    ax.plot(t, _col(r, "theta1"), label="θ₁ (joint Ω)")
-    ax.plot(t, _col(r, "theta2"), label="θ₂ (joint P)")
-    ax.set_xlabel("time t [s]")
-    ax.set_ylabel("angle [rad]")
-    ax.set_title("Generalized coordinates (paper Fig. 6)")
-    ax.legend()
-    return fig
+    return _against_time(r, (("theta1", "θ₁ (joint Ω)"), ("theta2", "θ₂ (joint P)")),
+                         "angle [rad]", "Generalized coordinates (paper Fig. 6)")
 
 
 def _projection(r: "Result", second: str, title: str) -> "Figure":
@@ -109,15 +108,8 @@ def fig_energy(r: "Result") -> "Figure":
 
 def fig_friction(r: "Result") -> "Figure":
     """Friction moments M_f1 (Ω), M_f2 (P) against time."""
-    fig, ax = plt.subplots()
-    t = _col(r, "t")
-    ax.plot(t, _col(r, "M_f1"), label="M_f1 (joint Ω)")
-    ax.plot(t, _col(r, "M_f2"), label="M_f2 (joint P)")
-    ax.set_xlabel("time t [s]")
-    ax.set_ylabel("friction moment [N·m]")
-    ax.set_title("Friction moments")
-    ax.legend()
-    return fig
+    return _against_time(r, (("M_f1", "M_f1 (joint Ω)"), ("M_f2", "M_f2 (joint P)")),
+                         "friction moment [N·m]", "Friction moments")
 
 
 def fig_reactions(r: "Result") -> "Figure":

@@ -183,7 +183,10 @@ class Scenario:
       tolerances of the step control), ``max_step`` [s] (default 0.001, the paper's),
       ``min_step`` [s], ``event_tolerance`` [s] (time tolerance of event location);
       ``max_rows``: a run whose output grid would have more rows is refused before it starts;
-      ``max_steps``: a run stops with an ``IntegrationError`` after this many steps.
+      ``max_steps``: a run stops with an ``IntegrationError`` after this many steps;
+      ``error_estimate``: ``"step-doubling"`` (each step against two half steps, 11 RHS
+      evaluations a step, the accepted value Richardson-extrapolated) or ``"embedded"`` (RK4's
+      third-order FSAL companion, 4 evaluations a step).
     """
 
     bodies: tuple[Body, Body, Body] = PAPER_BODIES
@@ -207,6 +210,7 @@ class Scenario:
     event_tolerance: float = 1e-9
     max_rows: int = 10_000_000
     max_steps: int = 100_000_000
+    error_estimate: str = "step-doubling"
 
     def __post_init__(self) -> None:
         bodies = tuple(self.bodies)
@@ -303,6 +307,8 @@ class Scenario:
             "event_tolerance": _num(self.event_tolerance, "event_tolerance"),
             "max_rows": _num(self.max_rows, "max_rows"),
             "max_steps": _num(self.max_steps, "max_steps"),
+            "error_estimate": self.error_estimate if isinstance(self.error_estimate, str)
+            else _bad("error_estimate", self.error_estimate, '"step-doubling" or "embedded"'),
         }
 
     def to_engine_json(self) -> str:
@@ -328,6 +334,10 @@ def _num(x: Any, path: str) -> float:
             pass
         raise ScenarioError(f"{path} = {x!r}: a number expected", field=path, value=x)
     return float(x)
+
+
+def _bad(path: str, value: Any, allowed: str) -> Any:
+    raise ScenarioError(f"{path} = {value!r}: must be {allowed}", field=path, value=value)
 
 
 def _is_sequence(v: Any) -> bool:

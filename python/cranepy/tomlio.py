@@ -33,7 +33,7 @@ from .exceptions import ScenarioError
 from .scenario import Body, Constant, Friction, Scenario, Tabulated, Trapezoid
 
 _PROFILE_KEYS = {"trapezoid": ("start", "end", "peak", "ramp"), "constant": ("value",), "tabulated": ("times", "values")}
-_SCALARS = ("t_end", "output_step", "rtol", "atol", "max_step", "min_step", "event_tolerance", "max_rows", "max_steps", "friction",
+_SCALARS = ("t_end", "output_step", "rtol", "atol", "max_step", "min_step", "event_tolerance", "max_rows", "max_steps", "error_estimate", "friction",
             "phi0", "Phi0", "boom_radius", "boom_height", "joint_p", "joint_q")
 
 
@@ -68,6 +68,7 @@ def dumps(sc: Scenario) -> str:
         lines.append(f"{name} = {_fmt(getattr(sc, name))}")
     for name in ("max_rows", "max_steps"):
         lines.append(f"{name} = {int(getattr(sc, name))}")
+    lines.append(f"error_estimate = {_fmt(sc.error_estimate)}")
     for name in ("boom_radius", "boom_height"):
         v = getattr(sc, name)
         if not isinstance(v, (Trapezoid, Constant, Tabulated)):

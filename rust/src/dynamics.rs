@@ -352,7 +352,11 @@ impl Dynamics {
         let kin = &self.kin;
         let drive_moves = kin.base.velocity != Vector3::zeros()
             || kin.base.omega != Vector3::zeros()
-            || chain.joints.iter().zip(&kin.rate).any(|(j, &r)| !j.is_free() && r != 0.0);
+            || chain
+                .joints
+                .iter()
+                .zip(&kin.rate)
+                .any(|(j, &r)| !j.is_free() && r != 0.0);
         let need_loads = self.loads_wanted || self.has_friction || drive_moves;
         sol.tau.iter_mut().for_each(|x| *x = 0.0);
         let mut iterations = 0;
@@ -379,7 +383,15 @@ impl Dynamics {
                 sol.static_capacity.iter_mut().for_each(|c| *c = 0.0);
                 break;
             }
-            Self::loads(&self.kin, &self.jv, &self.jw, dof, chain, &sol.qdd, &mut sol.loads);
+            Self::loads(
+                &self.kin,
+                &self.jv,
+                &self.jw,
+                dof,
+                chain,
+                &sol.qdd,
+                &mut sol.loads,
+            );
             for k in 0..dof {
                 let joint = &chain.joints[self.free[k]];
                 sol.static_capacity[k] = match &joint.friction {

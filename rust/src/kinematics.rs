@@ -184,7 +184,12 @@ pub(crate) fn rotate(rot_p: &Matrix3<f64>, axis: &Unit<Vector3<f64>>, q: f64) ->
 /// `R I Rᵀ`; for a diagonal I (principal axes along the body axes) as `(R·diag) Rᵀ`, the
 /// diagonal scaling R's columns.
 pub(crate) fn world_inertia(rot: &Matrix3<f64>, inertia: &Matrix3<f64>) -> Matrix3<f64> {
-    let off_diagonal = inertia.m12 != 0.0 || inertia.m13 != 0.0 || inertia.m23 != 0.0 || inertia.m21 != 0.0 || inertia.m31 != 0.0 || inertia.m32 != 0.0;
+    let off_diagonal = inertia.m12 != 0.0
+        || inertia.m13 != 0.0
+        || inertia.m23 != 0.0
+        || inertia.m21 != 0.0
+        || inertia.m31 != 0.0
+        || inertia.m32 != 0.0;
     if !off_diagonal {
         let d = inertia.diagonal();
         let mut scaled = *rot;

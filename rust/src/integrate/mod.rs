@@ -173,7 +173,13 @@ impl Integrator {
                 .unwrap_or(settings.max_step)
                 .min(settings.max_step),
             last: StepRecord::default(),
-            pending: StepRecord { y0: vec![0.0; n], f0: vec![0.0; n], y1: vec![0.0; n], f1: vec![0.0; n], ..StepRecord::default() },
+            pending: StepRecord {
+                y0: vec![0.0; n],
+                f0: vec![0.0; n],
+                y1: vec![0.0; n],
+                f1: vec![0.0; n],
+                ..StepRecord::default()
+            },
             t_comp: 0.0,
             err_prev: 1.0,
             stats: Stats::default(),
@@ -294,22 +300,14 @@ impl Integrator {
             sys.rhs(t + 0.5 * h, &y_half, &mut f_half)?;
             self.stats.rhs_evals += 1;
             self.rk_step(sys, t + 0.5 * h, &y_half, &f_half, 0.5 * h, &mut y_new)?;
+            // Richardson: the error of the two half steps is (y₂ − y₁)/(2ᵖ − 1); add it.
             let denom = (1u32 << self.tableau.order) as f64 - 1.0;
-            let mut err: f64 = 0.0;
             for i in 0..y.len() {
                 let d = (y_new[i] - y_full[i]) / denom;
                 y_new[i] += d;
-                let scale =
-                    self.settings.atol + self.settings.rtol * y[i].abs().max(y_new[i].abs());
-                err = err.max(d.abs() / scale);
+                y_full[i] = d;
             }
-            if err.is_nan() {
-                return Err(SimError::NonFinite {
-                    time: t + h,
-                    what: "state after a step".into(),
-                });
-            }
-            Ok(err)
+            Ok(self.error_norm(&y, &y_new, &y_full))
         })();
         self.y = y;
         self.f = f;
@@ -339,23 +337,16 @@ impl Integrator {
             self.stats.rhs_evals += 1;
             let b = self.tableau.b;
             let ns = b.len();
-            let mut err: f64 = 0.0;
+            let mut d = std::mem::take(&mut self.tmp);
             for i in 0..y.len() {
-                let mut d = -b_hat[ns] * f_new[i];
+                let mut acc = -b_hat[ns] * f_new[i];
                 for j in 0..ns {
-                    d += (b[j] - b_hat[j]) * self.stages[j][i];
+                    acc += (b[j] - b_hat[j]) * self.stages[j][i];
                 }
-                let d = h * d;
-                let scale =
-                    self.settings.atol + self.settings.rtol * y[i].abs().max(y_new[i].abs());
-                err = err.max(d.abs() / scale);
+                d[i] = h * acc;
             }
-            if err.is_nan() {
-                return Err(SimError::NonFinite {
-                    time: t + h,
-                    what: "state after a step".into(),
-                });
-            }
+            let err = self.error_norm(&y, &y_new, &d);
+            self.tmp = d;
             Ok(err)
         })();
         self.y = y;
@@ -364,6 +355,19 @@ impl Integrator {
         self.f_new = f_new;
         self.f_new_valid = result.is_ok();
         result
+    }
+
+    /// Max-norm of the error estimate `d` scaled by `atol + rtol·max(|y|, |y_new|)`;
+    /// ≤ 1 is acceptable. A non-finite trial state counts as an infinite error (f64::max would
+    /// drop a NaN): the step is retried smaller, and below `min_step` the run ends.
+    fn error_norm(&self, y: &[f64], y_new: &[f64], d: &[f64]) -> f64 {
+        if y_new.iter().chain(d).any(|v| !v.is_finite()) {
+            return f64::INFINITY;
+        }
+        let (atol, rtol) = (self.settings.atol, self.settings.rtol);
+        (0..y.len()).fold(0.0_f64, |e, i| {
+            e.max(d[i].abs() / (atol + rtol * y[i].abs().max(y_new[i].abs())))
+        })
     }
 
     /// One explicit RK step with the tableau, given k₁ = f(t, y).
@@ -499,7 +503,13 @@ impl Integrator {
         self.pending = std::mem::replace(&mut self.last, record);
         if self.pending.y0.len() != self.y.len() {
             let n = self.y.len();
-            self.pending = StepRecord { y0: vec![0.0; n], f0: vec![0.0; n], y1: vec![0.0; n], f1: vec![0.0; n], ..StepRecord::default() };
+            self.pending = StepRecord {
+                y0: vec![0.0; n],
+                f0: vec![0.0; n],
+                y1: vec![0.0; n],
+                f1: vec![0.0; n],
+                ..StepRecord::default()
+            };
         }
         self.t = t_new;
         std::mem::swap(&mut self.y, &mut self.y_new);

@@ -39,6 +39,8 @@ def test_parquet_metadata_has_version_and_scenario(tmp_path):
     assert meta["cranepy_version"] == cranepy.__version__
     assert tomlio.loads(meta["cranepy_scenario"]) == SC
     assert pl.read_parquet(tmp_path / "t.parquet").equals(r.table)
+    r.events_to_parquet(tmp_path / "e.parquet")
+    assert pl.read_parquet_metadata(tmp_path / "e.parquet")["cranepy_version"] == cranepy.__version__
     # `cranepy plot` works from the table alone, with the scenario from its metadata.
     (tmp_path / "run").mkdir()
     r.to_parquet(tmp_path / "run" / "table.parquet")

@@ -115,6 +115,8 @@ def test_cli_plot_from_results(tmp_path):
     assert main(["run", "paper", "--out", str(tmp_path / "r"), "--no-plots"]) == 0
     assert main(["plot", str(tmp_path / "r"), "--out", str(tmp_path / "f")]) == 0
     assert (tmp_path / "f" / "fig9_energy.png").exists() and (tmp_path / "f" / "stick_slip.png").exists()
+    assert main(["plot", str(tmp_path / "r"), "--out", str(tmp_path / "f")]) == 2  # no silent overwrite
+    assert main(["plot", str(tmp_path / "r"), "--out", str(tmp_path / "f"), "--force"]) == 0
     assert main(["plot", str(tmp_path / "nothing"), "--out", str(tmp_path / "g")]) == 1
 
 

@@ -54,9 +54,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     if args.format == "parquet":
         r.to_parquet(table_path)
+        r.events_to_parquet(events_path)
     else:
         _write_atomic(r.table, table_path, args.format)
-    _write_atomic(r.events, events_path, args.format)
+        _write_atomic(r.events, events_path, args.format)
     sc.to_toml(scenario_path)
     written = [table_path, events_path, scenario_path]
     if not args.no_plots:
@@ -95,7 +96,13 @@ def _cmd_plot(args: argparse.Namespace) -> int:
         raise CraneError(f"{src}: no scenario.toml and no scenario in the table's metadata")
     frame = read(table)
     r = Result(scenario=sc, table=frame, events=events)
-    written = r.plot(Path(args.out))
+    out = Path(args.out)
+    if not args.force and out.exists():
+        existing = sorted(out.glob("*.png")) + sorted(out.glob("animation.*"))
+        if existing:
+            print(f"cranepy: {existing[0]} exists; use --force to overwrite", file=sys.stderr)
+            return 2
+    written = r.plot(out)
     if args.animate:
         written.append(_animate(r, Path(args.out), args.animate))
     for p in written:
@@ -197,6 +204,7 @@ def main(argv: list[str] | None = None) -> int:
     plot.add_argument("results", help="output folder of `cranepy run` (table, events, scenario.toml)")
     plot.add_argument("--out", required=True, help="folder for the PNG figures")
     plot.add_argument("--animate", choices=("gif", "mp4"), help="also write an animation of the run (mp4 needs ffmpeg)")
+    plot.add_argument("--force", action="store_true", help="overwrite existing figures")
     plot.set_defaults(func=_cmd_plot)
     info = sub.add_parser("info", help="masses, inertias, oscillation periods, friction capacities",
                           description="Masses and inertias of the bodies, the small-oscillation frequencies and "

@@ -77,12 +77,18 @@ class Result:
         with the package version and the scenario (TOML) in the file's metadata
         (``cranepy_version``, ``cranepy_scenario``; read them with
         ``polars.read_parquet_metadata``)."""
+        self._write_parquet(self.table, Path(path))
+
+    def events_to_parquet(self, path: str | Path) -> None:
+        """Write the events table like :meth:`to_parquet` (same metadata, atomic)."""
+        self._write_parquet(self.events, Path(path))
+
+    def _write_parquet(self, frame: pl.DataFrame, path: Path) -> None:
         from . import __version__, tomlio
 
-        path = Path(path)
         tmp = path.with_name(path.name + ".tmp")
-        self.table.write_parquet(tmp, metadata={"cranepy_version": __version__,
-                                                "cranepy_scenario": tomlio.dumps(self.scenario)})
+        frame.write_parquet(tmp, metadata={"cranepy_version": __version__,
+                                           "cranepy_scenario": tomlio.dumps(self.scenario)})
         tmp.replace(path)
 
     def plot(self, out: str | Path, **kwargs: Any) -> list[Path]:

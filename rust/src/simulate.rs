@@ -498,7 +498,8 @@ impl Sampler {
     fn push(&mut self, sys: &mut Hybrid, t: f64, y: &[f64]) -> Result<(), SimError> {
         let d = sys.dof;
         let chain = sys.chain;
-        let sol = sys.solve_at(t, y)?.clone();
+        sys.solve_at(t, y)?;
+        let sol = sys.dynamics.solution();
         let kin = &sys.dynamics.kin;
         let row = &mut self.row;
         row.clear();

@@ -404,9 +404,12 @@ fn summary() {
     );
     println!("fit: wall time ∝ t_end^{p_t:.2}");
 
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("benches")
-        .join("results");
+    // The short variant (CI) must not overwrite the recorded results.
+    let dir = if quick() {
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target")
+    } else {
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("benches").join("results")
+    };
     let path = dir.join("growth.csv");
     let write = || -> std::io::Result<()> {
         std::fs::create_dir_all(&dir)?;

@@ -307,6 +307,10 @@ impl Dynamics {
         modes: &[Mode],
         settings: &LoopSettings,
     ) -> Result<&Solution, SimError> {
+        if !self.has_friction && !self.loads_wanted && !self.drive_moves(chain) {
+            // Frictionless free motion: q̈ = −M⁻¹h, nothing else is needed.
+            return self.solve_free().map(|()| &self.sol);
+        }
         let mut sol = std::mem::replace(&mut self.sol, empty_solution());
         let mut scratch = std::mem::take(&mut self.scratch);
         let result = self.solve_with(chain, modes, settings, &mut sol, &mut scratch);
@@ -349,14 +353,7 @@ impl Dynamics {
         let ns = slipping.len();
         // Reactions are needed for friction, for the drive's power (a moving base or driven
         // joint) and when asked for (output rows).
-        let kin = &self.kin;
-        let drive_moves = kin.base.velocity != Vector3::zeros()
-            || kin.base.omega != Vector3::zeros()
-            || chain
-                .joints
-                .iter()
-                .zip(&kin.rate)
-                .any(|(j, &r)| !j.is_free() && r != 0.0);
+        let drive_moves = self.drive_moves(chain);
         let need_loads = self.loads_wanted || self.has_friction || drive_moves;
         sol.tau.iter_mut().for_each(|x| *x = 0.0);
         let mut iterations = 0;
@@ -473,6 +470,41 @@ impl Dynamics {
         }
         sol.p_drive = p_drive;
         sol.p_friction = (0..dof).map(|k| sol.tau[k] * kin.rate[self.free[k]]).sum();
+        Ok(())
+    }
+
+    /// Whether the drive can do work now: the base moves or a driven joint turns.
+    fn drive_moves(&self, chain: &Chain) -> bool {
+        let kin = &self.kin;
+        kin.base.velocity != Vector3::zeros()
+            || kin.base.omega != Vector3::zeros()
+            || chain
+                .joints
+                .iter()
+                .zip(&kin.rate)
+                .any(|(j, &r)| !j.is_free() && r != 0.0)
+    }
+
+    /// [`Dynamics::solve`] without friction, drive power or reactions: `q̈ = −M⁻¹h`.
+    fn solve_free(&mut self) -> Result<(), SimError> {
+        let dof = self.free.len();
+        let mass = self.mass.as_slice();
+        // M is symmetric: its column-major storage is also its row-major one.
+        self.factor[..dof * dof].copy_from_slice(&mass[..dof * dof]);
+        if !cholesky(&mut self.factor[..dof * dof], dof) {
+            return Err(SimError::SingularMassMatrix { time: self.time });
+        }
+        let sol = &mut self.sol;
+        for k in 0..dof {
+            sol.qdd[k] = -self.bias[k];
+        }
+        cholesky_solve(&self.factor[..dof * dof], dof, &mut sol.qdd);
+        sol.tau.iter_mut().for_each(|x| *x = 0.0);
+        sol.static_capacity.iter_mut().for_each(|x| *x = 0.0);
+        sol.loads.iter_mut().for_each(|l| *l = JointLoad::default());
+        sol.p_drive = 0.0;
+        sol.p_friction = 0.0;
+        sol.iterations = 1;
         Ok(())
     }
 

@@ -123,33 +123,40 @@ impl Kinematics {
             base.omega,
             base.alpha,
         );
-        for (j, (joint, body)) in chain.joints.iter().zip(&chain.bodies).enumerate() {
+        let per_joint = chain
+            .joints
+            .iter()
+            .zip(&chain.bodies)
+            .zip(self.bodies.iter_mut())
+            .zip(
+                self.angle
+                    .iter()
+                    .zip(&self.rate)
+                    .zip(&self.driven_acceleration),
+            );
+        for (((joint, body), bk), ((&angle, &qd), &qdd)) in per_joint {
             let r = rot_p * joint.offset;
             let z = rot_p * joint.axis.into_inner();
             let origin = o_p + r;
             let origin_velocity = v_p + w_p.cross(&r);
             let origin_acceleration = a_p + al_p.cross(&r) + w_p.cross(&w_p.cross(&r));
-            let rotation = rotate(&rot_p, &joint.axis, self.angle[j]);
-            let qd = self.rate[j];
+            let rotation = rotate(&rot_p, &joint.axis, angle);
             let omega = w_p + z * qd;
-            let alpha = al_p + z * self.driven_acceleration[j] + w_p.cross(&z) * qd;
+            let alpha = al_p + z * qdd + w_p.cross(&z) * qd;
             let rho = rotation * body.com;
-            let bk = BodyKinematics {
-                rotation,
-                origin,
-                origin_velocity,
-                origin_acceleration,
-                axis: z,
-                omega,
-                alpha,
-                com: origin + rho,
-                com_velocity: origin_velocity + omega.cross(&rho),
-                com_acceleration: origin_acceleration
-                    + alpha.cross(&rho)
-                    + omega.cross(&omega.cross(&rho)),
-                inertia: world_inertia(&rotation, &body.inertia),
-            };
-            self.bodies[j] = bk;
+            // Written in place: the struct is large and this runs at every evaluation.
+            bk.rotation = rotation;
+            bk.origin = origin;
+            bk.origin_velocity = origin_velocity;
+            bk.origin_acceleration = origin_acceleration;
+            bk.axis = z;
+            bk.omega = omega;
+            bk.alpha = alpha;
+            bk.com = origin + rho;
+            bk.com_velocity = origin_velocity + omega.cross(&rho);
+            bk.com_acceleration =
+                origin_acceleration + alpha.cross(&rho) + omega.cross(&omega.cross(&rho));
+            bk.inertia = world_inertia(&rotation, &body.inertia);
             rot_p = rotation;
             o_p = origin;
             v_p = origin_velocity;

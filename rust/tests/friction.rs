@@ -14,7 +14,9 @@ use nalgebra::Vector3;
 const G: f64 = GRAVITY;
 
 fn col<'a>(out: &'a Output, name: &str) -> &'a [f64] {
-    out.table.column(name).unwrap_or_else(|| panic!("no column {name}"))
+    out.table
+        .column(name)
+        .unwrap_or_else(|| panic!("no column {name}"))
 }
 
 /// Tight settings for comparisons with references at the 1e-9 level.
@@ -25,7 +27,10 @@ fn tight(t_end: f64, output_step: f64) -> Settings {
         step: StepSettings {
             rtol: 1e-11,
             atol: 1e-13,
-            locator: EventLocator { time_tol: 1e-12, ..EventLocator::default() },
+            locator: EventLocator {
+                time_tol: 1e-12,
+                ..EventLocator::default()
+            },
             ..StepSettings::default()
         },
         ..Settings::default()
@@ -102,7 +107,10 @@ impl Coulomb {
 enum RefMode {
     Stick,
     /// Slipping in direction s (±1), `band`: |θ̇| < ε (μ_S applies).
-    Slip { s: f64, band: bool },
+    Slip {
+        s: f64,
+        band: bool,
+    },
 }
 
 /// Result of the reference integration: θ and θ̇ on the output grid and the turning points.
@@ -124,7 +132,11 @@ fn reference(p: &Coulomb, theta0: f64, t_end: f64, dt: f64, h: f64) -> Reference
             match mode {
                 RefMode::Stick => [0.0, 0.0],
                 RefMode::Slip { s, band } => {
-                    let mu = if band { fr.static_friction } else { fr.kinetic_friction };
+                    let mu = if band {
+                        fr.static_friction
+                    } else {
+                        fr.kinetic_friction
+                    };
                     [y[1], p.accel(y[0], y[1], s, mu).0]
                 }
             }
@@ -152,11 +164,18 @@ fn reference(p: &Coulomb, theta0: f64, t_end: f64, dt: f64, h: f64) -> Reference
         if (p.m * G * p.l * th.sin()).abs() <= p.c(fr.static_friction) * p.m * G {
             RefMode::Stick
         } else {
-            RefMode::Slip { s: -th.sin().signum(), band: true }
+            RefMode::Slip {
+                s: -th.sin().signum(),
+                band: true,
+            }
         }
     };
     let n_rows = (t_end / dt * (1.0 + 1e-12)).floor() as usize + 1;
-    let mut out = Reference { theta: vec![theta0], dtheta: vec![0.0], zeros: vec![] };
+    let mut out = Reference {
+        theta: vec![theta0],
+        dtheta: vec![0.0],
+        zeros: vec![],
+    };
     let mut y = [theta0, 0.0];
     let mut t = 0.0;
     let mut mode = decide(theta0);
@@ -180,7 +199,13 @@ fn reference(p: &Coulomb, theta0: f64, t_end: f64, dt: f64, h: f64) -> Reference
         // Locate the earliest firing event by bisection on the step length.
         let mut best = (f64::INFINITY, 0usize);
         for &i in &fired {
-            let hh = bisect(0.0, step, |x| if x == 0.0 { g0[i] } else { events(mode, rk4(y, x, mode)[1])[i] });
+            let hh = bisect(0.0, step, |x| {
+                if x == 0.0 {
+                    g0[i]
+                } else {
+                    events(mode, rk4(y, x, mode)[1])[i]
+                }
+            });
             // Take the end of the bracket where the function is ≤ 0 (as an event locator does).
             if hh < best.0 {
                 best = (hh, i);
@@ -201,7 +226,6 @@ fn reference(p: &Coulomb, theta0: f64, t_end: f64, dt: f64, h: f64) -> Reference
     }
     out
 }
-
 
 /// θ at the velocity zero near row i, from the row's state and the local parabola
 /// θ(t) ≈ θ_k + ½ θ̈ (t − t_k)², θ̇ = θ̈ (t − t_k)  ⇒  θ_k = θ − θ̇²/(2 θ̈). The row is within
@@ -246,7 +270,10 @@ fn coulomb_pendulum() {
     let axial = col(&out, "F_Pivot_axial");
 
     // Planar motion: the axial force is exactly zero, so the ring term cannot act.
-    assert!(axial.iter().all(|&x| x == 0.0), "axial force in planar motion");
+    assert!(
+        axial.iter().all(|&x| x == 0.0),
+        "axial force in planar motion"
+    );
 
     // --- Closed form (constant friction moment M_K): the turning points θ_a → −θ_b satisfy
     // m g l (cos θ_b − cos θ_a) = M (θ_a + θ_b); with cos b − cos a = 2 sin((a+b)/2) sin((a−b)/2)
@@ -267,14 +294,41 @@ fn coulomb_pendulum() {
 
     // --- The engine's velocity zeros: Initial at t = 0, then a Reversal per half swing and a
     // final Stick. EnterBand/LeaveBand bracket each zero (μ_S inside the band).
-    let zeros: Vec<(f64, EventKind)> =
-        out.events.iter().filter(|e| matches!(e.kind, EventKind::Initial | EventKind::Reversal | EventKind::Stick)).map(|e| (e.t, e.kind)).collect();
+    let zeros: Vec<(f64, EventKind)> = out
+        .events
+        .iter()
+        .filter(|e| {
+            matches!(
+                e.kind,
+                EventKind::Initial | EventKind::Reversal | EventKind::Stick
+            )
+        })
+        .map(|e| (e.t, e.kind))
+        .collect();
     assert_eq!(zeros[0], (0.0, EventKind::Initial));
-    assert_eq!(out.events[0].to, Mode::Slip { dir: Direction::Backward, in_band: true });
-    assert!(zeros[1..zeros.len() - 1].iter().all(|z| z.1 == EventKind::Reversal));
+    assert_eq!(
+        out.events[0].to,
+        Mode::Slip {
+            dir: Direction::Backward,
+            in_band: true
+        }
+    );
+    assert!(zeros[1..zeros.len() - 1]
+        .iter()
+        .all(|z| z.1 == EventKind::Reversal));
     assert_eq!(zeros.last().unwrap().1, EventKind::Stick);
-    assert_eq!(out.events.last().unwrap().kind, EventKind::Stick, "nothing happens after the final stick");
-    assert_eq!(zeros.len(), closed.len(), "number of half swings: engine {} vs closed form {}", zeros.len() - 1, closed.len() - 1);
+    assert_eq!(
+        out.events.last().unwrap().kind,
+        EventKind::Stick,
+        "nothing happens after the final stick"
+    );
+    assert_eq!(
+        zeros.len(),
+        closed.len(),
+        "number of half swings: engine {} vs closed form {}",
+        zeros.len() - 1,
+        closed.len() - 1
+    );
 
     // Turning points from the rows nearest each zero.
     let measured: Vec<f64> = zeros
@@ -303,12 +357,19 @@ fn coulomb_pendulum() {
         let tol = 1.5 * a * a * delta_a + 1e-10;
         let dev = measured[k] - predicted;
         worst_decrement = worst_decrement.max(dev.abs() / (a * a * delta_a));
-        assert!(dev.abs() <= tol, "half swing {k}: turning point {} vs closed form {predicted} (tol {tol:e})", measured[k]);
+        assert!(
+            dev.abs() <= tol,
+            "half swing {k}: turning point {} vs closed form {predicted} (tol {tol:e})",
+            measured[k]
+        );
         // The small-angle decrement 2M/(mgl) per half swing: the exact relation gives
         // a − b = ΔA · ((a+b)/2)/sin((a+b)/2) ≈ ΔA (1 + a²/6), so add a²/6 to the tolerance.
         let dec = a - measured[k].abs();
         worst_small_angle = worst_small_angle.max((dec - delta_a).abs() / (a * a * delta_a));
-        assert!((dec - delta_a).abs() <= (1.5 + 1.0 / 6.0) * a * a * delta_a + 1e-10, "decrement {dec} vs {delta_a}");
+        assert!(
+            (dec - delta_a).abs() <= (1.5 + 1.0 / 6.0) * a * a * delta_a + 1e-10,
+            "decrement {dec} vs {delta_a}"
+        );
         // Every zero before the last was outside the static band (otherwise it would have stuck).
         if k < measured.len() - 1 {
             assert!(mgl * measured[k].sin().abs() > m_s);
@@ -340,7 +401,8 @@ fn coulomb_pendulum() {
     let mut band_shifts = vec![];
     for k in 1..zeros.len() {
         let (g0, g1) = (gravity_moment(measured[k - 1]), gravity_moment(measured[k]));
-        let band = eps * j * (1.0 / (g0 - m_s) - 1.0 / (g0 - m_k)) - eps * j * (1.0 / (g1 + m_k) - 1.0 / (g1 + m_s));
+        let band = eps * j * (1.0 / (g0 - m_s) - 1.0 / (g0 - m_k))
+            - eps * j * (1.0 / (g1 + m_k) - 1.0 / (g1 + m_s));
         band_shifts.push(band);
         let amp = 0.5 * (measured[k - 1].abs() + measured[k].abs());
         let theta_e = m_k / mgl;
@@ -349,16 +411,25 @@ fn coulomb_pendulum() {
         let dev = (spacing - expected) / half;
         worst_period = worst_period.max(dev.abs());
         worst_plain = worst_plain.max((spacing / half - 1.0).abs());
-        assert!(dev.abs() <= 1e-7, "half swing {k}: {spacing} s vs {expected} s (band shift {band:e} s)");
+        assert!(
+            dev.abs() <= 1e-7,
+            "half swing {k}: {spacing} s vs {expected} s (band shift {band:e} s)"
+        );
     }
 
     // (c) The motion ends stuck inside the static band, and stays exactly stuck.
     let t_stick = zeros.last().unwrap().0;
     let i_stick = t.iter().position(|&x| x > t_stick).unwrap();
     let theta_final = th[i_stick];
-    assert!(mgl * theta_final.sin().abs() <= m_s, "final θ {theta_final} outside the static band");
+    assert!(
+        mgl * theta_final.sin().abs() <= m_s,
+        "final θ {theta_final} outside the static band"
+    );
     assert!(theta_final.abs() <= stuck_limit);
-    assert!(t_stick < t_end - 2.0, "the run must show the stuck state for a while");
+    assert!(
+        t_stick < t_end - 2.0,
+        "the run must show the stuck state for a while"
+    );
     for i in i_stick..t.len() {
         assert_eq!(th[i], theta_final, "row {i}: θ moved after the final stick");
         assert_eq!(dth[i], 0.0, "row {i}: θ̇ ≠ 0 after the final stick");
@@ -371,7 +442,11 @@ fn coulomb_pendulum() {
     let mut worst_rise = f64::NEG_INFINITY;
     for i in 1..e.len() {
         worst_rise = worst_rise.max(e[i] - e[i - 1]);
-        assert!(e[i] <= e[i - 1] + 1e-11, "row {i}: E rose by {}", e[i] - e[i - 1]);
+        assert!(
+            e[i] <= e[i - 1] + 1e-11,
+            "row {i}: E rose by {}",
+            e[i] - e[i - 1]
+        );
     }
     for i in i_stick..e.len() {
         assert_eq!(e[i], e[i_stick]);
@@ -381,15 +456,45 @@ fn coulomb_pendulum() {
     // |R⊥| with all its terms, stick band with μ_S, zeros located by bisection).
     let r = reference(&p, theta0, t_end, dt, 2e-4);
     assert_eq!(r.theta.len(), th.len());
-    let err_theta = th.iter().zip(&r.theta).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-    let err_dtheta = dth.iter().zip(&r.dtheta).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-    assert!(err_theta < 1e-10, "θ differs from the reference by {err_theta:e} rad");
-    assert!(err_dtheta < 1e-9, "θ̇ differs from the reference by {err_dtheta:e} rad/s");
+    let err_theta = th
+        .iter()
+        .zip(&r.theta)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    let err_dtheta = dth
+        .iter()
+        .zip(&r.dtheta)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        err_theta < 1e-10,
+        "θ differs from the reference by {err_theta:e} rad"
+    );
+    assert!(
+        err_dtheta < 1e-9,
+        "θ̇ differs from the reference by {err_dtheta:e} rad/s"
+    );
     assert_eq!(r.zeros.len(), zeros.len() - 1);
-    let err_zero_t = r.zeros.iter().zip(&zeros[1..]).map(|(a, b)| (a.0 - b.0).abs()).fold(0.0, f64::max);
-    let err_zero_th = r.zeros.iter().zip(&measured[1..]).map(|(a, b)| (a.1 - b).abs()).fold(0.0, f64::max);
-    assert!(err_zero_t < 1e-8, "velocity zeros differ from the reference by {err_zero_t:e} s");
-    assert!(err_zero_th < 1e-9, "turning points differ from the reference by {err_zero_th:e} rad");
+    let err_zero_t = r
+        .zeros
+        .iter()
+        .zip(&zeros[1..])
+        .map(|(a, b)| (a.0 - b.0).abs())
+        .fold(0.0, f64::max);
+    let err_zero_th = r
+        .zeros
+        .iter()
+        .zip(&measured[1..])
+        .map(|(a, b)| (a.1 - b).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        err_zero_t < 1e-8,
+        "velocity zeros differ from the reference by {err_zero_t:e} s"
+    );
+    assert!(
+        err_zero_th < 1e-9,
+        "turning points differ from the reference by {err_zero_th:e} rad"
+    );
 
     eprintln!(
         "coulomb_pendulum: {} half swings; turning points {:?}; closed form {:?}; ΔA = {delta_a:.6e}; \
@@ -405,7 +510,10 @@ fn coulomb_pendulum() {
 #[test]
 fn stuck_pendulum_stays_exactly_stuck() {
     let (m, l, ic) = (3.0, 0.8, 0.02);
-    let friction = JointFriction { journal_radius: 0.02, ..JointFriction::PAPER_OMEGA };
+    let friction = JointFriction {
+        journal_radius: 0.02,
+        ..JointFriction::PAPER_OMEGA
+    };
     let mut chain = Chain::pendulum(m, l, ic);
     chain.joints[0].friction = Some(friction);
     let mu = friction.static_friction;
@@ -413,13 +521,21 @@ fn stuck_pendulum_stays_exactly_stuck() {
     // r₁ μ_S m g/√(1+μ_S²) and the limit angle is where m g l sin θ reaches it.
     let capacity = friction.journal_radius * mu / (1.0 + mu * mu).sqrt() * m * G;
     let limit = (capacity / (m * G * l)).asin();
-    let s = Settings { t_end: 5.0, ..Settings::default() };
+    let s = Settings {
+        t_end: 5.0,
+        ..Settings::default()
+    };
     for theta0 in [0.99 * limit, -0.5 * limit, 0.0] {
         let out = simulate(&chain, &[theta0], &[0.0], &s).unwrap();
         assert_eq!(out.events.len(), 1);
         assert_eq!(out.events[0].kind, EventKind::Initial);
         assert_eq!(out.events[0].to, Mode::Stick);
-        let (th, dth, mode, mf) = (col(&out, "theta1"), col(&out, "dtheta1"), col(&out, "mode1"), col(&out, "M_f1"));
+        let (th, dth, mode, mf) = (
+            col(&out, "theta1"),
+            col(&out, "dtheta1"),
+            col(&out, "mode1"),
+            col(&out, "M_f1"),
+        );
         assert_eq!(th.len(), 501);
         for i in 0..th.len() {
             assert_eq!(th[i], theta0);
@@ -431,14 +547,29 @@ fn stuck_pendulum_stays_exactly_stuck() {
     }
     // Just above the capacity: it breaks away at t = 0, backwards for θ₀ > 0 (gravity pulls
     // θ down; τ* = m g l sin θ₀ > 0 and the slip direction is −sgn τ*), forwards for θ₀ < 0.
-    for (theta0, dir) in [(1.001 * limit, Direction::Backward), (-1.001 * limit, Direction::Forward)] {
-        let out = simulate(&chain, &[theta0], &[0.0], &Settings { t_end: 0.5, ..Settings::default() }).unwrap();
+    for (theta0, dir) in [
+        (1.001 * limit, Direction::Backward),
+        (-1.001 * limit, Direction::Forward),
+    ] {
+        let out = simulate(
+            &chain,
+            &[theta0],
+            &[0.0],
+            &Settings {
+                t_end: 0.5,
+                ..Settings::default()
+            },
+        )
+        .unwrap();
         let first = &out.events[0];
         assert_eq!((first.t, first.kind), (0.0, EventKind::Initial));
         assert_eq!(first.to, Mode::Slip { dir, in_band: true });
         let (th, mode) = (col(&out, "theta1"), col(&out, "mode1"));
         assert_eq!(mode[0], dir.sign());
-        assert!((th[10] - theta0) * dir.sign() > 0.0, "it must move the way it slips");
+        assert!(
+            (th[10] - theta0) * dir.sign() > 0.0,
+            "it must move the way it slips"
+        );
     }
 }
 
@@ -458,7 +589,15 @@ fn breakaway_at_the_right_instant() {
     joint.friction = Some(fr);
     let chain = Chain::new(
         Base::BoomTip {
-            slew: Input::Rate { initial: 0.0, rate: Profile::Trapezoid { start, end: 4.0, peak, ramp } },
+            slew: Input::Rate {
+                initial: 0.0,
+                rate: Profile::Trapezoid {
+                    start,
+                    end: 4.0,
+                    peak,
+                    ramp,
+                },
+            },
             radius: Input::fixed(rho),
             height: Input::fixed(height),
         },
@@ -482,45 +621,99 @@ fn breakaway_at_the_right_instant() {
     let capacity = |t: f64| {
         let radial = m * ((rho * dphi(t).powi(2)).powi(2) + G * G).sqrt();
         let axial = m * rho * ddphi(t);
-        r1 * mu * radial / (1.0 + mu * mu).sqrt() + 2.0 / 3.0 * mu * axial.abs() * (r1 * r1 + r1 * r2 + r2 * r2) / (r1 + r2)
+        r1 * mu * radial / (1.0 + mu * mu).sqrt()
+            + 2.0 / 3.0 * mu * axial.abs() * (r1 * r1 + r1 * r2 + r2 * r2) / (r1 + r2)
     };
     let t_star = bisect(start, start + ramp, |t| tau_star(t) - capacity(t));
-    assert!(t_star > start + 0.1 && t_star < start + ramp - 0.1, "t* = {t_star} must fall inside the first ramp");
+    assert!(
+        t_star > start + 0.1 && t_star < start + ramp - 0.1,
+        "t* = {t_star} must fall inside the first ramp"
+    );
 
-    let s = Settings { t_end: 2.0, ..Settings::default() };
+    let s = Settings {
+        t_end: 2.0,
+        ..Settings::default()
+    };
     assert_eq!(s.step.locator.time_tol, 1e-9);
     let out = simulate(&chain, &[0.0], &[0.0], &s).unwrap();
     let ev = &out.events;
-    assert_eq!((ev[0].t, ev[0].kind, ev[0].to), (0.0, EventKind::Initial, Mode::Stick));
+    assert_eq!(
+        (ev[0].t, ev[0].kind, ev[0].to),
+        (0.0, EventKind::Initial, Mode::Stick)
+    );
     assert_eq!(ev[1].kind, EventKind::Breakaway, "events: {ev:?}");
-    assert_eq!((ev[1].from, ev[1].to), (Mode::Stick, Mode::Slip { dir: Direction::Backward, in_band: true }));
+    assert_eq!(
+        (ev[1].from, ev[1].to),
+        (
+            Mode::Stick,
+            Mode::Slip {
+                dir: Direction::Backward,
+                in_band: true
+            }
+        )
+    );
     let dt_breakaway = ev[1].t - t_star;
     // The stuck state is exact (θ, θ̇ constant) and the event function depends on t only
     // through the closed-form drive, so the located time is within the locator's 1e-9 s.
     // The locator returns the first time known to be past the root, within its tolerance.
-    assert!(dt_breakaway.abs() < 1e-8, "breakaway at {} s, expected {t_star} s", ev[1].t);
-    assert!(dt_breakaway >= -1e-12 && dt_breakaway <= s.step.locator.time_tol + 1e-12, "breakaway {dt_breakaway:e} s off");
+    assert!(
+        dt_breakaway.abs() < 1e-8,
+        "breakaway at {} s, expected {t_star} s",
+        ev[1].t
+    );
+    assert!(
+        dt_breakaway >= -1e-12 && dt_breakaway <= s.step.locator.time_tol + 1e-12,
+        "breakaway {dt_breakaway:e} s off"
+    );
 
-    let (t, th, dth, mode, mf) = (col(&out, "t"), col(&out, "theta1"), col(&out, "dtheta1"), col(&out, "mode1"), col(&out, "M_f1"));
+    let (t, th, dth, mode, mf) = (
+        col(&out, "t"),
+        col(&out, "theta1"),
+        col(&out, "dtheta1"),
+        col(&out, "mode1"),
+        col(&out, "M_f1"),
+    );
     let (f_rad, f_ax) = (col(&out, "F_Omega_radial"), col(&out, "F_Omega_axial"));
     let mut worst_tau: f64 = 0.0;
     let mut worst_forces: f64 = 0.0;
     for i in 0..t.len() {
         if t[i] < t_star {
-            assert_eq!((th[i], dth[i], mode[i]), (0.0, 0.0, 0.0), "row {i} (t = {}) must be exactly stuck", t[i]);
+            assert_eq!(
+                (th[i], dth[i], mode[i]),
+                (0.0, 0.0, 0.0),
+                "row {i} (t = {}) must be exactly stuck",
+                t[i]
+            );
             // M_f1 is τ* while stuck: compare to the closed form. Rounding in the rotated
             // frame leaves ~1e-16 of the gravity moment m g l_c in e_y·N.
             let rel = (mf[i] - tau_star(t[i])).abs() / tau_star(t[i]).max(1e-3 * m * G * lc);
             worst_tau = worst_tau.max(rel);
-            assert!(rel < 1e-9, "row {i} (t = {}): M_f1 = {} vs τ* = {}", t[i], mf[i], tau_star(t[i]));
+            assert!(
+                rel < 1e-9,
+                "row {i} (t = {}): M_f1 = {} vs τ* = {}",
+                t[i],
+                mf[i],
+                tau_star(t[i])
+            );
             let radial = m * ((rho * dphi(t[i]).powi(2)).powi(2) + G * G).sqrt();
             // φ̈ jumps at the breakpoint t = start; the row sampled exactly there belongs to the
             // step that ends there and shows the limit from the left (φ̈ = 0), so the axial
             // force is compared on the smooth pieces only (τ* and |R⊥| are continuous).
-            let axial = if t[i] == start { f_ax[i] } else { m * rho * ddphi(t[i]) };
-            let dev = ((f_rad[i] - radial) / radial).abs().max((f_ax[i] - axial).abs() / radial);
+            let axial = if t[i] == start {
+                f_ax[i]
+            } else {
+                m * rho * ddphi(t[i])
+            };
+            let dev = ((f_rad[i] - radial) / radial)
+                .abs()
+                .max((f_ax[i] - axial).abs() / radial);
             worst_forces = worst_forces.max(dev);
-            assert!(dev < 1e-12, "row {i}: reactions ({}, {}) vs ({radial}, {axial})", f_rad[i], f_ax[i]);
+            assert!(
+                dev < 1e-12,
+                "row {i}: reactions ({}, {}) vs ({radial}, {axial})",
+                f_rad[i],
+                f_ax[i]
+            );
         } else if t[i] < t_star + 0.2 {
             assert_eq!(mode[i], -1.0, "row {i} (t = {}) must slip backwards", t[i]);
             assert!(dth[i] < 0.0 && th[i] < 0.0);
@@ -578,10 +771,22 @@ fn paper_scenario_with_friction() {
         ("omega", EventKind::LeaveBand, 3.893774305),
     ];
     for (k, (joint, kind, t)) in pinned.iter().enumerate() {
-        assert_eq!((ev[k].joint.as_str(), ev[k].kind), (*joint, *kind), "event {k}: {:?}", ev[k]);
-        assert!((ev[k].t - t).abs() < 1e-6, "event {k} at {} s, pinned {t} s", ev[k].t);
+        assert_eq!(
+            (ev[k].joint.as_str(), ev[k].kind),
+            (*joint, *kind),
+            "event {k}: {:?}",
+            ev[k]
+        );
+        assert!(
+            (ev[k].t - t).abs() < 1e-6,
+            "event {k} at {} s, pinned {t} s",
+            ev[k].t
+        );
     }
-    assert_eq!(ev[2].t, 3.0, "P's breakaway is decided at the breakpoint itself");
+    assert_eq!(
+        ev[2].t, 3.0,
+        "P's breakaway is decided at the breakpoint itself"
+    );
     assert_eq!(ev.len(), 88, "event count; by kind {counts:?}");
     assert_eq!(
         counts,
@@ -594,14 +799,26 @@ fn paper_scenario_with_friction() {
             (EventKind::LeaveBand, 28),
         ]
     );
-    let last_sticks: Vec<(&str, f64)> = ev.iter().filter(|e| e.kind == EventKind::Stick).map(|e| (e.joint.as_str(), e.t)).collect();
+    let last_sticks: Vec<(&str, f64)> = ev
+        .iter()
+        .filter(|e| e.kind == EventKind::Stick)
+        .map(|e| (e.joint.as_str(), e.t))
+        .collect();
     assert_eq!((last_sticks[0].0, last_sticks[1].0), ("omega", "P"));
-    assert!((last_sticks[0].1 - 19.474580451).abs() < 1e-6 && (last_sticks[1].1 - 22.559997618).abs() < 1e-6, "{last_sticks:?}");
+    assert!(
+        (last_sticks[0].1 - 19.474580451).abs() < 1e-6
+            && (last_sticks[1].1 - 22.559997618).abs() < 1e-6,
+        "{last_sticks:?}"
+    );
     // Located events: all but the two initial decisions and the breakaway at the breakpoint.
     assert_eq!(out.stats.events, 85);
     // Steps: 30 000 steps of the 1 ms maximum plus the extra steps that end at events and
     // breakpoints (observed 30 076, none rejected: the maximum step, not the error, limits).
-    assert!((29_926..=30_226).contains(&out.stats.steps), "steps {}", out.stats.steps);
+    assert!(
+        (29_926..=30_226).contains(&out.stats.steps),
+        "steps {}",
+        out.stats.steps
+    );
     assert!(out.stats.rejected <= 10, "rejected {}", out.stats.rejected);
     assert_eq!(out.breakpoints, 7);
 
@@ -610,12 +827,26 @@ fn paper_scenario_with_friction() {
     let (mode1, mode2) = (col(&out, "mode1"), col(&out, "mode2"));
     let (dth1, dth2) = (col(&out, "dtheta1"), col(&out, "dtheta2"));
     // Both joints stick at t = 0 (Initial → Stick), and the first row shows it.
-    assert_eq!((ev[0].from, ev[0].to), (Mode::Slip { dir: Direction::Forward, in_band: true }, Mode::Stick));
+    assert_eq!(
+        (ev[0].from, ev[0].to),
+        (
+            Mode::Slip {
+                dir: Direction::Forward,
+                in_band: true
+            },
+            Mode::Stick
+        )
+    );
     assert_eq!(ev[1].to, Mode::Stick);
     assert_eq!((mode1[0], mode2[0]), (0.0, 0.0));
     // Both slip at some instant between 3 s and 10 s.
-    let both_slip = (0..t.len()).filter(|&i| t[i] > 3.0 && t[i] < 10.0 && mode1[i] != 0.0 && mode2[i] != 0.0).count();
-    assert!(both_slip > 0, "no row with both joints slipping in (3, 10) s");
+    let both_slip = (0..t.len())
+        .filter(|&i| t[i] > 3.0 && t[i] < 10.0 && mode1[i] != 0.0 && mode2[i] != 0.0)
+        .count();
+    assert!(
+        both_slip > 0,
+        "no row with both joints slipping in (3, 10) s"
+    );
     // Both stuck at the end, at rest.
     let n = t.len() - 1;
     assert_eq!(t[n], 30.0);
@@ -631,7 +862,11 @@ fn paper_scenario_with_friction() {
     for i in 0..t.len() {
         let r = (e[i] - e[0] - wd[i] - wf[i]).abs();
         worst_balance = worst_balance.max(r / scale);
-        assert!(r <= 1e-8 * scale, "row {i} (t = {}): E − E(0) − W_drive − W_friction = {r:e} J", t[i]);
+        assert!(
+            r <= 1e-8 * scale,
+            "row {i} (t = {}): E − E(0) − W_drive − W_friction = {r:e} J",
+            t[i]
+        );
     }
     // Friction only dissipates: W_friction ≤ 0 and non-increasing (the dense output reproduces
     // a constant component exactly, see `stuck_rows_are_bitwise_constant_in_paper_scenario`).
@@ -640,7 +875,11 @@ fn paper_scenario_with_friction() {
     for i in 1..t.len() {
         assert!(wf[i] <= 0.0);
         worst_rise = worst_rise.max(wf[i] - wf[i - 1]);
-        assert!(wf[i] <= wf[i - 1], "row {i}: W_friction rose {} J", wf[i] - wf[i - 1]);
+        assert!(
+            wf[i] <= wf[i - 1],
+            "row {i}: W_friction rose {} J",
+            wf[i] - wf[i - 1]
+        );
     }
     assert!(wf[n] < -100.0, "friction dissipates ({} J)", wf[n]);
     eprintln!(
@@ -662,19 +901,40 @@ fn stuck_rows_are_bitwise_constant_in_paper_scenario() {
     // y0 + h01 (y1 − y0) + h10 f0 + h11 f1 would make it exact.
     let out = paper_run();
     let t = col(&out, "t");
-    for (mode_name, theta_name, rate_name) in [("mode1", "theta1", "dtheta1"), ("mode2", "theta2", "dtheta2")] {
-        let (mode, theta, rate) = (col(&out, mode_name), col(&out, theta_name), col(&out, rate_name));
+    for (mode_name, theta_name, rate_name) in [
+        ("mode1", "theta1", "dtheta1"),
+        ("mode2", "theta2", "dtheta2"),
+    ] {
+        let (mode, theta, rate) = (
+            col(&out, mode_name),
+            col(&out, theta_name),
+            col(&out, rate_name),
+        );
         for i in 1..t.len() {
             if mode[i] == 0.0 && mode[i - 1] == 0.0 {
                 assert_eq!(rate[i], 0.0);
-                assert_eq!(theta[i], theta[i - 1], "row {i} (t = {}): stuck {theta_name} moved by {:e}", t[i], theta[i] - theta[i - 1]);
+                assert_eq!(
+                    theta[i],
+                    theta[i - 1],
+                    "row {i} (t = {}): stuck {theta_name} moved by {:e}",
+                    t[i],
+                    theta[i] - theta[i - 1]
+                );
             }
         }
     }
-    let (m1, m2, wf) = (col(&out, "mode1"), col(&out, "mode2"), col(&out, "W_friction"));
+    let (m1, m2, wf) = (
+        col(&out, "mode1"),
+        col(&out, "mode2"),
+        col(&out, "W_friction"),
+    );
     for i in 1..t.len() {
         if m1[i] == 0.0 && m2[i] == 0.0 && m1[i - 1] == 0.0 && m2[i - 1] == 0.0 {
-            assert_eq!(wf[i], wf[i - 1], "row {i}: W_friction changed with both joints stuck");
+            assert_eq!(
+                wf[i],
+                wf[i - 1],
+                "row {i}: W_friction changed with both joints stuck"
+            );
         }
     }
 }

@@ -11,8 +11,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use rayon::prelude::*;
 
-use crate::dynamics::{Dynamics, LoopSettings};
-use crate::friction::Mode;
+use crate::dynamics::Dynamics;
 use crate::model::Chain;
 use crate::scenario::CraneScenario;
 use crate::simulate::{simulate_with_progress, Output};
@@ -343,11 +342,6 @@ fn crane_dynamics<'py>(
         vec![d.mass[(1, 0)], d.mass[(1, 1)]],
     ];
     let h = vec![d.bias[0], d.bias[1]];
-    let _ = d.solve(
-        &p.chain,
-        &[Mode::slipping(1.0, 0.0); 2],
-        &LoopSettings::default(),
-    );
     Ok((
         PyArray2::from_vec2(py, &m)
             .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?,

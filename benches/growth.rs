@@ -408,7 +408,9 @@ fn summary() {
     let dir = if quick() {
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target")
     } else {
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("benches").join("results")
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("benches")
+            .join("results")
     };
     let path = dir.join("growth.csv");
     let write = || -> std::io::Result<()> {

@@ -317,6 +317,19 @@ impl Input {
         Input::Value(Profile::Constant(value))
     }
 
+    /// The value, when the coordinate does not change in time (a constant value, or a rate
+    /// profile that is constantly zero).
+    pub fn constant_value(&self) -> Option<f64> {
+        match self {
+            Input::Rate {
+                initial,
+                rate: Profile::Constant(r),
+            } if *r == 0.0 => Some(*initial),
+            Input::Value(Profile::Constant(v)) => Some(*v),
+            _ => None,
+        }
+    }
+
     /// (value, rate, acceleration) at t, after any jump at t.
     pub fn eval(&self, t: f64) -> (f64, f64, f64) {
         self.eval_at(t, t)

@@ -100,8 +100,11 @@ pub struct Dynamics {
     pub free: Vec<usize>,
     /// Jv[j·dof + k]: ∂v_Cj/∂q̇_k.
     jv: Vec<Vector3<f64>>,
-    /// Jω[j·dof + k]: ∂ω_j/∂q̇_k.
-    jw: Vec<Vector3<f64>>,
+    /// reach[j]: how many free joints are at or before joint j (Jv[j·dof + k] = 0 for
+    /// k ≥ reach[j]; ∂ω_j/∂q̇_k is the axis z of free joint k for k < reach[j], else 0).
+    reach: Vec<usize>,
+    /// I_j z_k of the body in hand (scratch of [`Dynamics::update`]).
+    inertia_axis: Vec<Vector3<f64>>,
     /// A[j·dof + k] = Σ_{i≥j} m_i Jv_ik: ∂F_j/∂q̈_k, how joint j's force depends on q̈_k.
     force_jac: Vec<Vector3<f64>>,
     /// Mass matrix M.
@@ -116,9 +119,13 @@ pub struct Dynamics {
     scratch: Scratch,
     /// Whether any joint carries friction (else the force Jacobian is not needed).
     has_friction: bool,
-    /// Whether [`Dynamics::solve`] must compute the joint loads even when nothing in the
-    /// motion needs them (true by default; the integrator's RHS turns it off).
-    pub loads_wanted: bool,
+    /// Whether the evaluation serves an output row: [`Dynamics::solve`] then computes the
+    /// joint loads even when nothing in the motion needs them. True by default; the
+    /// integrator's RHS turns it off.
+    pub outputs_wanted: bool,
+    /// The solution's loads, capacities and moments were zeroed by the frictionless fast path
+    /// and not written since.
+    free_cleared: bool,
 }
 
 #[derive(Debug, Clone, Default)]
@@ -135,11 +142,19 @@ impl Dynamics {
     pub fn new(chain: &Chain) -> Self {
         let free = chain.free_joints();
         let (n, dof) = (chain.bodies.len(), free.len());
+        debug_assert!(
+            free.windows(2).all(|w| w[0] < w[1]),
+            "free joints in chain order"
+        );
+        let reach = (0..n)
+            .map(|j| free.iter().filter(|&&i| i <= j).count())
+            .collect();
         Dynamics {
             kin: Kinematics::new(chain),
             free,
             jv: vec![Vector3::zeros(); n * dof],
-            jw: vec![Vector3::zeros(); n * dof],
+            reach,
+            inertia_axis: vec![Vector3::zeros(); dof],
             force_jac: vec![Vector3::zeros(); n * dof],
             mass: DMatrix::zeros(dof, dof),
             bias: DVector::zeros(dof),
@@ -147,7 +162,8 @@ impl Dynamics {
             factor: vec![0.0; dof * dof],
             rhs: vec![0.0; dof],
             has_friction: chain.joints.iter().any(|j| j.friction.is_some()),
-            loads_wanted: true,
+            outputs_wanted: true,
+            free_cleared: false,
             scratch: Scratch {
                 moving: Vec::with_capacity(dof),
                 slipping: Vec::with_capacity(dof),
@@ -176,33 +192,25 @@ impl Dynamics {
         self.mass.fill(0.0);
         self.bias.fill(0.0);
         let mass = self.mass.as_mut_slice();
-        for (j, (bk, body)) in self.kin.bodies.iter().zip(&chain.bodies).enumerate() {
+        let kin = &self.kin;
+        for (j, (bk, body)) in kin.bodies.iter().zip(&chain.bodies).enumerate() {
             let m = body.mass;
             let force = (bk.com_acceleration - g) * m;
             let moment = bk.inertia * bk.alpha + bk.omega.cross(&(bk.inertia * bk.omega));
-            for k in 0..dof {
-                let i = self.free[k];
-                let (v, w) = if i <= j {
-                    let z = self.kin.bodies[i].axis;
-                    (z.cross(&(bk.com - self.kin.bodies[i].origin)), z)
-                } else {
-                    (Vector3::zeros(), Vector3::zeros())
-                };
-                self.jv[j * dof + k] = v;
-                self.jw[j * dof + k] = w;
+            // Free joints at or before joint j move body j; Jv of the others stays zero.
+            let reach = self.reach[j];
+            let jv = &mut self.jv[j * dof..j * dof + reach];
+            for (k, v) in jv.iter_mut().enumerate() {
+                let joint = &kin.bodies[self.free[k]];
+                let z = joint.axis;
+                *v = z.cross(&(bk.com - joint.origin));
+                self.bias[k] += v.dot(&force) + z.dot(&moment);
+                self.inertia_axis[k] = bk.inertia * z;
             }
-            for k in 0..dof {
-                if self.free[k] > j {
-                    continue;
-                }
-                let (vk, wk) = (self.jv[j * dof + k], self.jw[j * dof + k]);
-                self.bias[k] += vk.dot(&force) + wk.dot(&moment);
-                let iwk = bk.inertia * wk;
+            for k in 0..reach {
                 for l in 0..=k {
-                    if self.free[l] > j {
-                        continue;
-                    }
-                    let val = m * vk.dot(&self.jv[j * dof + l]) + iwk.dot(&self.jw[j * dof + l]);
+                    let zl = kin.bodies[self.free[l]].axis;
+                    let val = m * jv[k].dot(&jv[l]) + self.inertia_axis[k].dot(&zl);
                     // Column-major: (k, l) at k + l·dof.
                     mass[k + l * dof] += val;
                     if l != k {
@@ -232,8 +240,8 @@ impl Dynamics {
         Self::loads(
             &self.kin,
             &self.jv,
-            &self.jw,
-            self.free.len(),
+            &self.free,
+            &self.reach,
             chain,
             qdd,
             loads,
@@ -243,8 +251,8 @@ impl Dynamics {
     fn loads(
         kin: &Kinematics,
         jv: &[Vector3<f64>],
-        jw: &[Vector3<f64>],
-        dof: usize,
+        free: &[usize],
+        reach: &[usize],
         chain: &Chain,
         qdd: &[f64],
         loads: &mut [JointLoad],
@@ -257,9 +265,10 @@ impl Dynamics {
             let bk = &kin.bodies[j];
             let mut a = bk.com_acceleration;
             let mut alpha = bk.alpha;
-            for (k, &acc) in qdd.iter().enumerate() {
-                a += jv[j * dof + k] * acc;
-                alpha += jw[j * dof + k] * acc;
+            let dof = free.len();
+            for k in 0..reach[j] {
+                a += jv[j * dof + k] * qdd[k];
+                alpha += kin.bodies[free[k]].axis * qdd[k];
             }
             let f = (a - g) * chain.bodies[j].mass;
             let mut moment = bk.inertia * alpha
@@ -307,10 +316,11 @@ impl Dynamics {
         modes: &[Mode],
         settings: &LoopSettings,
     ) -> Result<&Solution, SimError> {
-        if !self.has_friction && !self.loads_wanted && !self.drive_moves(chain) {
+        if !self.has_friction && !self.outputs_wanted && !self.drive_moves(chain) {
             // Frictionless free motion: q̈ = −M⁻¹h, nothing else is needed.
             return self.solve_free().map(|()| &self.sol);
         }
+        self.free_cleared = false;
         let mut sol = std::mem::replace(&mut self.sol, empty_solution());
         let mut scratch = std::mem::take(&mut self.scratch);
         let result = self.solve_with(chain, modes, settings, &mut sol, &mut scratch);
@@ -354,7 +364,7 @@ impl Dynamics {
         // Reactions are needed for friction, for the drive's power (a moving base or driven
         // joint) and when asked for (output rows).
         let drive_moves = self.drive_moves(chain);
-        let need_loads = self.loads_wanted || self.has_friction || drive_moves;
+        let need_loads = self.outputs_wanted || self.has_friction || drive_moves;
         sol.tau.iter_mut().for_each(|x| *x = 0.0);
         let mut iterations = 0;
         // ∂q̈_moving/∂τ_l for each slipping l: columns of M_FF⁻¹ (only needed with friction).
@@ -383,8 +393,8 @@ impl Dynamics {
             Self::loads(
                 &self.kin,
                 &self.jv,
-                &self.jw,
-                dof,
+                &self.free,
+                &self.reach,
                 chain,
                 &sol.qdd,
                 &mut sol.loads,
@@ -499,12 +509,16 @@ impl Dynamics {
             sol.qdd[k] = -self.bias[k];
         }
         cholesky_solve(&self.factor[..dof * dof], dof, &mut sol.qdd);
-        sol.tau.iter_mut().for_each(|x| *x = 0.0);
-        sol.static_capacity.iter_mut().for_each(|x| *x = 0.0);
-        sol.loads.iter_mut().for_each(|l| *l = JointLoad::default());
-        sol.p_drive = 0.0;
-        sol.p_friction = 0.0;
-        sol.iterations = 1;
+        if !self.free_cleared {
+            // Nothing but q̈ changes from one frictionless evaluation to the next.
+            sol.tau.iter_mut().for_each(|x| *x = 0.0);
+            sol.static_capacity.iter_mut().for_each(|x| *x = 0.0);
+            sol.loads.iter_mut().for_each(|l| *l = JointLoad::default());
+            sol.p_drive = 0.0;
+            sol.p_friction = 0.0;
+            sol.iterations = 1;
+            self.free_cleared = true;
+        }
         Ok(())
     }
 

@@ -14,7 +14,7 @@
 //! with q̈_j the prescribed acceleration of a driven joint and 0 for a free one; the free
 //! joints' contributions are added through the Jacobians in [`crate::dynamics`].
 
-use nalgebra::{Matrix3, Rotation3, Unit, Vector3};
+use nalgebra::{Matrix3, Unit, Vector3};
 
 use crate::model::{BaseState, Chain, JointKind};
 
@@ -77,18 +77,84 @@ pub struct Kinematics {
     pub rate: Vec<f64>,
     /// Prescribed acceleration of driven joints, 0 for free ones [rad/s²].
     pub driven_acceleration: Vec<f64>,
+    /// What is known about each joint and body before the run (see [`Plan`]).
+    plan: Vec<Plan>,
+    /// The base does not move (a fixed base, or a boom tip with constant inputs): its state
+    /// is evaluated once.
+    static_base: bool,
+}
+
+/// The joint's axis: a coordinate axis of the parent frame (as the crane's joints) or another.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Axis {
+    X,
+    Y,
+    Z,
+    General,
+}
+
+/// Facts about one joint and its body that hold for the whole run, found once by
+/// [`Kinematics::new`] so that [`Kinematics::update`] does not test them at every evaluation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Plan {
+    axis: Axis,
+    /// (sin q, cos q) of a driven joint whose angle is constant.
+    fixed_angle: Option<(f64, f64)>,
+    /// Principal moments when the body's inertia is diagonal in its frame.
+    principal: Option<Vector3<f64>>,
+}
+
+impl Plan {
+    fn new(joint: &crate::model::Joint, body: &crate::model::Body) -> Self {
+        let a = joint.axis.as_ref();
+        let axis = if *a == Vector3::x() {
+            Axis::X
+        } else if *a == Vector3::y() {
+            Axis::Y
+        } else if *a == Vector3::z() {
+            Axis::Z
+        } else {
+            Axis::General
+        };
+        let fixed_angle = match &joint.kind {
+            JointKind::Driven(input) => input.constant_value().map(f64::sin_cos),
+            JointKind::Free => None,
+        };
+        let i = &body.inertia;
+        let diagonal = [i.m12, i.m13, i.m21, i.m23, i.m31, i.m32]
+            .iter()
+            .all(|&x| x == 0.0);
+        Plan {
+            axis,
+            fixed_angle,
+            principal: diagonal.then(|| i.diagonal()),
+        }
+    }
 }
 
 impl Kinematics {
     /// Storage for a chain.
     pub fn new(chain: &Chain) -> Self {
         let n = chain.bodies.len();
+        let mut angle = vec![0.0; n];
+        for (a, joint) in angle.iter_mut().zip(&chain.joints) {
+            if let JointKind::Driven(input) = &joint.kind {
+                *a = input.constant_value().unwrap_or(0.0);
+            }
+        }
         Kinematics {
             base: chain.base.state(0.0),
             bodies: vec![BodyKinematics::default(); n],
-            angle: vec![0.0; n],
+            angle,
             rate: vec![0.0; n],
             driven_acceleration: vec![0.0; n],
+            plan: chain
+                .joints
+                .iter()
+                .zip(&chain.bodies)
+                .map(|(j, b)| Plan::new(j, b))
+                .collect(),
+            static_base: chain.base.is_static(),
         }
     }
 
@@ -96,15 +162,20 @@ impl Kinematics {
     /// the drives are evaluated on their pieces containing `anchor` (see
     /// [`crate::drive::Profile::eval_at`]).
     pub fn update(&mut self, chain: &Chain, t: f64, anchor: f64, q: &[f64], qd: &[f64]) {
-        self.base = chain.base.state_at(t, anchor);
+        if !self.static_base {
+            self.base = chain.base.state_at(t, anchor);
+        }
         let mut k = 0;
-        for (i, joint) in chain.joints.iter().enumerate() {
+        for (i, (joint, plan)) in chain.joints.iter().zip(&self.plan).enumerate() {
             match &joint.kind {
                 JointKind::Free => {
                     self.angle[i] = q[k];
                     self.rate[i] = qd[k];
                     self.driven_acceleration[i] = 0.0;
                     k += 1;
+                }
+                JointKind::Driven(_) if plan.fixed_angle.is_some() => {
+                    // Set once by `new` (the angle) and never changed: nothing to do.
                 }
                 JointKind::Driven(input) => {
                     let (a, r, acc) = input.eval_at(t, anchor);
@@ -127,39 +198,47 @@ impl Kinematics {
             .joints
             .iter()
             .zip(&chain.bodies)
-            .zip(self.bodies.iter_mut())
+            .zip(self.bodies.iter_mut().zip(&self.plan))
             .zip(
                 self.angle
                     .iter()
                     .zip(&self.rate)
                     .zip(&self.driven_acceleration),
             );
-        for (((joint, body), bk), ((&angle, &qd), &qdd)) in per_joint {
+        for (((joint, body), (bk, plan)), ((&angle, &qd), &qdd)) in per_joint {
             let r = rot_p * joint.offset;
-            let z = rot_p * joint.axis.into_inner();
+            let z = match plan.axis {
+                Axis::X => rot_p.column(0).into_owned(),
+                Axis::Y => rot_p.column(1).into_owned(),
+                Axis::Z => rot_p.column(2).into_owned(),
+                Axis::General => rot_p * joint.axis.into_inner(),
+            };
             let origin = o_p + r;
-            let origin_velocity = v_p + w_p.cross(&r);
             let origin_acceleration = a_p + al_p.cross(&r) + w_p.cross(&w_p.cross(&r));
-            let rotation = rotate(&rot_p, &joint.axis, angle);
+            let (s, c) = plan.fixed_angle.unwrap_or_else(|| angle.sin_cos());
+            let rotation = rotate(&rot_p, plan.axis, &joint.axis, s, c);
             let omega = w_p + z * qd;
             let alpha = al_p + z * qdd + w_p.cross(&z) * qd;
             let rho = rotation * body.com;
             // Written in place: the struct is large and this runs at every evaluation.
             bk.rotation = rotation;
             bk.origin = origin;
-            bk.origin_velocity = origin_velocity;
+            bk.origin_velocity = v_p + w_p.cross(&r);
+            bk.com_velocity = bk.origin_velocity + omega.cross(&rho);
+            v_p = bk.origin_velocity;
             bk.origin_acceleration = origin_acceleration;
             bk.axis = z;
             bk.omega = omega;
             bk.alpha = alpha;
             bk.com = origin + rho;
-            bk.com_velocity = origin_velocity + omega.cross(&rho);
             bk.com_acceleration =
                 origin_acceleration + alpha.cross(&rho) + omega.cross(&omega.cross(&rho));
-            bk.inertia = world_inertia(&rotation, &body.inertia);
+            bk.inertia = match &plan.principal {
+                Some(d) => world_inertia_principal(&rotation, d),
+                None => rotation * body.inertia * rotation.transpose(),
+            };
             rot_p = rotation;
             o_p = origin;
-            v_p = origin_velocity;
             a_p = origin_acceleration;
             w_p = omega;
             al_p = alpha;
@@ -167,79 +246,153 @@ impl Kinematics {
     }
 }
 
-/// `R_p · Rot(axis, q)`. For the coordinate axes (the crane's joints) only two columns of R_p
-/// mix, a quarter of the work of a general product; other axes use Rodrigues' formula.
-pub(crate) fn rotate(rot_p: &Matrix3<f64>, axis: &Unit<Vector3<f64>>, q: f64) -> Matrix3<f64> {
-    let (s, c) = q.sin_cos();
+/// `R_p · Rot(axis, q)` from (sin q, cos q). For the coordinate axes (the crane's joints) only
+/// two columns of R_p mix, a quarter of the work of a general product; other axes use
+/// Rodrigues' formula.
+fn rotate(
+    rot_p: &Matrix3<f64>,
+    kind: Axis,
+    axis: &Unit<Vector3<f64>>,
+    s: f64,
+    c: f64,
+) -> Matrix3<f64> {
     let (p0, p1, p2) = (
         rot_p.column(0).into_owned(),
         rot_p.column(1).into_owned(),
         rot_p.column(2).into_owned(),
     );
-    let a = axis.as_ref();
-    if a.y == 0.0 && a.z == 0.0 && a.x == 1.0 {
-        Matrix3::from_columns(&[p0, p1 * c + p2 * s, p2 * c - p1 * s])
-    } else if a.x == 0.0 && a.z == 0.0 && a.y == 1.0 {
-        Matrix3::from_columns(&[p0 * c - p2 * s, p1, p0 * s + p2 * c])
-    } else if a.x == 0.0 && a.y == 0.0 && a.z == 1.0 {
-        Matrix3::from_columns(&[p0 * c + p1 * s, p1 * c - p0 * s, p2])
-    } else {
-        rot_p * Rotation3::from_axis_angle(axis, q).matrix()
+    match kind {
+        Axis::X => Matrix3::from_columns(&[p0, p1 * c + p2 * s, p2 * c - p1 * s]),
+        Axis::Y => Matrix3::from_columns(&[p0 * c - p2 * s, p1, p0 * s + p2 * c]),
+        Axis::Z => Matrix3::from_columns(&[p0 * c + p1 * s, p1 * c - p0 * s, p2]),
+        Axis::General => {
+            let a = axis.into_inner();
+            let local =
+                Matrix3::identity() * c + a.cross_matrix() * s + a * a.transpose() * (1.0 - c);
+            rot_p * local
+        }
     }
 }
 
-/// `R I Rᵀ`; for a diagonal I (principal axes along the body axes) as `(R·diag) Rᵀ`, the
-/// diagonal scaling R's columns.
-pub(crate) fn world_inertia(rot: &Matrix3<f64>, inertia: &Matrix3<f64>) -> Matrix3<f64> {
-    let off_diagonal = inertia.m12 != 0.0
-        || inertia.m13 != 0.0
-        || inertia.m23 != 0.0
-        || inertia.m21 != 0.0
-        || inertia.m31 != 0.0
-        || inertia.m32 != 0.0;
-    if !off_diagonal {
-        let d = inertia.diagonal();
-        let mut scaled = *rot;
-        for i in 0..3 {
-            scaled.column_mut(i).scale_mut(d[i]);
-        }
-        scaled * rot.transpose()
-    } else {
-        rot * inertia * rot.transpose()
-    }
+/// `R diag(d) Rᵀ`, the inertia of a body with principal axes along its frame's axes, in world
+/// coordinates: the six distinct entries of the symmetric product.
+fn world_inertia_principal(rot: &Matrix3<f64>, d: &Vector3<f64>) -> Matrix3<f64> {
+    let rows = [
+        rot.row(0).transpose(),
+        rot.row(1).transpose(),
+        rot.row(2).transpose(),
+    ];
+    let scaled = [
+        rows[0].component_mul(d),
+        rows[1].component_mul(d),
+        rows[2].component_mul(d),
+    ];
+    let (a, b, c) = (
+        scaled[0].dot(&rows[0]),
+        scaled[1].dot(&rows[1]),
+        scaled[2].dot(&rows[2]),
+    );
+    let (ab, ac, bc) = (
+        scaled[0].dot(&rows[1]),
+        scaled[0].dot(&rows[2]),
+        scaled[1].dot(&rows[2]),
+    );
+    Matrix3::new(a, ab, ac, ab, b, bc, ac, bc, c)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::Rotation3;
 
     #[test]
     fn fast_rotations_match_the_general_formula() {
         let base = Rotation3::from_euler_angles(0.3, -1.1, 2.2).into_inner();
-        for axis in [
-            Vector3::x_axis(),
-            Vector3::y_axis(),
-            Vector3::z_axis(),
-            Unit::new_normalize(Vector3::new(1.0, 2.0, -0.5)),
+        for (kind, axis) in [
+            (Axis::X, Vector3::x_axis()),
+            (Axis::Y, Vector3::y_axis()),
+            (Axis::Z, Vector3::z_axis()),
+            (
+                Axis::General,
+                Unit::new_normalize(Vector3::new(1.0, 2.0, -0.5)),
+            ),
         ] {
-            for q in [0.0, 0.7, -2.9] {
+            for q in [0.0_f64, 0.7, -2.9] {
                 let general = base * Rotation3::from_axis_angle(&axis, q).matrix();
-                assert!((rotate(&base, &axis, q) - general).abs().max() < 1e-15);
+                let (s, c) = q.sin_cos();
+                assert!((rotate(&base, kind, &axis, s, c) - general).abs().max() < 1e-15);
             }
         }
-        let i = Matrix3::from_diagonal(&Vector3::new(1.0, 2.5, 3.0));
+        let d = Vector3::new(1.0, 2.5, 3.0);
+        let i = Matrix3::from_diagonal(&d);
         assert!(
-            (world_inertia(&base, &i) - base * i * base.transpose())
+            (world_inertia_principal(&base, &d) - base * i * base.transpose())
                 .abs()
                 .max()
                 < 1e-14
         );
-        let full = Matrix3::new(2.0, 0.1, 0.0, 0.1, 3.0, 0.2, 0.0, 0.2, 4.0);
-        assert!(
-            (world_inertia(&base, &full) - base * full * base.transpose())
-                .abs()
-                .max()
-                < 1e-14
+    }
+}
+
+#[cfg(test)]
+mod plan_tests {
+    use super::*;
+    use crate::drive::{Input, Profile};
+    use crate::model::CraneSpec;
+
+    /// The shortcuts for a resting base and a constant driven angle give the same kinematics
+    /// as the general evaluation of inputs that only happen to be constant until t = 100 s.
+    #[test]
+    fn constant_inputs_take_the_short_way_to_the_same_numbers() {
+        let later = |initial: f64| Input::Rate {
+            initial,
+            rate: Profile::Trapezoid {
+                start: 100.0,
+                end: 110.0,
+                peak: 0.5,
+                ramp: 1.0,
+            },
+        };
+        let still = |initial: f64| Input::Rate {
+            initial,
+            rate: Profile::Constant(0.0),
+        };
+        let mut general = CraneSpec::paper(false);
+        general.slew = later(0.4);
+        general.rotation = later(0.9);
+        let mut fixed = general.clone();
+        fixed.slew = still(0.4);
+        fixed.rotation = still(0.9);
+        let (general, fixed) = (
+            Chain::crane(general).unwrap(),
+            Chain::crane(fixed).unwrap(),
         );
+        let mut a = Kinematics::new(&general);
+        let mut b = Kinematics::new(&fixed);
+        assert!(!a.static_base && a.plan[2].fixed_angle.is_none());
+        assert!(b.static_base && b.plan[2].fixed_angle.is_some());
+        for t in [0.0, 1.3, 7.0] {
+            a.update(&general, t, t, &[0.2, -0.3], &[0.5, 0.1]);
+            b.update(&fixed, t, t, &[0.2, -0.3], &[0.5, 0.1]);
+            assert_eq!(a.angle, b.angle);
+            assert_eq!(a.rate, b.rate);
+            for (x, y) in a.bodies.iter().zip(&b.bodies) {
+                assert!((x.rotation - y.rotation).abs().max() < 1e-15);
+                assert!((x.inertia - y.inertia).abs().max() < 1e-12);
+                for (u, v) in [
+                    (x.origin, y.origin),
+                    (x.origin_velocity, y.origin_velocity),
+                    (x.origin_acceleration, y.origin_acceleration),
+                    (x.com, y.com),
+                    (x.com_velocity, y.com_velocity),
+                    (x.com_acceleration, y.com_acceleration),
+                    (x.omega, y.omega),
+                    (x.alpha, y.alpha),
+                    (x.axis, y.axis),
+                ] {
+                    assert!((u - v).norm() < 1e-14, "t = {t}: {u} vs {v}");
+                }
+            }
+        }
     }
 }

@@ -420,9 +420,9 @@ impl System for Hybrid<'_> {
         let d = self.dof;
         // The RHS needs reactions only for friction and the drive's power (decided in solve);
         // output rows and event functions ask for them by default.
-        self.dynamics.loads_wanted = false;
+        self.dynamics.outputs_wanted = false;
         let result = self.solve_at(t, y).map(|_| ());
-        self.dynamics.loads_wanted = true;
+        self.dynamics.outputs_wanted = true;
         result?;
         let sol = self.dynamics.solution();
         dy[..d].copy_from_slice(&y[d..2 * d]);

@@ -160,6 +160,12 @@ impl Base {
         }
     }
 
+    /// Whether the base is at rest for all time (fixed, or a boom tip whose inputs are all
+    /// constant).
+    pub fn is_static(&self) -> bool {
+        self.inputs().iter().all(|i| i.constant_value().is_some())
+    }
+
     fn inputs(&self) -> Vec<&Input> {
         match self {
             Base::Fixed { .. } => vec![],

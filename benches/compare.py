@@ -320,6 +320,29 @@ def fmt_tol(x: float) -> str:
     return re.sub(r"e([+-])0*(\d)", r"e\1\2", f"{x:.1e}")
 
 
+def refine_tolerance(err_of: Callable[[float], float], tried: dict[float, float], iters: int) -> float | None:
+    """The largest tolerance whose error is ≤ TARGET, refined by bisection in log(tol) between
+    the largest tried tolerance that passes and the next larger one that fails (the same
+    treatment as MuJoCo's largest step). ``tried`` maps tolerance → error and is extended.
+    None when no tried tolerance passes or there is nothing above to refine towards."""
+    passing = [t for t, e in tried.items() if e <= TARGET]
+    if not passing:
+        return None
+    lo = max(passing)
+    above = [t for t, e in tried.items() if t > lo and e > TARGET]
+    if not above:
+        return None
+    hi = min(above)
+    for _ in range(iters):
+        mid = math.exp(0.5 * (math.log(lo) + math.log(hi)))
+        tried[mid] = err_of(mid)
+        if tried[mid] <= TARGET:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
 def fmt_ms(x: float | None) -> str:
     if x is None or math.isnan(x):
         return "—"
@@ -573,7 +596,7 @@ def main() -> int:
         for rt in rtols:
             settings.append((f"rtol {fmt_tol(rt)}" + ("" if not vfields else f", {vlabel}"),
                              {"rtol": rt, "atol": rt * 1e-3, "max_step": 1.0, **vfields}, vlabel))
-    for label, kw, group in settings:
+    def cp_add(label: str, kw: dict[str, Any], group: str) -> None:
         sc = base.replace(output_step=T_END, **kw)
         sc01 = base.replace(output_step=0.01, **kw)
         k = f"cranepy|{label}"
@@ -585,7 +608,7 @@ def main() -> int:
             log(f"  {label}: failed: {type(e).__name__}: {e}")
             pool.cases.pop(k, None)
             pool.cases.pop(k + "|grid", None)
-            continue
+            return
         row = {"label": label, "group": group, "key": k, "err": err30(c.result), "rtol": kw.get("rtol", 1e-9),
                "steps": stats.get("steps"), "rhs_evals": stats.get("rhs_evals"), "default": not kw, "bare": None}
         if row["err"] <= TARGET and not row["default"]:
@@ -593,6 +616,21 @@ def main() -> int:
             row["bare"] = k + "|bare"
             pool.add(row["bare"], (lambda s=sc: _engine.simulate_crane(s.to_engine_json())))
         cp_rows.append(row)
+
+    for label, kw, group in settings:
+        cp_add(label, kw, group)
+    # Each variant's largest rtol reaching the target, found like MuJoCo's largest step.
+    for vlabel, vfields in variants:
+        def cp_err(rt: float, vfields: dict[str, Any] = vfields) -> float:
+            sc = base.replace(output_step=T_END, rtol=rt, atol=rt * 1e-3, max_step=1.0, **vfields)
+            tab = cranepy.simulate(sc, progress=False).table
+            return err30((tab["theta1"][-1], tab["theta2"][-1]))
+        tried = {r["rtol"]: r["err"] for r in cp_rows if r["group"] == vlabel}
+        best = refine_tolerance(cp_err, tried, iters=4 if quick else 7)
+        if best is not None and best not in {r["rtol"] for r in cp_rows if r["group"] == vlabel}:
+            log(f"  {vlabel}: largest rtol with error ≤ {TARGET:g} rad: {best:.3g} (error {tried[best]:.2e})")
+            cp_add(f"rtol {best:.3g}" + ("" if not vfields else f", {vlabel}"),
+                   {"rtol": best, "atol": best * 1e-3, "max_step": 1.0, **vfields}, vlabel)
 
     # --- MuJoCo --------------------------------------------------------------------------------
     log("[mujoco] RK4, fixed steps")
@@ -715,6 +753,16 @@ def main() -> int:
 
     for method, rt in sweep:
         sp_add("closed form", method, rt)
+    # Each method's largest rtol reaching the target, as for cranepy and MuJoCo.
+    for method in ("RK45", "DOP853"):
+        def sp_err(rt: float, method: str = method) -> float:
+            r = solve_ivp(closed.rhs, (0.0, T_END), y0, method=method, rtol=rt, atol=rt * 1e-3)
+            return err30((r.y[0, -1], r.y[1, -1]))
+        tried = {r["rtol"]: r["err"] for r in sp_rows if r["method"] == method}
+        best = refine_tolerance(sp_err, tried, iters=4 if quick else 7)
+        if best is not None and best not in {r["rtol"] for r in sp_rows if r["method"] == method}:
+            log(f"  SciPy {method}: largest rtol with error ≤ {TARGET:g} rad: {best:.3g} (error {tried[best]:.2e})")
+            sp_add("closed form", method, best)
     # The NumPy Jacobian form has the same equations (same steps, same errors) and a costlier
     # RHS: time it where it matters, at each method's cheapest setting reaching the target
     # (fewest RHS evaluations), plus a looser and a tighter point for the plot (full run).

@@ -98,6 +98,11 @@ class Result:
         return save_figures(self, Path(out), **kwargs)
 
 
+def _empty_events() -> pl.DataFrame:
+    return pl.DataFrame(schema={"t": pl.Float64, "joint": pl.String, "kind": pl.String,
+                                "from": _MODE_DTYPE, "to": _MODE_DTYPE})
+
+
 def _to_result(scenario: Scenario, raw: dict[str, Any]) -> Result:
     cols: dict[str, Any] = {}
     for name, arr in zip(raw["names"], raw["columns"]):
@@ -110,16 +115,19 @@ def _to_result(scenario: Scenario, raw: dict[str, Any]) -> Result:
                 series = pl.Series(name, [None] * len(arr), dtype=_MODE_DTYPE)
             cols[name] = series
         else:
-            cols[name] = pl.Series(name, arr)
+            cols[name] = arr
     table = pl.DataFrame(cols)
     ev = raw["events"]
-    events = pl.DataFrame({
-        "t": pl.Series("t", ev["t"], dtype=pl.Float64),
-        "joint": pl.Series("joint", ev["joint"], dtype=pl.String),
-        "kind": pl.Series("kind", ev["kind"], dtype=pl.String),
-        "from": pl.Series("from", ev["from"], dtype=_MODE_DTYPE),
-        "to": pl.Series("to", ev["to"], dtype=_MODE_DTYPE),
-    })
+    if len(ev["t"]) == 0:
+        events = _empty_events()
+    else:
+        events = pl.DataFrame({
+            "t": pl.Series("t", ev["t"], dtype=pl.Float64),
+            "joint": pl.Series("joint", ev["joint"], dtype=pl.String),
+            "kind": pl.Series("kind", ev["kind"], dtype=pl.String),
+            "from": pl.Series("from", ev["from"], dtype=_MODE_DTYPE),
+            "to": pl.Series("to", ev["to"], dtype=_MODE_DTYPE),
+        })
     return Result(scenario=scenario, table=table, events=events, stats=dict(raw["stats"]),
                   summary_data=dict(raw.get("summary", {})))
 

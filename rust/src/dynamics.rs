@@ -105,6 +105,8 @@ pub struct Dynamics {
     reach: Vec<usize>,
     /// I_j z_k of the body in hand (scratch of [`Dynamics::update`]).
     inertia_axis: Vec<Vector3<f64>>,
+    /// Axis z and point o of each free joint at the last update (world frame).
+    free_frames: Vec<(Vector3<f64>, Vector3<f64>)>,
     /// A[j·dof + k] = Σ_{i≥j} m_i Jv_ik: ∂F_j/∂q̈_k, how joint j's force depends on q̈_k.
     force_jac: Vec<Vector3<f64>>,
     /// Mass matrix M.
@@ -155,6 +157,7 @@ impl Dynamics {
             jv: vec![Vector3::zeros(); n * dof],
             reach,
             inertia_axis: vec![Vector3::zeros(); dof],
+            free_frames: vec![(Vector3::zeros(), Vector3::zeros()); dof],
             force_jac: vec![Vector3::zeros(); n * dof],
             mass: DMatrix::zeros(dof, dof),
             bias: DVector::zeros(dof),
@@ -192,25 +195,39 @@ impl Dynamics {
         self.mass.fill(0.0);
         self.bias.fill(0.0);
         let mass = self.mass.as_mut_slice();
+        let bias = self.bias.as_mut_slice();
         let kin = &self.kin;
-        for (j, (bk, body)) in kin.bodies.iter().zip(&chain.bodies).enumerate() {
+        // Axis and point of each free joint.
+        for (frame, &i) in self.free_frames.iter_mut().zip(&self.free) {
+            *frame = (kin.bodies[i].axis, kin.bodies[i].origin);
+        }
+        let frames = &self.free_frames;
+        let per_body = kin
+            .bodies
+            .iter()
+            .zip(&chain.bodies)
+            .zip(self.jv.chunks_exact_mut(dof.max(1)))
+            .zip(&self.reach);
+        for (((bk, body), jv), &reach) in per_body {
             let m = body.mass;
             let force = (bk.com_acceleration - g) * m;
             let moment = bk.inertia * bk.alpha + bk.omega.cross(&(bk.inertia * bk.omega));
             // Free joints at or before joint j move body j; Jv of the others stays zero.
-            let reach = self.reach[j];
-            let jv = &mut self.jv[j * dof..j * dof + reach];
-            for (k, v) in jv.iter_mut().enumerate() {
-                let joint = &kin.bodies[self.free[k]];
-                let z = joint.axis;
-                *v = z.cross(&(bk.com - joint.origin));
-                self.bias[k] += v.dot(&force) + z.dot(&moment);
-                self.inertia_axis[k] = bk.inertia * z;
+            let (jv, frames) = (&mut jv[..reach], &frames[..reach]);
+            let inertia_axis = &mut self.inertia_axis[..reach];
+            for (((v, iz), b), (z, o)) in jv
+                .iter_mut()
+                .zip(inertia_axis.iter_mut())
+                .zip(bias.iter_mut())
+                .zip(frames)
+            {
+                *v = z.cross(&(bk.com - o));
+                *b += v.dot(&force) + z.dot(&moment);
+                *iz = bk.inertia * z;
             }
-            for k in 0..reach {
-                for l in 0..=k {
-                    let zl = kin.bodies[self.free[l]].axis;
-                    let val = m * jv[k].dot(&jv[l]) + self.inertia_axis[k].dot(&zl);
+            for (k, (vk, izk)) in jv.iter().zip(inertia_axis.iter()).enumerate() {
+                for (l, (vl, (zl, _))) in jv[..=k].iter().zip(frames).enumerate() {
+                    let val = m * vk.dot(vl) + izk.dot(zl);
                     // Column-major: (k, l) at k + l·dof.
                     mass[k + l * dof] += val;
                     if l != k {

@@ -363,10 +363,7 @@ mod plan_tests {
         let mut fixed = general.clone();
         fixed.slew = still(0.4);
         fixed.rotation = still(0.9);
-        let (general, fixed) = (
-            Chain::crane(general).unwrap(),
-            Chain::crane(fixed).unwrap(),
-        );
+        let (general, fixed) = (Chain::crane(general).unwrap(), Chain::crane(fixed).unwrap());
         let mut a = Kinematics::new(&general);
         let mut b = Kinematics::new(&fixed);
         assert!(!a.static_base && a.plan[2].fixed_angle.is_none());

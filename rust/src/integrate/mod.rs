@@ -384,26 +384,33 @@ impl Integrator {
         let n = y.len();
         self.stages[0].copy_from_slice(k1);
         for i in 1..tab.stages() {
-            for m in 0..n {
-                let mut acc = 0.0;
-                for (j, &a) in tab.a[i].iter().enumerate() {
-                    if a != 0.0 {
-                        acc += a * self.stages[j][m];
+            // y + h·Σⱼ aᵢⱼkⱼ, the sum taken first (as written), stage by stage over the state
+            // and skipping the tableau's zeros (RK4 has one coefficient a row).
+            let tmp = &mut self.tmp[..n];
+            tmp.fill(0.0);
+            for (stage, &a) in self.stages.iter().zip(tab.a[i]) {
+                if a != 0.0 {
+                    for (x, &k) in tmp.iter_mut().zip(stage) {
+                        *x += a * k;
                     }
                 }
-                self.tmp[m] = y[m] + h * acc;
             }
-            let (head, tail) = self.stages.split_at_mut(i);
-            let _ = head;
+            for (x, &y) in tmp.iter_mut().zip(y) {
+                *x = y + h * *x;
+            }
+            let (_, tail) = self.stages.split_at_mut(i);
             sys.rhs(t + tab.c[i] * h, &self.tmp, &mut tail[0])?;
             self.stats.rhs_evals += 1;
         }
-        for m in 0..n {
-            let mut acc = 0.0;
-            for (j, &b) in tab.b.iter().enumerate() {
-                acc += b * self.stages[j][m];
+        let out = &mut out[..n];
+        out.fill(0.0);
+        for (stage, &b) in self.stages.iter().zip(tab.b) {
+            for (x, &k) in out.iter_mut().zip(stage) {
+                *x += b * k;
             }
-            out[m] = y[m] + h * acc;
+        }
+        for (x, &y) in out.iter_mut().zip(y) {
+            *x = y + h * *x;
         }
         Ok(())
     }

@@ -46,6 +46,9 @@ from .scenario import Scenario
 
 MODES = ("stick", "slip+", "slip-")
 _MODE_DTYPE = pl.Enum(list(MODES))
+_MODE_CATEGORIES = pl.Series("mode", list(MODES), dtype=_MODE_DTYPE)
+# Position in MODES of the engine's mode codes −1 (slip−), 0 (stick), +1 (slip+), by code + 1.
+_MODE_POSITION = np.array([MODES.index("slip-"), MODES.index("stick"), MODES.index("slip+")])
 
 
 @dataclass(frozen=True)
@@ -104,18 +107,23 @@ def _empty_events() -> pl.DataFrame:
 
 
 def _to_result(scenario: Scenario, raw: dict[str, Any]) -> Result:
-    cols: dict[str, Any] = {}
-    for name, arr in zip(raw["names"], raw["columns"]):
+    # The engine's table is one buffer, column after column (`capacity` values each, the first
+    # `rows` filled): one Series over it, and each column a zero-copy slice of it.
+    data = pl.Series("", raw["data"])
+    cap, rows = raw["capacity"], raw["rows"]
+    cols = []
+    for i, name in enumerate(raw["names"]):
         if name.startswith("mode"):
-            # The engine's codes 0, +1, −1 straight into the Enum, without Python strings.
             if scenario.friction:
-                series = pl.Series(name, np.asarray(arr).astype(np.int8)).replace_strict(
-                    {0: "stick", 1: "slip+", -1: "slip-"}, return_dtype=_MODE_DTYPE)
+                # The engine's codes −1, 0, +1 → positions in the Enum, gathered from its
+                # categories (no Python strings, no per-value mapping in polars).
+                codes = raw["data"][i * cap:i * cap + rows].astype(np.int64)
+                col = _MODE_CATEGORIES.gather(_MODE_POSITION[codes + 1]).alias(name)
             else:
-                series = pl.Series(name, [None] * len(arr), dtype=_MODE_DTYPE)
-            cols[name] = series
+                col = pl.Series(name, [None] * rows, dtype=_MODE_DTYPE)
         else:
-            cols[name] = arr
+            col = data.slice(i * cap, rows).alias(name)
+        cols.append(col)
     table = pl.DataFrame(cols)
     ev = raw["events"]
     if len(ev["t"]) == 0:

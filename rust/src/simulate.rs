@@ -103,27 +103,72 @@ pub struct Event {
     pub to: Mode,
 }
 
-/// Results on the output grid, column by column (contiguous, ready for NumPy).
+/// Results on the output grid, column by column in one contiguous buffer (handed to NumPy and
+/// polars without copying: column i is `data[i·capacity .. i·capacity + rows]`).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Table {
     /// Column names (see [`column_names`]).
     pub names: Vec<String>,
-    /// Columns, each one value per row.
-    pub columns: Vec<Vec<f64>>,
+    data: Vec<f64>,
+    rows: usize,
+    capacity: usize,
 }
 
 impl Table {
+    /// An empty table with room for `capacity` rows (allocated, and zeroed lazily by the OS).
+    pub fn with_capacity(names: Vec<String>, capacity: usize) -> Self {
+        Table {
+            data: vec![0.0; names.len() * capacity],
+            names,
+            rows: 0,
+            capacity,
+        }
+    }
+
     /// The column called `name`.
     pub fn column(&self, name: &str) -> Option<&[f64]> {
         self.names
             .iter()
             .position(|n| n == name)
-            .map(|i| self.columns[i].as_slice())
+            .map(|i| self.column_at(i))
+    }
+
+    /// The columns in order.
+    pub fn columns(&self) -> impl Iterator<Item = &[f64]> {
+        (0..self.names.len()).map(|i| self.column_at(i))
+    }
+
+    fn column_at(&self, i: usize) -> &[f64] {
+        &self.data[i * self.capacity..i * self.capacity + self.rows]
     }
 
     /// Number of rows.
     pub fn rows(&self) -> usize {
-        self.columns.first().map_or(0, Vec::len)
+        self.rows
+    }
+
+    /// Append a row (one value per column); grows the storage if it is full.
+    pub fn push_row(&mut self, row: &[f64]) {
+        assert_eq!(row.len(), self.names.len(), "one value per column");
+        if self.rows == self.capacity {
+            let capacity = (2 * self.capacity).max(16);
+            let mut data = vec![0.0; self.names.len() * capacity];
+            for i in 0..self.names.len() {
+                data[i * capacity..i * capacity + self.rows].copy_from_slice(self.column_at(i));
+            }
+            self.data = data;
+            self.capacity = capacity;
+        }
+        for (i, &v) in row.iter().enumerate() {
+            self.data[i * self.capacity + self.rows] = v;
+        }
+        self.rows += 1;
+    }
+
+    /// The storage, for handing it over without a copy: `(data, capacity, rows)`, column i in
+    /// `data[i·capacity .. i·capacity + rows]`.
+    pub fn into_raw(self) -> (Vec<String>, Vec<f64>, usize, usize) {
+        (self.names, self.data, self.capacity, self.rows)
     }
 }
 
@@ -533,9 +578,7 @@ impl Sampler {
         row.extend(sys.modes.iter().map(|m| f64::from(m.code())));
         row.push(sol.p_friction);
         row.push(y[2 * d + 1]);
-        for (c, v) in self.table.columns.iter_mut().zip(row.iter()) {
-            c.push(*v);
-        }
+        self.table.push_row(row);
         self.next += 1;
         Ok(())
     }
@@ -655,10 +698,7 @@ pub fn simulate_with_progress(
     let names = column_names(chain);
     let count = row_count(settings);
     let mut sampler = Sampler {
-        table: Table {
-            columns: vec![Vec::with_capacity(count); names.len()],
-            names,
-        },
+        table: Table::with_capacity(names, count),
         next: 0,
         count,
         dt: settings.output_step,

@@ -121,13 +121,13 @@ proptest! {
         match simulate(&chain, &c.q0, &c.qd0, &s) {
             Ok(out) => {
                 prop_assert_eq!(out.table.rows(), 11);
-                for (name, col) in out.table.names.iter().zip(&out.table.columns) {
+                for (name, col) in out.table.names.iter().zip(out.table.columns()) {
                     prop_assert!(col.iter().all(|x| x.is_finite()), "{} not finite", name);
                 }
             }
             Err(f) => {
                 // A clean failure: its partial rows are finite too.
-                for col in &f.partial.table.columns {
+                for col in f.partial.table.columns() {
                     prop_assert!(col.iter().all(|x| x.is_finite()));
                 }
                 prop_assert!(!f.error.to_string().is_empty());
@@ -163,7 +163,7 @@ proptest! {
             friction(14), friction(19), n(23));
         if let Ok(p) = CraneScenario::from_json(&json).and_then(|s| s.prepare()) {
             if let Ok(out) = simulate(&p.chain, &p.q0, &p.qd0, &p.settings) {
-                for col in &out.table.columns {
+                for col in out.table.columns() {
                     prop_assert!(col.iter().all(|x| x.is_finite()));
                 }
             }

@@ -1,5 +1,5 @@
 //! PyO3 bindings (feature `python`, turned on by maturin): the crane scenario in as JSON,
-//! columns out as NumPy arrays. The polars frame is built on the Python side.
+//! table out as one NumPy array (column after column). The polars frame is built on the Python side.
 
 mod errors;
 
@@ -44,13 +44,12 @@ fn summary_dict<'py>(py: Python<'py>, chain: &Chain, s: &Summary) -> PyResult<Bo
 
 fn output_dict<'py>(py: Python<'py>, out: Output) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    let names = PyList::new(py, &out.table.names)?;
-    let cols = PyList::empty(py);
-    for c in out.table.columns {
-        cols.append(c.into_pyarray(py))?;
-    }
-    d.set_item("names", names)?;
-    d.set_item("columns", cols)?;
+    // One buffer, column after column: polars slices it without copying.
+    let (names, data, capacity, rows) = out.table.into_raw();
+    d.set_item("names", PyList::new(py, &names)?)?;
+    d.set_item("data", data.into_pyarray(py))?;
+    d.set_item("capacity", capacity)?;
+    d.set_item("rows", rows)?;
     let ev = PyDict::new(py);
     ev.set_item(
         "t",

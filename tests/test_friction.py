@@ -28,11 +28,13 @@ MODES = {"stick", "slip+", "slip-"}
 # (rust/src/dynamics.rs LoopSettings), so M_f and the reactions are consistent to about that:
 # allow 1e-12·max(1 N·m, |M_f1|, |M_f2|) per row (observed ≤ 7.5e-14 of that, joint P).
 CAPACITY_RTOL = 1e-12
-# A stuck joint carries τ* ≤ M_T(μ_S); a breakaway is located to 1e-9 s, during which τ* moves
+# A stuck joint carries τ* ≤ M_T(μ_S); a breakaway is located to the event tolerance (default
+# 1e-12 s; the bound here allows 1e-9 s), during which τ* moves
 # by ≪ 1e-9 of its value; rows never sit past a breakaway.
 STICK_RTOL = 1e-9
 # Rows whose |θ̇| is within 1 % of the band edge ε are not classified as in or out of the band:
-# the band crossing is located to 1e-9 s, during which θ̇ changes by ~1e-9 rad/s (θ̈ ~ 1 rad/s²),
+# the band crossing is located to the event tolerance (≤ 1e-9 s allowed for), during which θ̇
+# changes by ≲ 1e-9 rad/s (θ̈ ~ 1 rad/s²),
 # i.e. 0.1 % of ε = 1e-6 rad/s; the row values come from the step's interpolant.
 BAND_MARGIN = 0.01
 

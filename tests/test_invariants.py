@@ -304,7 +304,7 @@ def assert_dissipative(table: pl.DataFrame, label: str) -> None:
 
     P_friction = Σ τ_f·θ̇ = −Σ M_T·|θ̇| ≤ 0 on every row: pure round-off slack. W_friction,
     its integral, gets the same 1e-9·scale as E: a velocity zero is located up to the event
-    tolerance δt = 1e-9 s past the root, and until the step ends there the friction moment
+    tolerance δt (default 1e-12 s; up to 1e-9 s allowed for here) past the root, and until the step ends there the friction moment
     keeps its old direction while θ̇ has changed sign, so friction does positive work
     ≤ M_T·|θ̈|·δt²/2 per event (observed 8e-18 J when a joint starts at θ̇ = 5e-324 and sticks
     at once, where the locator bisects to the full 1e-9 s); ≪ 1e-9·scale."""

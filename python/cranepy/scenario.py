@@ -207,7 +207,7 @@ class Scenario:
     atol: float = 1e-12
     max_step: float = 1e-3
     min_step: float = 1e-12
-    event_tolerance: float = 1e-9
+    event_tolerance: float = 1e-12
     max_rows: int = 10_000_000
     max_steps: int = 100_000_000
     error_estimate: str = "step-doubling"

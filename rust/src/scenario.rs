@@ -417,7 +417,9 @@ impl CraneScenario {
             }
         };
         step.locator = EventLocator {
-            time_tol: self.event_tolerance.map_or(1e-9, |x| x.0),
+            time_tol: self
+                .event_tolerance
+                .map_or(EventLocator::default().time_tol, |x| x.0),
             ..EventLocator::default()
         };
         let defaults = Settings::default();

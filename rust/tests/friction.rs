@@ -634,7 +634,7 @@ fn breakaway_at_the_right_instant() {
         t_end: 2.0,
         ..Settings::default()
     };
-    assert_eq!(s.step.locator.time_tol, 1e-9);
+    assert_eq!(s.step.locator.time_tol, 1e-12);
     let out = simulate(&chain, &[0.0], &[0.0], &s).unwrap();
     let ev = &out.events;
     assert_eq!(
@@ -654,10 +654,11 @@ fn breakaway_at_the_right_instant() {
     );
     let dt_breakaway = ev[1].t - t_star;
     // The stuck state is exact (θ, θ̇ constant) and the event function depends on t only
-    // through the closed-form drive, so the located time is within the locator's 1e-9 s.
+    // through the closed-form drive, so the located time is within the locator's 1e-12 s
+    // (its bracket cannot shrink below a few ulps of t, 4.4e-16 s here).
     // The locator returns the first time known to be past the root, within its tolerance.
     assert!(
-        dt_breakaway.abs() < 1e-8,
+        dt_breakaway.abs() < 1e-11,
         "breakaway at {} s, expected {t_star} s",
         ev[1].t
     );

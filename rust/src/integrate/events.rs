@@ -4,7 +4,7 @@
 /// time tolerance, by the Illinois variant of regula falsi (bracketing, superlinear).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EventLocator {
-    /// Time tolerance [s] (default 1e-9 s).
+    /// Time tolerance [s] (default 1e-12 s; never below four ulps of the time).
     pub time_tol: f64,
     /// Iteration limit (bisection would need log2(h/tol) ≈ 20 for h = 1 ms).
     pub max_iterations: usize,
@@ -13,7 +13,7 @@ pub struct EventLocator {
 impl Default for EventLocator {
     fn default() -> Self {
         EventLocator {
-            time_tol: 1e-9,
+            time_tol: 1e-12,
             max_iterations: 100,
         }
     }
@@ -31,8 +31,10 @@ impl EventLocator {
         mut g: impl FnMut(f64) -> Result<f64, E>,
     ) -> Result<f64, E> {
         let mut side = 0;
+        // Not below a few ulps of the time itself (long runs): the bracket cannot shrink further.
+        let tol = self.time_tol.max(4.0 * f64::EPSILON * a.abs().max(b.abs()));
         for _ in 0..self.max_iterations {
-            if b - a <= self.time_tol {
+            if b - a <= tol {
                 break;
             }
             let mut t = (a * gb - b * ga) / (gb - ga);

@@ -145,6 +145,8 @@ pub struct Integrator {
     f_new: Vec<f64>,
     /// Whether `f_new` already holds f(t_new, y_new) (the embedded estimate computes it).
     f_new_valid: bool,
+    /// Whether `y_half`, `f_half` hold the midpoint of the last attempt (step doubling).
+    mid_valid: bool,
     g_new: Vec<f64>,
     g_scratch: Vec<f64>,
 }
@@ -173,13 +175,7 @@ impl Integrator {
                 .unwrap_or(settings.max_step)
                 .min(settings.max_step),
             last: StepRecord::default(),
-            pending: StepRecord {
-                y0: vec![0.0; n],
-                f0: vec![0.0; n],
-                y1: vec![0.0; n],
-                f1: vec![0.0; n],
-                ..StepRecord::default()
-            },
+            pending: StepRecord::new(t0, t0, y0, &vec![0.0; n], y0, &vec![0.0; n]),
             t_comp: 0.0,
             err_prev: 1.0,
             stats: Stats::default(),
@@ -191,6 +187,7 @@ impl Integrator {
             y_new: vec![0.0; n],
             f_new: vec![0.0; n],
             f_new_valid: false,
+            mid_valid: false,
             g_new: vec![0.0; ne],
             g_scratch: vec![0.0; ne],
         };
@@ -212,14 +209,7 @@ impl Integrator {
             self.stats.event_evals += 1;
         }
         self.armed.iter_mut().for_each(|a| *a = true);
-        self.last = StepRecord {
-            t0: t,
-            t1: t,
-            y0: y.to_vec(),
-            f0: self.f.clone(),
-            y1: y.to_vec(),
-            f1: self.f.clone(),
-        };
+        self.last = StepRecord::new(t, t, y, &self.f, y, &self.f);
         Ok(())
     }
 
@@ -282,6 +272,7 @@ impl Integrator {
     /// scaled error norm (≤ 1 is acceptable).
     fn attempt(&mut self, sys: &mut impl System, h: f64) -> Result<f64, SimError> {
         self.f_new_valid = false;
+        self.mid_valid = false;
         if self.settings.estimate == ErrorEstimate::Embedded {
             if let Some(b_hat) = self.tableau.b_hat {
                 return self.attempt_embedded(sys, h, b_hat);
@@ -307,6 +298,7 @@ impl Integrator {
                 y_new[i] += d;
                 y_full[i] = d;
             }
+            self.mid_valid = true;
             Ok(self.error_norm(&y, &y_new, &y_full))
         })();
         self.y = y;
@@ -435,6 +427,11 @@ impl Integrator {
         record.f0.copy_from_slice(&self.f);
         record.y1.copy_from_slice(&self.y_new);
         record.f1.copy_from_slice(&self.f_new);
+        record.has_mid = self.mid_valid;
+        if self.mid_valid {
+            record.ym.copy_from_slice(&self.y_half);
+            record.fm.copy_from_slice(&self.f_half);
+        }
         if !self.g.is_empty() {
             sys.events(t_new, &self.y_new, &mut self.g_new)?;
             self.stats.event_evals += 1;
@@ -467,29 +464,30 @@ impl Integrator {
             self.y_half = buf;
             self.g_scratch = gbuf;
             if let Some((te, index)) = first {
-                // Retake the step to end exactly at the event.
+                // Retake the step to end exactly at the event, as accurately as any step.
                 let h = te - self.t;
-                let mut y_ev = vec![0.0; self.y.len()];
                 sys.begin_step(self.t);
                 if h > 0.0 {
-                    let y = self.y.clone();
-                    let f = self.f.clone();
-                    self.rk_step(sys, self.t, &y, &f, h, &mut y_ev)?;
+                    self.attempt(sys, h)?;
                 } else {
-                    y_ev.copy_from_slice(&self.y);
+                    self.y_new.copy_from_slice(&self.y);
+                    self.mid_valid = false;
                 }
+                let y_ev = self.y_new.clone();
                 check_finite(te, &y_ev, "state")?;
                 let mut f_ev = vec![0.0; self.y.len()];
-                sys.rhs(te, &y_ev, &mut f_ev)?;
-                self.stats.rhs_evals += 1;
-                self.last = StepRecord {
-                    t0: self.t,
-                    t1: te,
-                    y0: self.y.clone(),
-                    f0: self.f.clone(),
-                    y1: y_ev.clone(),
-                    f1: f_ev.clone(),
-                };
+                if h > 0.0 && self.f_new_valid {
+                    f_ev.copy_from_slice(&self.f_new);
+                } else {
+                    sys.rhs(te, &y_ev, &mut f_ev)?;
+                    self.stats.rhs_evals += 1;
+                }
+                self.last = StepRecord::new(self.t, te, &self.y, &self.f, &y_ev, &f_ev);
+                if self.mid_valid {
+                    self.last.ym.copy_from_slice(&self.y_half);
+                    self.last.fm.copy_from_slice(&self.f_half);
+                    self.last.has_mid = true;
+                }
                 self.t = te;
                 self.y = y_ev;
                 self.f = f_ev;
@@ -509,14 +507,8 @@ impl Integrator {
         }
         self.pending = std::mem::replace(&mut self.last, record);
         if self.pending.y0.len() != self.y.len() {
-            let n = self.y.len();
-            self.pending = StepRecord {
-                y0: vec![0.0; n],
-                f0: vec![0.0; n],
-                y1: vec![0.0; n],
-                f1: vec![0.0; n],
-                ..StepRecord::default()
-            };
+            let zeros = vec![0.0; self.y.len()];
+            self.pending = StepRecord::new(0.0, 0.0, &zeros, &zeros, &zeros, &zeros);
         }
         self.t = t_new;
         std::mem::swap(&mut self.y, &mut self.y_new);

@@ -849,8 +849,8 @@ def main() -> int:
         return f
 
     paper_settings: list[tuple[str, dict[str, Any]]] = [("default (rtol 1e-9, max_step 1e-3)", {})]
-    p_rtols = [1e-7, 1e-9] if quick else [1e-6, 1e-7, 1e-8, 1e-9]
-    p_steps = [0.01] if quick else [0.01, 0.05]
+    p_rtols = [1e-6, 1e-9] if quick else [1e-6, 1e-7, 1e-8, 1e-9, 1e-10]
+    p_steps = [0.05, 0.2] if quick else [0.01, 0.05, 0.2]
     for vlabel, vfields in variants:
         for ms in p_steps:
             for rt in p_rtols:

@@ -5,6 +5,7 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 
+use cranepy::drive::{Input, Profile};
 use cranepy::dynamics::{Dynamics, LoopSettings};
 use cranepy::friction::{Direction, Mode};
 use cranepy::model::{Chain, CraneSpec};
@@ -49,6 +50,41 @@ fn rhs(c: &mut Criterion) {
     }
 }
 
+/// The RHS the integrator evaluates in the free oscillation of `benches/compare.py`: boom tip
+/// at rest, no friction, nothing but q̈ wanted.
+fn rhs_free(c: &mut Criterion) {
+    let mut spec = CraneSpec::paper(false);
+    spec.slew = Input::Rate {
+        initial: 0.0,
+        rate: Profile::Constant(0.0),
+    };
+    spec.rotation = Input::Rate {
+        initial: 0.0,
+        rate: Profile::Constant(0.0),
+    };
+    let chain = Chain::crane(spec).unwrap();
+    let mut d = Dynamics::new(&chain);
+    d.outputs_wanted = false;
+    let slip = Mode::Slip {
+        dir: Direction::Forward,
+        in_band: false,
+    };
+    let modes = [slip, slip];
+    let settings = LoopSettings::default();
+    c.bench_function("rhs/crane_free_oscillation", |b| {
+        b.iter(|| {
+            d.update(
+                &chain,
+                std::hint::black_box(5.3),
+                5.3,
+                &[0.05, -0.1],
+                &[0.2, 0.4],
+            );
+            std::hint::black_box(d.solve(&chain, &modes, &settings).unwrap().qdd[0])
+        })
+    });
+}
+
 fn paper(c: &mut Criterion) {
     let mut g = c.benchmark_group("paper");
     g.sample_size(10);
@@ -78,5 +114,5 @@ fn paper(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, rhs, paper);
+criterion_group!(benches, rhs, rhs_free, paper);
 criterion_main!(benches);

@@ -101,9 +101,8 @@ class Result:
         return save_figures(self, Path(out), **kwargs)
 
 
-def _empty_events() -> pl.DataFrame:
-    return pl.DataFrame(schema={"t": pl.Float64, "joint": pl.String, "kind": pl.String,
-                                "from": _MODE_DTYPE, "to": _MODE_DTYPE})
+_EMPTY_EVENTS = pl.DataFrame(schema={"t": pl.Float64, "joint": pl.String, "kind": pl.String,
+                                     "from": _MODE_DTYPE, "to": _MODE_DTYPE})
 
 
 def _to_result(scenario: Scenario, raw: dict[str, Any]) -> Result:
@@ -127,7 +126,7 @@ def _to_result(scenario: Scenario, raw: dict[str, Any]) -> Result:
     table = pl.DataFrame(cols)
     ev = raw["events"]
     if len(ev["t"]) == 0:
-        events = _empty_events()
+        events = _EMPTY_EVENTS.clone()    # a copy of the schema, cheaper than building it
     else:
         events = pl.DataFrame({
             "t": pl.Series("t", ev["t"], dtype=pl.Float64),

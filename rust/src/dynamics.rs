@@ -202,32 +202,25 @@ impl Dynamics {
             *frame = (kin.bodies[i].axis, kin.bodies[i].origin);
         }
         let frames = &self.free_frames;
-        let per_body = kin
-            .bodies
-            .iter()
-            .zip(&chain.bodies)
-            .zip(self.jv.chunks_exact_mut(dof.max(1)))
-            .zip(&self.reach);
-        for (((bk, body), jv), &reach) in per_body {
+        for (j, (bk, body)) in kin.bodies.iter().zip(&chain.bodies).enumerate() {
             let m = body.mass;
             let force = (bk.com_acceleration - g) * m;
             let moment = bk.inertia * bk.alpha + bk.omega.cross(&(bk.inertia * bk.omega));
             // Free joints at or before joint j move body j; Jv of the others stays zero.
-            let (jv, frames) = (&mut jv[..reach], &frames[..reach]);
+            // (Slices of length `reach`: the indexing below needs no bounds checks.)
+            let reach = self.reach[j];
+            let jv = &mut self.jv[j * dof..j * dof + reach];
             let inertia_axis = &mut self.inertia_axis[..reach];
-            for (((v, iz), b), (z, o)) in jv
-                .iter_mut()
-                .zip(inertia_axis.iter_mut())
-                .zip(bias.iter_mut())
-                .zip(frames)
-            {
-                *v = z.cross(&(bk.com - o));
-                *b += v.dot(&force) + z.dot(&moment);
-                *iz = bk.inertia * z;
+            let (frames, bias) = (&frames[..reach], &mut bias[..reach]);
+            for k in 0..reach {
+                let (z, o) = frames[k];
+                jv[k] = z.cross(&(bk.com - o));
+                bias[k] += jv[k].dot(&force) + z.dot(&moment);
+                inertia_axis[k] = bk.inertia * z;
             }
-            for (k, (vk, izk)) in jv.iter().zip(inertia_axis.iter()).enumerate() {
-                for (l, (vl, (zl, _))) in jv[..=k].iter().zip(frames).enumerate() {
-                    let val = m * vk.dot(vl) + izk.dot(zl);
+            for k in 0..reach {
+                for l in 0..=k {
+                    let val = m * jv[k].dot(&jv[l]) + inertia_axis[k].dot(&frames[l].0);
                     // Column-major: (k, l) at k + l·dof.
                     mass[k + l * dof] += val;
                     if l != k {

@@ -244,3 +244,60 @@ fn rk4_converges_with_fourth_order() {
         );
     }
 }
+
+/// Output rows between long steps are as accurate as the steps themselves: with step doubling
+/// the dense output is the quintic Hermite through the step's midpoint, O(h⁵). A free crane
+/// oscillation at rtol 1e-8 takes steps of tens of ms; sampled every 1 ms, the rows stay within
+/// a few times the error at the step ends of a tight reference (a cubic interpolant between
+/// the same steps, O(h⁴), is off by 2.1e-9 rad, 50 times the 4e-11 rad at the end).
+#[test]
+fn dense_output_between_long_steps_is_as_accurate_as_the_steps() {
+    use cranepy::drive::{Input, Profile};
+    let mut spec = CraneSpec::paper(false);
+    let still = Input::Rate {
+        initial: 0.0,
+        rate: Profile::Constant(0.0),
+    };
+    spec.slew = still.clone();
+    spec.rotation = still;
+    let chain = Chain::crane(spec).unwrap();
+    let run = |rtol: f64, max_step: f64| {
+        let s = Settings {
+            t_end: 5.0,
+            output_step: 1e-3,
+            step: StepSettings {
+                rtol,
+                atol: rtol * 1e-3,
+                max_step,
+                ..StepSettings::default()
+            },
+            ..Settings::default()
+        };
+        simulate(&chain, &[0.1, 0.2], &[0.0, 0.0], &s).unwrap()
+    };
+    let reference = run(1e-13, 1e-3);
+    let coarse = run(1e-8, 1.0);
+    let steps = coarse.stats.steps;
+    assert!(steps < 250, "{steps} steps: the steps are long (≥ 20 ms on average)");
+    let err = |name: &str| {
+        let (a, b) = (
+            coarse.table.column(name).unwrap(),
+            reference.table.column(name).unwrap(),
+        );
+        a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+    };
+    let end = |name: &str| {
+        let (a, b) = (
+            coarse.table.column(name).unwrap(),
+            reference.table.column(name).unwrap(),
+        );
+        (a.last().unwrap() - b.last().unwrap()).abs()
+    };
+    for name in ["theta1", "theta2"] {
+        let (grid, at_end) = (err(name), end(name));
+        assert!(
+            grid < 1e-8 && grid < 20.0 * at_end.max(1e-10),
+            "{name}: max error on the 1 ms grid {grid:e} rad, at the end {at_end:e} rad"
+        );
+    }
+}

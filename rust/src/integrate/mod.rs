@@ -6,7 +6,8 @@
 //! extrapolation `y₂ + (y₂ − y₁)/15`, fifth-order locally. Steps never cross a stop time
 //! (a drive breakpoint, the end): they land on it exactly. After a step, event functions are
 //! checked for a crossing from positive to non-positive; the first is located on the step's
-//! Hermite interpolant and the step is retaken to end exactly there.
+//! Hermite interpolant (quintic through the midpoint for step doubling, see [`StepRecord`]) and
+//! the step is retaken to end exactly there.
 
 mod dense;
 mod events;

@@ -5,7 +5,7 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 
-use cranepy::drive::{Input, Profile};
+use cranepy::drive::Input;
 use cranepy::dynamics::{Dynamics, LoopSettings};
 use cranepy::friction::{Direction, Mode};
 use cranepy::model::{Chain, CraneSpec};
@@ -15,74 +15,51 @@ fn quick() -> bool {
     std::env::var_os("CRANEPY_BENCH_QUICK").is_some()
 }
 
-fn rhs(c: &mut Criterion) {
-    for friction in [false, true] {
-        let chain = Chain::crane(CraneSpec::paper(friction)).unwrap();
-        let mut d = Dynamics::new(&chain);
-        let modes = [
-            Mode::Slip {
-                dir: Direction::Forward,
-                in_band: false,
-            },
-            Mode::Slip {
-                dir: Direction::Backward,
-                in_band: false,
-            },
-        ];
-        let settings = LoopSettings::default();
-        let name = if friction {
-            "rhs/crane_friction"
-        } else {
-            "rhs/crane"
-        };
-        c.bench_function(name, |b| {
-            b.iter(|| {
-                d.update(
-                    &chain,
-                    std::hint::black_box(5.3),
-                    5.3,
-                    &[0.05, -0.1],
-                    &[0.2, 0.4],
-                );
-                std::hint::black_box(d.solve(&chain, &modes, &settings).unwrap().qdd[0])
-            })
-        });
-    }
-}
-
-/// The RHS the integrator evaluates in the free oscillation of `benches/compare.py`: boom tip
-/// at rest, no friction, nothing but q̈ wanted.
-fn rhs_free(c: &mut Criterion) {
-    let mut spec = CraneSpec::paper(false);
-    spec.slew = Input::Rate {
-        initial: 0.0,
-        rate: Profile::Constant(0.0),
-    };
-    spec.rotation = Input::Rate {
-        initial: 0.0,
-        rate: Profile::Constant(0.0),
-    };
-    let chain = Chain::crane(spec).unwrap();
-    let mut d = Dynamics::new(&chain);
-    d.outputs_wanted = false;
-    let slip = Mode::Slip {
-        dir: Direction::Forward,
+/// One `Dynamics::update` + `Dynamics::solve` of `chain` at a fixed state, both joints slipping.
+fn bench_rhs(c: &mut Criterion, name: &str, chain: &Chain, outputs_wanted: bool) {
+    let mut d = Dynamics::new(chain);
+    d.outputs_wanted = outputs_wanted;
+    let slip = |dir| Mode::Slip {
+        dir,
         in_band: false,
     };
-    let modes = [slip, slip];
+    let modes = [slip(Direction::Forward), slip(Direction::Backward)];
     let settings = LoopSettings::default();
-    c.bench_function("rhs/crane_free_oscillation", |b| {
+    c.bench_function(name, |b| {
         b.iter(|| {
             d.update(
-                &chain,
+                chain,
                 std::hint::black_box(5.3),
                 5.3,
                 &[0.05, -0.1],
                 &[0.2, 0.4],
             );
-            std::hint::black_box(d.solve(&chain, &modes, &settings).unwrap().qdd[0])
+            std::hint::black_box(d.solve(chain, &modes, &settings).unwrap().qdd[0])
         })
     });
+}
+
+fn rhs(c: &mut Criterion) {
+    // The paper's working cycle at t = 5.3 s (slewing), with the reactions.
+    for (friction, name) in [(false, "rhs/crane"), (true, "rhs/crane_friction")] {
+        bench_rhs(
+            c,
+            name,
+            &Chain::crane(CraneSpec::paper(friction)).unwrap(),
+            true,
+        );
+    }
+    // The evaluation the integrator makes in the free oscillation of `benches/compare.py`:
+    // boom tip at rest, no friction, nothing but q̈ wanted.
+    let mut spec = CraneSpec::paper(false);
+    spec.slew = Input::fixed(0.0);
+    spec.rotation = Input::fixed(0.0);
+    bench_rhs(
+        c,
+        "rhs/crane_free_oscillation",
+        &Chain::crane(spec).unwrap(),
+        false,
+    );
 }
 
 fn paper(c: &mut Criterion) {
@@ -114,5 +91,5 @@ fn paper(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, rhs, rhs_free, paper);
+criterion_group!(benches, rhs, paper);
 criterion_main!(benches);

@@ -252,14 +252,10 @@ fn rk4_converges_with_fourth_order() {
 /// the same steps, O(h⁴), is off by 2.1e-9 rad, 50 times the 4e-11 rad at the end).
 #[test]
 fn dense_output_between_long_steps_is_as_accurate_as_the_steps() {
-    use cranepy::drive::{Input, Profile};
+    use cranepy::drive::Input;
     let mut spec = CraneSpec::paper(false);
-    let still = Input::Rate {
-        initial: 0.0,
-        rate: Profile::Constant(0.0),
-    };
-    spec.slew = still.clone();
-    spec.rotation = still;
+    spec.slew = Input::fixed(0.0);
+    spec.rotation = Input::fixed(0.0);
     let chain = Chain::crane(spec).unwrap();
     let run = |rtol: f64, max_step: f64| {
         let s = Settings {
@@ -278,13 +274,19 @@ fn dense_output_between_long_steps_is_as_accurate_as_the_steps() {
     let reference = run(1e-13, 1e-3);
     let coarse = run(1e-8, 1.0);
     let steps = coarse.stats.steps;
-    assert!(steps < 250, "{steps} steps: the steps are long (≥ 20 ms on average)");
+    assert!(
+        steps < 250,
+        "{steps} steps: the steps are long (≥ 20 ms on average)"
+    );
     let err = |name: &str| {
         let (a, b) = (
             coarse.table.column(name).unwrap(),
             reference.table.column(name).unwrap(),
         );
-        a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max)
     };
     let end = |name: &str| {
         let (a, b) = (

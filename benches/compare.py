@@ -745,7 +745,7 @@ def main() -> int:
     sp_rows: list[dict[str, Any]] = []
 
     def sp_add(form: str, method: str, rt: float) -> dict[str, Any]:
-        k = f"scipy|{form}|{method}|{rt:.1e}"
+        k = f"scipy|{form}|{method}|{rt!r}"
         c = pool.add(k, sp_case(form, method, rt))
         row = {"form": form, "method": method, "rtol": rt, "key": k, "err": err30(c.result), "nfev": int(c.result[2])}
         sp_rows.append(row)

@@ -41,7 +41,7 @@ import numpy as np
 import polars as pl
 
 from . import _engine
-from .exceptions import IntegrationError
+from .exceptions import IntegrationError, InternalError
 from .scenario import Scenario
 
 MODES = ("stick", "slip+", "slip-")
@@ -117,6 +117,8 @@ def _to_result(scenario: Scenario, raw: dict[str, Any]) -> Result:
                 # The engine's codes −1, 0, +1 → positions in the Enum, gathered from its
                 # categories (no Python strings, no per-value mapping in polars).
                 codes = raw["data"][i * cap:i * cap + rows].astype(np.int64)
+                if codes.size and (codes.min() < -1 or codes.max() > 1):
+                    raise InternalError(f"engine returned mode codes outside -1, 0, +1 in {name}")
                 col = _MODE_CATEGORIES.gather(_MODE_POSITION[codes + 1]).alias(name)
             else:
                 col = pl.Series(name, [None] * rows, dtype=_MODE_DTYPE)

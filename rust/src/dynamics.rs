@@ -140,7 +140,8 @@ struct Scratch {
 }
 
 impl Dynamics {
-    /// A workspace for `chain`.
+    /// A workspace for `chain`. It belongs to that chain: [`Dynamics::update`] and
+    /// [`Dynamics::solve`] must be given the same one (debug builds check).
     pub fn new(chain: &Chain) -> Self {
         let free = chain.free_joints();
         let (n, dof) = (chain.bodies.len(), free.len());

@@ -133,7 +133,9 @@ impl Plan {
 }
 
 impl Kinematics {
-    /// Storage for a chain.
+    /// Storage for `chain`, with what holds for its whole run found once (see [`Plan`]). It
+    /// belongs to that chain: [`Kinematics::update`] must be given the same one (debug builds
+    /// check).
     pub fn new(chain: &Chain) -> Self {
         let n = chain.bodies.len();
         let mut angle = vec![0.0; n];
@@ -162,6 +164,7 @@ impl Kinematics {
     /// the drives are evaluated on their pieces containing `anchor` (see
     /// [`crate::drive::Profile::eval_at`]).
     pub fn update(&mut self, chain: &Chain, t: f64, anchor: f64, q: &[f64], qd: &[f64]) {
+        debug_assert!(self.belongs_to(chain), "kinematics made for another chain");
         if !self.static_base {
             self.base = chain.base.state_at(t, anchor);
         }
@@ -243,6 +246,21 @@ impl Kinematics {
             w_p = omega;
             al_p = alpha;
         }
+    }
+}
+
+impl Kinematics {
+    /// Whether this storage was made for `chain` (the facts found by `new` hold for it).
+    fn belongs_to(&self, chain: &Chain) -> bool {
+        self.static_base == chain.base.is_static()
+            && (!self.static_base || self.base == chain.base.state(0.0))
+            && self.plan.len() == chain.joints.len()
+            && chain
+                .joints
+                .iter()
+                .zip(&chain.bodies)
+                .zip(&self.plan)
+                .all(|((j, b), p)| Plan::new(j, b) == *p)
     }
 }
 
@@ -339,6 +357,18 @@ mod plan_tests {
     use super::*;
     use crate::drive::{Input, Profile};
     use crate::model::CraneSpec;
+
+    /// A storage made for one chain refuses another (debug builds): its shortcuts would not hold.
+    #[cfg(debug_assertions)]
+    #[test]
+    #[should_panic(expected = "another chain")]
+    fn storage_belongs_to_its_chain() {
+        let mut spec = CraneSpec::paper(false);
+        spec.slew = Input::fixed(0.0);
+        let resting = Chain::crane(spec).unwrap();
+        let slewing = Chain::crane(CraneSpec::paper(false)).unwrap();
+        Kinematics::new(&resting).update(&slewing, 5.0, 5.0, &[0.1, 0.2], &[0.0, 0.0]);
+    }
 
     /// The shortcuts for a resting base and a constant driven angle give the same kinematics
     /// as the general evaluation of inputs that only happen to be constant until t = 100 s.

@@ -105,13 +105,22 @@ pub struct Event {
 
 /// Results on the output grid, column by column in one contiguous buffer (handed to NumPy and
 /// polars without copying: column i is `data[i·capacity .. i·capacity + rows]`).
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default)]
 pub struct Table {
     /// Column names (see [`column_names`]).
     pub names: Vec<String>,
     data: Vec<f64>,
     rows: usize,
     capacity: usize,
+}
+
+/// Equal names and equal rows (whatever room either has left).
+impl PartialEq for Table {
+    fn eq(&self, other: &Self) -> bool {
+        self.names == other.names
+            && self.rows == other.rows
+            && self.columns().zip(other.columns()).all(|(a, b)| a == b)
+    }
 }
 
 impl Table {

@@ -754,7 +754,8 @@ fn paper_scenario_with_friction() {
     .collect();
 
     // --- Regression pins (observed with Settings::default(): RK4 with step doubling, rtol
-    // 1e-9, atol 1e-12, max step 1 ms, event tolerance 1e-9 s). They are not derived from
+    // 1e-9, atol 1e-12, max step 1 ms, event tolerance 1e-9 s; they held unchanged when the
+    // tolerance became 1e-12 s and the dense output quintic). They are not derived from
     // theory: they record what the engine did when this test was written, so that a change
     // of the integrator, the event logic or the friction model shows up here and is looked at.
     // Reading of the pinned sequence: both joints stick at t = 0; P breaks away exactly at the

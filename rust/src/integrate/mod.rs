@@ -441,6 +441,7 @@ impl Integrator {
             let mut gbuf = std::mem::take(&mut self.g_scratch);
             buf.resize(self.y.len(), 0.0);
             gbuf.resize(self.g.len(), 0.0);
+            let mut located = Ok(());
             for i in 0..self.g.len() {
                 if self.armed[i] && self.g[i] >= 0.0 && self.g_new[i] < 0.0 {
                     let stats = &mut self.stats;
@@ -456,14 +457,24 @@ impl Integrator {
                             stats.event_evals += 1;
                             Ok::<f64, SimError>(gbuf[i])
                         },
-                    )?;
-                    if first.map_or(true, |(t, _)| te < t) {
-                        first = Some((te, i));
+                    );
+                    match te {
+                        Ok(te) if first.map_or(true, |(t, _)| te < t) => first = Some((te, i)),
+                        Ok(_) => {}
+                        Err(e) => {
+                            located = Err(e);
+                            break;
+                        }
                     }
                 }
             }
+            // The scratch buffers go back before any error is passed on.
             self.y_half = buf;
             self.g_scratch = gbuf;
+            if let Err(e) = located {
+                self.pending = record;
+                return Err(e);
+            }
             if let Some((te, index)) = first {
                 // Retake the step to end exactly at the event, as accurately as any step.
                 let h = te - self.t;
@@ -490,6 +501,7 @@ impl Integrator {
                     self.last.has_mid = true;
                 }
                 self.t = te;
+                self.t_comp = 0.0;
                 self.y = y_ev;
                 self.f = f_ev;
                 sys.begin_step(te);

@@ -96,7 +96,9 @@ fn output_dict<'py>(py: Python<'py>, out: Output) -> PyResult<Bound<'py, PyDict>
     Ok(d)
 }
 
-/// Simulate a crane scenario given as JSON; returns a dict of NumPy columns, events, stats.
+/// Simulate a crane scenario given as JSON; returns a dict: `names`, `data` (the table, one
+/// NumPy array, column i at `data[i·capacity : i·capacity + rows]`), `capacity`, `rows`,
+/// `events`, `stats`, `summary`.
 /// Raises `cranepy.exceptions.ScenarioError` for bad input, `IntegrationError` (with the
 /// partial results as `partial_data`) for a run that fails. `progress`, if given, is called
 /// with the simulated time about every 0.1 s of wall time (errors in it are ignored).

@@ -246,28 +246,11 @@ impl Dynamics {
         }
     }
 
-    /// Joint loads for free-joint accelerations `qdd` (backward Newton–Euler pass).
+    /// Joint loads for free-joint accelerations `qdd`: the backward Newton–Euler pass of
+    /// MODEL.md §4 (paper eq. 4–5), F_j = Σ_{i≥j} m_i (a_i − g) and the moments about o_j, with
+    /// a_i, α_i the bias accelerations of the last update plus the Jacobians times `qdd`.
     pub fn loads_into(&self, chain: &Chain, qdd: &[f64], loads: &mut [JointLoad]) {
-        Self::loads(
-            &self.kin,
-            &self.jv,
-            &self.free,
-            &self.reach,
-            chain,
-            qdd,
-            loads,
-        );
-    }
-
-    fn loads(
-        kin: &Kinematics,
-        jv: &[Vector3<f64>],
-        free: &[usize],
-        reach: &[usize],
-        chain: &Chain,
-        qdd: &[f64],
-        loads: &mut [JointLoad],
-    ) {
+        let (kin, dof) = (&self.kin, self.free.len());
         let g = chain.gravity;
         let n = chain.bodies.len();
         let mut f_next = Vector3::zeros();
@@ -276,10 +259,9 @@ impl Dynamics {
             let bk = &kin.bodies[j];
             let mut a = bk.com_acceleration;
             let mut alpha = bk.alpha;
-            let dof = free.len();
-            for k in 0..reach[j] {
-                a += jv[j * dof + k] * qdd[k];
-                alpha += kin.bodies[free[k]].axis * qdd[k];
+            for k in 0..self.reach[j] {
+                a += self.jv[j * dof + k] * qdd[k];
+                alpha += kin.bodies[self.free[k]].axis * qdd[k];
             }
             let f = (a - g) * chain.bodies[j].mass;
             let mut moment = bk.inertia * alpha
@@ -327,8 +309,9 @@ impl Dynamics {
         modes: &[Mode],
         settings: &LoopSettings,
     ) -> Result<&Solution, SimError> {
+        // The reactions are needed for friction, for the drive's power (a moving base or driven
+        // joint) and when asked for (output rows); without them q̈ = −M⁻¹h is all there is.
         if !self.has_friction && !self.outputs_wanted && !self.drive_moves(chain) {
-            // Frictionless free motion: q̈ = −M⁻¹h, nothing else is needed.
             return self.solve_free().map(|()| &self.sol);
         }
         self.free_cleared = false;
@@ -340,6 +323,7 @@ impl Dynamics {
         result.map(|()| &self.sol)
     }
 
+    /// [`Dynamics::solve`] with the reactions (friction, drive power or output rows want them).
     fn solve_with(
         &mut self,
         chain: &Chain,
@@ -372,10 +356,6 @@ impl Dynamics {
         slipping.clear();
         slipping.extend((0..nm).filter(|&a| chain.joints[self.free[moving[a]]].friction.is_some()));
         let ns = slipping.len();
-        // Reactions are needed for friction, for the drive's power (a moving base or driven
-        // joint) and when asked for (output rows).
-        let drive_moves = self.drive_moves(chain);
-        let need_loads = self.outputs_wanted || self.has_friction || drive_moves;
         sol.tau.iter_mut().for_each(|x| *x = 0.0);
         let mut iterations = 0;
         // ∂q̈_moving/∂τ_l for each slipping l: columns of M_FF⁻¹ (only needed with friction).
@@ -395,21 +375,7 @@ impl Dynamics {
             for (a, &k) in moving.iter().enumerate() {
                 sol.qdd[k] = self.rhs[a];
             }
-            if !need_loads {
-                // No friction and no drive power possible: the reactions are not needed here.
-                sol.loads.iter_mut().for_each(|l| *l = JointLoad::default());
-                sol.static_capacity.iter_mut().for_each(|c| *c = 0.0);
-                break;
-            }
-            Self::loads(
-                &self.kin,
-                &self.jv,
-                &self.free,
-                &self.reach,
-                chain,
-                &sol.qdd,
-                &mut sol.loads,
-            );
+            self.loads_into(chain, &sol.qdd, &mut sol.loads);
             for k in 0..dof {
                 let joint = &chain.joints[self.free[k]];
                 sol.static_capacity[k] = match &joint.friction {

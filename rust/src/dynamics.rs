@@ -18,6 +18,10 @@
 //! A backward Newton–Euler pass with the actual accelerations gives the force F_i and moment
 //! N_i (about o_i) that each joint transmits from the parent to the rest of the chain (paper
 //! eq. 4–5: `F_Ω = Σ m_i(a_i − g)`); `z_i·N_i` is the joint's moment τ_i.
+//!
+//! The named sources of generalized force ([`crate::sources`]) enter in two places only: their
+//! generalized forces `Q = Σ_s Q_s` on the right-hand side, `M q̈ = τ_f + Q − h`, and their body
+//! forces in the reaction pass (`F_j = Σ_{i≥j} (m_i(a_i − g) − F_i)`, MODEL.md §9).
 
 use nalgebra::{DMatrix, DVector, Vector3};
 
@@ -69,6 +73,8 @@ pub struct Solution {
     pub p_drive: f64,
     /// Power of friction Σ τ_k θ̇_k [W] (≤ 0).
     pub p_friction: f64,
+    /// Power of each source of the chain [W] ([`crate::sources`]).
+    pub p_sources: Vec<f64>,
     /// Iterations of the friction loop.
     pub iterations: usize,
 }
@@ -128,6 +134,22 @@ pub struct Dynamics {
     /// The solution's loads, capacities and moments were zeroed by the frictionless fast path
     /// and not written since.
     free_cleared: bool,
+    /// The sources' part of the last update (empty buffers for a chain without sources).
+    applied: Applied,
+}
+
+/// What the chain's sources put on it at the last update ([`crate::sources`]).
+#[derive(Debug, Clone, Default)]
+struct Applied {
+    /// Generalized force Σ_s Q_s on each free joint [N·m].
+    generalized: Vec<f64>,
+    /// Σ_s τ_s: the moments that act in each free joint itself [N·m].
+    joint: Vec<f64>,
+    /// Σ_s F_s on each body, at its centre [N].
+    body: Vec<Vector3<f64>>,
+    /// One source's moments and forces (scratch).
+    one_joint: Vec<f64>,
+    one_body: Vec<Vector3<f64>>,
 }
 
 #[derive(Debug, Clone, Default)]
@@ -168,6 +190,17 @@ impl Dynamics {
             has_friction: chain.joints.iter().any(|j| j.friction.is_some()),
             outputs_wanted: true,
             free_cleared: false,
+            applied: if chain.sources.is_empty() {
+                Applied::default()
+            } else {
+                Applied {
+                    generalized: vec![0.0; dof],
+                    joint: vec![0.0; dof],
+                    body: vec![Vector3::zeros(); n],
+                    one_joint: vec![0.0; dof],
+                    one_body: vec![Vector3::zeros(); n],
+                }
+            },
             scratch: Scratch {
                 moving: Vec::with_capacity(dof),
                 slipping: Vec::with_capacity(dof),
@@ -182,6 +215,7 @@ impl Dynamics {
                 loads: vec![JointLoad::default(); n],
                 p_drive: 0.0,
                 p_friction: 0.0,
+                p_sources: vec![0.0; chain.sources.len()],
                 iterations: 0,
             },
         }
@@ -230,6 +264,9 @@ impl Dynamics {
                 }
             }
         }
+        if !chain.sources.is_empty() {
+            self.apply_sources(chain, t, qd);
+        }
         if !self.has_friction {
             return;
         }
@@ -242,6 +279,46 @@ impl Dynamics {
                     Vector3::zeros()
                 };
                 self.force_jac[j * dof + k] = below + self.jv[j * dof + k] * chain.bodies[j].mass;
+            }
+        }
+    }
+
+    /// The sources' moments, body forces, generalized forces and powers at the state of the
+    /// last kinematics update (module docs of [`crate::sources`]).
+    fn apply_sources(&mut self, chain: &Chain, t: f64, qd: &[f64]) {
+        let dof = self.free.len();
+        let ap = &mut self.applied;
+        ap.joint.fill(0.0);
+        ap.body.fill(Vector3::zeros());
+        for (s, source) in chain.sources.iter().enumerate() {
+            ap.one_joint.fill(0.0);
+            ap.one_body.fill(Vector3::zeros());
+            source.contribute(
+                t,
+                &self.kin,
+                &self.free,
+                qd,
+                &mut crate::sources::Contribution {
+                    joint: &mut ap.one_joint,
+                    body: &mut ap.one_body,
+                },
+            );
+            let mut power = 0.0;
+            for k in 0..dof {
+                power += ap.one_joint[k] * qd[k];
+                ap.joint[k] += ap.one_joint[k];
+            }
+            for (j, f) in ap.one_body.iter().enumerate() {
+                power += f.dot(&self.kin.bodies[j].com_velocity);
+                ap.body[j] += f;
+            }
+            self.sol.p_sources[s] = power;
+        }
+        // Q_k = τ_k + Σ_j F_j · ∂C_j/∂q_k, with ∂C_j/∂q_k = Jv_jk (zero beyond reach[j]).
+        ap.generalized.copy_from_slice(&ap.joint);
+        for (j, f) in ap.body.iter().enumerate() {
+            for k in 0..self.reach[j] {
+                ap.generalized[k] += self.jv[j * dof + k].dot(f);
             }
         }
     }
@@ -263,7 +340,10 @@ impl Dynamics {
                 a += self.jv[j * dof + k] * qdd[k];
                 alpha += kin.bodies[self.free[k]].axis * qdd[k];
             }
-            let f = (a - g) * chain.bodies[j].mass;
+            let mut f = (a - g) * chain.bodies[j].mass;
+            if let Some(external) = self.applied.body.get(j) {
+                f -= external;
+            }
             let mut moment = bk.inertia * alpha
                 + bk.omega.cross(&(bk.inertia * bk.omega))
                 + (bk.com - bk.origin).cross(&f);
@@ -370,6 +450,11 @@ impl Dynamics {
             for (a, &k) in moving.iter().enumerate() {
                 self.rhs[a] = sol.tau[k] - self.bias[k];
             }
+            if !self.applied.generalized.is_empty() {
+                for (a, &k) in moving.iter().enumerate() {
+                    self.rhs[a] += self.applied.generalized[k];
+                }
+            }
             cholesky_solve(&self.factor[..nm * nm], nm, &mut self.rhs[..nm]);
             sol.qdd.iter_mut().for_each(|x| *x = 0.0);
             for (a, &k) in moving.iter().enumerate() {
@@ -438,10 +523,12 @@ impl Dynamics {
                 sol.tau[moving[a]] -= resid[r];
             }
         }
-        // Stuck joints carry τ* = (M q̈ + h)_k = e·N of their joint.
+        // Stuck joints carry τ* = (M q̈ + h − Q)_k + τ_s,k: the joint's moment e·N less what
+        // the sources apply in the joint itself (a damper's moment is not friction's).
         for k in 0..dof {
             if modes[k] == Mode::Stick {
-                sol.tau[k] = sol.loads[self.free[k]].torque();
+                sol.tau[k] = sol.loads[self.free[k]].torque()
+                    - self.applied.joint.get(k).copied().unwrap_or(0.0);
             }
         }
         sol.iterations = iterations;
@@ -485,6 +572,9 @@ impl Dynamics {
         for k in 0..dof {
             sol.qdd[k] = -self.bias[k];
         }
+        for (x, q) in sol.qdd.iter_mut().zip(&self.applied.generalized) {
+            *x += q;
+        }
         cholesky_solve(&self.factor[..dof * dof], dof, &mut sol.qdd);
         if !self.free_cleared {
             // Nothing but q̈ changes from one frictionless evaluation to the next.
@@ -513,6 +603,7 @@ fn empty_solution() -> Solution {
         loads: vec![],
         p_drive: 0.0,
         p_friction: 0.0,
+        p_sources: vec![],
         iterations: 0,
     }
 }

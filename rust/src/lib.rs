@@ -3,7 +3,7 @@
 //! A chain of rigid bodies on revolute joints hangs from a base that moves as a prescribed
 //! function of time; free joints carry Coulomb friction proportional to the force they
 //! transmit, with static and kinetic coefficients and exact stick–slip (the model is in the
-//! project's `MODEL.md`, after Tomala, *Modeling and Analysis of the Dynamics of Load Carrying
+//! project's `docs/model.md`, after Tomala, *Modeling and Analysis of the Dynamics of Load Carrying
 //! System*).
 //!
 //! ```
@@ -31,9 +31,13 @@
 //! ```
 //!
 //! Layers: [`model`] (what the system is), [`drive`] (control inputs), [`kinematics`] and
-//! [`dynamics`] (equations of motion, reactions, energy), [`friction`] (joint moments and
-//! modes), [`integrate`] (RK4, step control, dense output, events), [`simulate`] (the hybrid
-//! loop), [`summary`] (key figures of a run), [`scenario`] (the crane's scenario as the Python package sends it).
+//! [`dynamics`] (equations of motion, reactions, energy), [`sources`] (named generalized
+//! forces beyond gravity, inertia, drive and friction), [`friction`] (joint moments),
+//! [`hybrid`] (stick/slip modes, their events and decisions), [`integrate`] (RK4, step
+//! control, dense output, events), [`simulate`] (the loop that ties them together),
+//! [`output`] (the output columns as data, the table), [`summary`] (key figures of a run),
+//! [`info`] (masses, small oscillations, capacities at rest), [`scenario`] (a scenario as the
+//! Python package sends it).
 
 #![warn(missing_docs)]
 
@@ -41,11 +45,15 @@ pub mod drive;
 pub mod dynamics;
 pub mod error;
 pub mod friction;
+pub mod hybrid;
+pub mod info;
 pub mod integrate;
 pub mod kinematics;
 pub mod model;
+pub mod output;
 pub mod scenario;
 pub mod simulate;
+pub mod sources;
 pub mod summary;
 
 #[cfg(feature = "python")]

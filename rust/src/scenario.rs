@@ -1,6 +1,10 @@
-//! The crane's scenario as data (what the Python package sends, as JSON), checked field by
+//! A scenario as data (what the Python package sends, as JSON): a chain of any length, its
+//! bodies and named joints (free or driven, axis, offset, friction), the boom tip it hangs
+//! from, the initial state keyed by coordinate names and the run settings; checked field by
 //! field into a [`Chain`], [`Settings`] and an initial state. Every error names the field by
-//! its path in the Python `Scenario` (`bodies[2].density`, `joints.omega.static`).
+//! its path in the Python `Scenario` (`bodies[2].density`, `joints.omega.static`,
+//! `initial.theta1`); a joint may carry the paths of its offset, drive and initial angle where
+//! the Python side calls them otherwise (the crane's `joint_p`, `rotation`, `Phi0`).
 //!
 //! Numbers may be JSON numbers or the strings `"NaN"`, `"Infinity"`, `"-Infinity"`, so that a
 //! non-finite value reaches the checks here and is reported with its field.
@@ -12,7 +16,7 @@ use crate::drive::{Input, Profile};
 use crate::error::{finite, ModelError};
 use crate::friction::JointFriction;
 use crate::integrate::{ErrorEstimate, EventLocator, StepSettings};
-use crate::model::{Body, Chain, CraneSpec};
+use crate::model::{Base, Body, Chain, Joint};
 use crate::simulate::{check_settings, Settings};
 
 /// A number that may arrive as a string for the non-finite values.
@@ -162,62 +166,62 @@ fn yes() -> bool {
     true
 }
 
-/// Joint friction for Ω and P.
+/// A joint of the chain.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct JointsData {
-    /// Joint Ω.
-    pub omega: FrictionData,
-    /// Joint P.
-    #[serde(rename = "P")]
-    pub p: FrictionData,
+pub struct JointData {
+    /// Name (`omega`, `P`, `Q`): events, errors, the point's columns (`Omega_x`).
+    pub name: String,
+    /// Name of its angle (`theta1`, `Phi`): columns, initial state.
+    pub coordinate: String,
+    /// Rotation axis in the parent's frame (normalised).
+    pub axis: [Num; 3],
+    /// Position in the parent's frame [m]; default: the base point for the first joint,
+    /// `(0, 0, −L)` of the parent (its far end) for the others.
+    #[serde(default)]
+    pub offset: Option<[Num; 3]>,
+    /// Field path of the offset in errors (default `joints.<name>.offset`).
+    #[serde(default)]
+    pub offset_field: Option<String>,
+    /// `None`: a free joint; else the driven joint's rate θ̇(t) [rad/s].
+    #[serde(default)]
+    pub drive: Option<ProfileData>,
+    /// Field path of the drive in errors (default `joints.<name>.drive`).
+    #[serde(default)]
+    pub drive_field: Option<String>,
+    /// A driven joint's angle at t = 0 [rad].
+    #[serde(default)]
+    pub angle0: Option<Num>,
+    /// Field path of `angle0` in errors (default `initial.<coordinate>`).
+    #[serde(default)]
+    pub angle0_field: Option<String>,
+    /// Coulomb friction (free joints only); `None`: frictionless.
+    #[serde(default)]
+    pub friction: Option<FrictionData>,
 }
 
-/// Initial state of the free joints.
+/// A scenario (the fields of the Python `Scenario`, resolved into a chain).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct InitialData {
-    /// θ₁(0) [rad]
-    pub theta1: Num,
-    /// θ₂(0) [rad]
-    pub theta2: Num,
-    /// θ̇₁(0) [rad/s]
-    pub dtheta1: Num,
-    /// θ̇₂(0) [rad/s]
-    pub dtheta2: Num,
-}
-
-/// The crane's scenario (the fields of the Python `Scenario`).
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct CraneScenario {
-    /// Link, gripper, load.
+pub struct ScenarioData {
+    /// The bodies, from the boom tip outward.
     pub bodies: Vec<BodyData>,
-    /// Position of P in body I's frame [m] (default (0, 0, −L₁)).
-    #[serde(default)]
-    pub joint_p: Option<[Num; 3]>,
-    /// Position of Q in body II's frame [m] (default (0, 0, −L₂)).
-    #[serde(default)]
-    pub joint_q: Option<[Num; 3]>,
+    /// One joint per body, in the same order.
+    pub joints: Vec<JointData>,
     /// ρ(t) [m].
     pub boom_radius: PositionData,
     /// h(t) [m].
     pub boom_height: PositionData,
     /// φ̇(t) [rad/s].
     pub slew: ProfileData,
-    /// Φ̇(t) [rad/s].
-    pub rotation: ProfileData,
     /// φ(0) [rad].
     #[serde(default)]
     pub phi0: Option<Num>,
-    /// Φ(0) [rad].
-    #[serde(default, rename = "Phi0")]
-    pub big_phi0: Option<Num>,
-    /// Initial state.
-    pub initial: InitialData,
-    /// Joint friction data.
-    pub joints: JointsData,
-    /// Whether friction acts.
+    /// Initial angles and rates of the free joints, keyed `<coordinate>` [rad] and
+    /// `d<coordinate>` [rad/s] (missing: 0).
+    #[serde(default)]
+    pub initial: std::collections::BTreeMap<String, Num>,
+    /// Whether joint friction acts.
     pub friction: bool,
     /// [s]
     pub t_end: Num,
@@ -277,8 +281,9 @@ fn vec3(field: &str, v: &[Num; 3]) -> Result<Vector3<f64>, ModelError> {
     Ok(out)
 }
 
-fn friction(field: &str, f: &FrictionData) -> Result<JointFriction, ModelError> {
-    let jf = JointFriction {
+/// The friction data as the engine's type (checked with the chain, [`Chain::validate`]).
+fn friction(f: &FrictionData) -> JointFriction {
+    JointFriction {
         static_friction: f.static_friction.0,
         kinetic_friction: f.kinetic.0,
         journal_radius: f.journal_radius.0,
@@ -286,12 +291,10 @@ fn friction(field: &str, f: &FrictionData) -> Result<JointFriction, ModelError> 
         stick_band: f.stick_band.0,
         ring: f.ring,
         friction_circle: f.friction_circle,
-    };
-    jf.validate(field)?;
-    Ok(jf)
+    }
 }
 
-impl CraneScenario {
+impl ScenarioData {
     /// Parse the JSON the Python package writes.
     pub fn from_json(text: &str) -> Result<Self, ModelError> {
         serde_json::from_str(text).map_err(|e| ModelError::structure("scenario", e.to_string()))
@@ -299,16 +302,7 @@ impl CraneScenario {
 
     /// Check every field and build the chain, settings and initial state.
     pub fn prepare(&self) -> Result<Prepared, ModelError> {
-        if self.bodies.len() != 3 {
-            return Err(ModelError::structure(
-                "bodies",
-                format!(
-                    "three bodies (link, gripper, load) expected, got {}",
-                    self.bodies.len()
-                ),
-            ));
-        }
-        let mut bodies = Vec::with_capacity(3);
+        let mut bodies = Vec::with_capacity(self.bodies.len());
         for (i, b) in self.bodies.iter().enumerate() {
             let field = format!("bodies[{i}]");
             bodies.push(match b {
@@ -350,53 +344,82 @@ impl CraneScenario {
         let radius = value_input("boom_radius", &self.boom_radius)?;
         let height = value_input("boom_height", &self.boom_height)?;
         let phi0 = finite("phi0", self.phi0.map_or(0.0, |x| x.0))?;
-        let big_phi0 = finite("Phi0", self.big_phi0.map_or(0.0, |x| x.0))?;
         let slew = Input::Rate {
             initial: phi0,
             rate: self.slew.build("slew")?,
         };
-        let rotation = Input::Rate {
-            initial: big_phi0,
-            rate: self.rotation.build("rotation")?,
-        };
-        let f_omega = friction("joints.omega", &self.joints.omega)?;
-        let f_p = friction("joints.P", &self.joints.p)?;
-        let joint_p = self
-            .joint_p
-            .as_ref()
-            .map(|v| vec3("joint_p", v))
-            .transpose()?;
-        let joint_q = self
-            .joint_q
-            .as_ref()
-            .map(|v| vec3("joint_q", v))
-            .transpose()?;
-        let [b1, b2, b3]: [Body; 3] = bodies
-            .try_into()
-            .map_err(|_| ModelError::structure("bodies", "three bodies"))?;
-        let chain = Chain::crane(CraneSpec {
-            bodies: [b1, b2, b3],
-            joint_p,
-            joint_q,
-            slew,
-            rotation,
-            radius,
-            height,
-            friction: if self.friction {
-                [Some(f_omega), Some(f_p)]
-            } else {
-                [None, None]
+        let mut joints = Vec::with_capacity(self.joints.len());
+        for (i, j) in self.joints.iter().enumerate() {
+            let field = format!("joints.{}", j.name);
+            let axis = vec3(&format!("{field}.axis"), &j.axis)?;
+            if !(axis.norm() > 0.0) {
+                return Err(ModelError::structure(
+                    format!("{field}.axis"),
+                    "must be a nonzero vector (or \"x\", \"y\", \"z\")",
+                ));
+            }
+            let offset = match &j.offset {
+                Some(v) => vec3(j.offset_field.as_deref().unwrap_or(&format!("{field}.offset")), v)?,
+                None if i == 0 => Vector3::zeros(),
+                None => Vector3::new(0.0, 0.0, -bodies.get(i - 1).map_or(0.0, |b: &Body| b.length)),
+            };
+            let mut joint = match &j.drive {
+                None => Joint::free(&j.name, &j.coordinate, axis, offset),
+                Some(p) => {
+                    let drive_field = j.drive_field.clone().unwrap_or(format!("{field}.drive"));
+                    let angle_field = j
+                        .angle0_field
+                        .clone()
+                        .unwrap_or(format!("initial.{}", j.coordinate));
+                    let initial = finite(angle_field, j.angle0.map_or(0.0, |x| x.0))?;
+                    let rate = p.build(&drive_field)?;
+                    Joint::driven(&j.name, &j.coordinate, axis, offset, Input::Rate { initial, rate })
+                }
+            };
+            if self.friction {
+                joint.friction = j.friction.as_ref().map(friction);
+            } else if let Some(f) = &j.friction {
+                // Off, but checked all the same: a file that turns friction on later works.
+                friction(f).validate(&field)?;
+            }
+            joints.push(joint);
+        }
+        let chain = Chain::new(
+            Base::BoomTip {
+                slew,
+                radius,
+                height,
             },
-        })?;
-        let i = &self.initial;
-        let q0 = vec![
-            finite("initial.theta1", i.theta1.0)?,
-            finite("initial.theta2", i.theta2.0)?,
-        ];
-        let qd0 = vec![
-            finite("initial.dtheta1", i.dtheta1.0)?,
-            finite("initial.dtheta2", i.dtheta2.0)?,
-        ];
+            joints,
+            bodies,
+        )?;
+        let free = chain.free_joints();
+        let known: Vec<String> = free
+            .iter()
+            .flat_map(|&i| {
+                let c = &chain.joints[i].coordinate;
+                [c.clone(), format!("d{c}")]
+            })
+            .collect();
+        if let Some(bad) = self.initial.keys().find(|k| !known.contains(k)) {
+            return Err(ModelError::structure(
+                "initial",
+                format!(
+                    "unknown key {bad:?}; allowed: {} (a driven joint's angle at t = 0 is given with the joint)",
+                    known.join(", ")
+                ),
+            ));
+        }
+        let value = |key: &str| -> Result<f64, ModelError> {
+            finite(format!("initial.{key}"), self.initial.get(key).map_or(0.0, |x| x.0))
+        };
+        let mut q0 = Vec::with_capacity(free.len());
+        let mut qd0 = Vec::with_capacity(free.len());
+        for &i in &free {
+            let c = &chain.joints[i].coordinate;
+            q0.push(value(c)?);
+            qd0.push(value(&format!("d{c}"))?);
+        }
         let mut step = StepSettings {
             rtol: self.rtol.0,
             atol: self.atol.0,

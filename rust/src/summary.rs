@@ -1,8 +1,13 @@
 //! Key figures of a run (what a sweep keeps of each scenario): peak and residual swing, time
 //! to rest, energy dissipated, largest reactions and friction moments.
+//!
+//! The metrics are data too: [`metrics`] lists name, unit and description of each for a chain
+//! (per free joint they take the names of its columns: `peak_theta1`, `max_F_Omega_radial`,
+//! `max_abs_M_f1`), and [`Summary::values`] gives their values in that order.
 
 use crate::model::Chain;
-use crate::simulate::{Output, Table};
+use crate::output::{Columns, Quantity};
+use crate::simulate::Output;
 
 /// Summary of one run (SI units). Joint quantities are per free joint, in order.
 #[derive(Debug, Clone, PartialEq)]
@@ -15,7 +20,8 @@ pub struct Summary {
     /// amplitude of the swing left once the drive has stopped.
     pub residual_swing: Vec<f64>,
     /// When the chain came to rest for good: the last mode change, if every frictional joint
-    /// is stuck on the last row; `None` otherwise (or without friction).
+    /// is stuck on the last row; `None` otherwise (still moving at t_end, or no joint has
+    /// friction).
     pub time_to_rest: Option<f64>,
     /// Energy dissipated by friction, −W_friction(t_end) [J].
     pub energy_dissipated: f64,
@@ -27,36 +33,119 @@ pub struct Summary {
     pub max_friction_moment: Vec<f64>,
 }
 
-fn col<'a>(t: &'a Table, name: &str) -> &'a [f64] {
-    t.column(name).unwrap_or(&[])
+/// One summary metric: name, unit, description.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Metric {
+    /// Name (a column of a sweep's frame).
+    pub name: String,
+    /// SI unit.
+    pub unit: &'static str,
+    /// What it is.
+    pub description: String,
+}
+
+/// The metrics of a run of `chain`, in the order of [`Summary::values`].
+pub fn metrics(chain: &Chain) -> Vec<Metric> {
+    let columns = Columns::new(chain);
+    let name = |q: Quantity| {
+        columns
+            .index(q)
+            .map(|i| columns.iter().nth(i).map_or("", |c| c.name.as_str()).to_string())
+            .unwrap_or_default()
+    };
+    let m = |name: String, unit, description: String| Metric {
+        name,
+        unit,
+        description,
+    };
+    let dof = chain.dof();
+    let mut out = vec![m(
+        "drive_end".into(),
+        "s",
+        "time after which every drive input is constant (0 if none moves)".into(),
+    )];
+    for k in 0..dof {
+        let c = name(Quantity::Angle(k));
+        out.push(m(format!("peak_{c}"), "rad", format!("max |{c}| over the run")));
+    }
+    for k in 0..dof {
+        let c = name(Quantity::Angle(k));
+        out.push(m(
+            format!("residual_{c}"),
+            "rad",
+            format!("half the peak-to-peak range of {c} once the drive has stopped"),
+        ));
+    }
+    out.push(m("time_to_rest".into(), "s", "the last mode change, when every joint with friction is stuck at the end; null if the chain still moves at t_end or no joint has friction".into()));
+    out.push(m(
+        "energy_dissipated".into(),
+        "J",
+        "energy dissipated by joint friction, −W_friction(t_end)".into(),
+    ));
+    for k in 0..dof {
+        let r = name(Quantity::RadialForce(k));
+        out.push(m(format!("max_{r}"), "N", format!("largest {r}")));
+    }
+    for k in 0..dof {
+        let a = name(Quantity::AxialForce(k));
+        out.push(m(format!("max_abs_{a}"), "N", format!("largest |{a}|")));
+    }
+    for k in 0..dof {
+        let f = name(Quantity::FrictionMoment(k));
+        out.push(m(format!("max_abs_{f}"), "N·m", format!("largest |{f}|")));
+    }
+    out
 }
 
 fn max_abs(x: &[f64]) -> f64 {
     x.iter().fold(0.0, |m, v| m.max(v.abs()))
 }
 
+impl Summary {
+    /// The values in the order of [`metrics`] (`None`: null).
+    pub fn values(&self) -> Vec<Option<f64>> {
+        let some = |v: &[f64]| v.iter().map(|&x| Some(x)).collect::<Vec<_>>();
+        let mut out = vec![Some(self.drive_end)];
+        out.extend(some(&self.peak_swing));
+        out.extend(some(&self.residual_swing));
+        out.push(self.time_to_rest);
+        out.push(Some(self.energy_dissipated));
+        out.extend(some(&self.max_radial));
+        out.extend(some(&self.max_axial));
+        out.extend(some(&self.max_friction_moment));
+        out
+    }
+}
+
 /// Summarise `out`, a run of `chain`.
 pub fn summarize(chain: &Chain, out: &Output) -> Summary {
-    let t = col(&out.table, "t");
+    let columns = Columns::new(chain);
+    let table = &out.table;
+    let col = |q: Quantity| -> &[f64] {
+        columns
+            .index(q)
+            .filter(|&i| i < table.names.len())
+            .map_or(&[], |i| table.column_at(i))
+    };
+    let t = col(Quantity::Time);
     let drive_end = chain
         .breakpoints(0.0, f64::INFINITY)
         .last()
         .copied()
         .unwrap_or(0.0);
-    let free: Vec<&crate::model::Joint> = chain.joints.iter().filter(|j| j.is_free()).collect();
     let first_after = t.iter().position(|&x| x >= drive_end).unwrap_or(t.len());
     let mut s = Summary {
         drive_end,
         peak_swing: vec![],
         residual_swing: vec![],
         time_to_rest: None,
-        energy_dissipated: -col(&out.table, "W_friction").last().copied().unwrap_or(0.0),
+        energy_dissipated: -col(Quantity::FrictionWork).last().copied().unwrap_or(0.0),
         max_radial: vec![],
         max_axial: vec![],
         max_friction_moment: vec![],
     };
-    for (k, j) in free.iter().enumerate() {
-        let theta = col(&out.table, &j.coordinate);
+    for k in 0..chain.dof() {
+        let theta = col(Quantity::Angle(k));
         s.peak_swing.push(max_abs(theta));
         let after = &theta[first_after.min(theta.len())..];
         let (lo, hi) = after
@@ -69,27 +158,23 @@ pub fn summarize(chain: &Chain, out: &Output) -> Summary {
         } else {
             0.5 * (hi - lo)
         });
-        let point = crate::simulate::point_name(&j.name);
         s.max_radial.push(
-            col(&out.table, &format!("F_{point}_radial"))
+            col(Quantity::RadialForce(k))
                 .iter()
                 .fold(0.0, |m: f64, v| m.max(*v)),
         );
-        s.max_axial
-            .push(max_abs(col(&out.table, &format!("F_{point}_axial"))));
+        s.max_axial.push(max_abs(col(Quantity::AxialForce(k))));
         s.max_friction_moment
-            .push(max_abs(col(&out.table, &format!("M_f{}", k + 1))));
+            .push(max_abs(col(Quantity::FrictionMoment(k))));
     }
-    let frictional: Vec<usize> = free
-        .iter()
-        .enumerate()
-        .filter(|(_, j)| j.friction.is_some())
-        .map(|(k, _)| k)
+    let free = chain.free_joints();
+    let frictional: Vec<usize> = (0..free.len())
+        .filter(|&k| chain.joints[free[k]].friction.is_some())
         .collect();
     if !frictional.is_empty()
         && frictional
             .iter()
-            .all(|k| col(&out.table, &format!("mode{}", k + 1)).last() == Some(&0.0))
+            .all(|&k| col(Quantity::Mode(k)).last() == Some(&0.0))
     {
         s.time_to_rest = Some(out.events.last().map_or(0.0, |e| e.t));
     }

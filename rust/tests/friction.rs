@@ -76,7 +76,7 @@ impl Coulomb {
         self.friction.journal_radius * mu / (1.0 + mu * mu).sqrt()
     }
     fn chain(&self) -> Chain {
-        let mut chain = Chain::pendulum(self.m, self.l, self.ic);
+        let mut chain = Chain::pendulum(self.m, self.l, self.ic).unwrap();
         chain.joints[0].friction = Some(self.friction);
         chain
     }
@@ -514,7 +514,7 @@ fn stuck_pendulum_stays_exactly_stuck() {
         journal_radius: 0.02,
         ..JointFriction::PAPER_OMEGA
     };
-    let mut chain = Chain::pendulum(m, l, ic);
+    let mut chain = Chain::pendulum(m, l, ic).unwrap();
     chain.joints[0].friction = Some(friction);
     let mu = friction.static_friction;
     // At rest the reaction is m g exactly (no acceleration), so the static capacity is

@@ -6,7 +6,7 @@ use cranepy::drive::{Input, Profile};
 use cranepy::friction::JointFriction;
 use cranepy::integrate::StepSettings;
 use cranepy::model::{Base, Body, Chain, Joint};
-use cranepy::scenario::CraneScenario;
+use cranepy::scenario::ScenarioData;
 use cranepy::simulate::{simulate, Settings};
 use nalgebra::{Rotation3, Vector3};
 use proptest::prelude::*;
@@ -155,13 +155,17 @@ proptest! {
                 {{"dims": [3, 0.4, 0.6], "density": {}}}],
               "boom_radius": {}, "boom_height": 5.298,
               "slew": {{"kind": "trapezoid", "start": {}, "end": {}, "peak": {}, "ramp": {}}},
-              "rotation": {{"kind": "tabulated", "times": [0, {}], "values": [0, {}]}},
+              "joints": [
+                {{"name": "omega", "coordinate": "theta1", "axis": [0, 1, 0], "friction": {}}},
+                {{"name": "P", "coordinate": "theta2", "axis": [1, 0, 0], "friction": {}}},
+                {{"name": "Q", "coordinate": "Phi", "axis": [0, 0, 1],
+                  "drive": {{"kind": "tabulated", "times": [0, {}], "values": [0, {}]}}}}],
               "initial": {{"theta1": {}, "theta2": 0, "dtheta1": 0, "dtheta2": {}}},
-              "joints": {{"omega": {}, "P": {}}}, "friction": true,
+              "friction": true,
               "t_end": 0.3, "output_step": 0.1, "rtol": {}, "atol": 1e-12, "max_step": 0.01, "max_steps": 100000}}"#,
-            n(0), n(1), n(2), n(3), n(4), n(5), n(6), n(7), n(8), n(9), n(10), n(11), n(12), n(13),
-            friction(14), friction(19), n(23));
-        if let Ok(p) = CraneScenario::from_json(&json).and_then(|s| s.prepare()) {
+            n(0), n(1), n(2), n(3), n(4), n(5), n(6), n(7), n(8), n(9),
+            friction(14), friction(19), n(10), n(11), n(12), n(13), n(23));
+        if let Ok(p) = ScenarioData::from_json(&json).and_then(|s| s.prepare()) {
             if let Ok(out) = simulate(&p.chain, &p.q0, &p.qd0, &p.settings) {
                 for col in out.table.columns() {
                     prop_assert!(col.iter().all(|x| x.is_finite()));

@@ -45,7 +45,7 @@ fn settings(t_end: f64, output_step: f64) -> Settings {
 #[test]
 fn single_pendulum_period_matches_elliptic_integral() {
     let (m, l, ic) = (2.0, 1.5, 0.1);
-    let chain = Chain::pendulum(m, l, ic);
+    let chain = Chain::pendulum(m, l, ic).unwrap();
     let theta0 = 1.0;
     let out = simulate(&chain, &[theta0], &[0.0], &settings(20.0, 1e-4)).unwrap();
     // Compound pendulum: ω₀² = m g l / (I_c + m l²); T = 4 K(sin(θ₀/2)) / ω₀.
@@ -110,7 +110,7 @@ fn crane_small_oscillation_frequencies() {
 #[test]
 fn planar_double_rod_mass_matrix_is_exact() {
     let (m, l) = (3.0, 0.8);
-    let chain = Chain::planar_rods(2, m, l);
+    let chain = Chain::planar_rods(2, m, l).unwrap();
     let mut d = Dynamics::new(&chain);
     for &(t1, t2) in &[(0.0, 0.0), (0.3, -0.7), (1.2, 2.0), (-2.5, 0.4)] {
         d.update(&chain, 0.0, 0.0, &[t1, t2], &[0.0, 0.0]);
@@ -217,7 +217,7 @@ impl System for Plain {
 
 #[test]
 fn rk4_converges_with_fourth_order() {
-    let chain = Chain::planar_rods(2, 1.0, 1.0);
+    let chain = Chain::planar_rods(2, 1.0, 1.0).unwrap();
     let mut sys = Plain {
         d: Dynamics::new(&chain),
         chain,

@@ -8,6 +8,7 @@ use super::body::Body;
 use crate::drive::Input;
 use crate::error::ModelError;
 use crate::friction::JointFriction;
+use crate::sources::Sources;
 
 /// Standard gravity [m/s²], along −Z (MODEL.md §2).
 pub const GRAVITY: f64 = 9.81;
@@ -116,6 +117,14 @@ pub enum Base {
 }
 
 impl Base {
+    /// A base at rest at the origin, axes along the world's.
+    pub fn fixed() -> Self {
+        Base::Fixed {
+            position: Vector3::zeros(),
+            rotation: Rotation3::identity(),
+        }
+    }
+
     /// The base's motion at time t (after any jump at t).
     pub fn state(&self, t: f64) -> BaseState {
         self.state_at(t, t)
@@ -190,6 +199,9 @@ pub struct Chain {
     pub bodies: Vec<Body>,
     /// Gravitational acceleration [m/s²] (default (0, 0, −9.81)).
     pub gravity: Vector3<f64>,
+    /// Named sources of generalized force beyond gravity, inertia, the drive and friction
+    /// (damping, wind, ...; [`crate::sources`]). None by default.
+    pub sources: Sources,
 }
 
 /// Everything that defines the crane's load carrying system (MODEL.md §1–2).
@@ -262,32 +274,76 @@ impl CraneSpec {
 }
 
 impl Chain {
-    /// Check the chain's structure: one joint per body, finite offsets, unit axes, friction
-    /// only on free joints, position inputs smooth.
+    /// A chain, checked by [`Chain::validate`].
     pub fn new(base: Base, joints: Vec<Joint>, bodies: Vec<Body>) -> Result<Self, ModelError> {
+        let chain = Chain {
+            base,
+            joints,
+            bodies,
+            gravity: Vector3::new(0.0, 0.0, -GRAVITY),
+            sources: Sources::none(),
+        };
+        chain.validate()?;
+        Ok(chain)
+    }
+
+    /// Check the chain's structure, the one place for these rules: one joint per body; joint
+    /// names and coordinate names that are identifiers, each used once; finite offsets and
+    /// axes; friction only on free joints, with valid data (named `joints.<name>` in errors);
+    /// boom-tip positions smooth. [`crate::simulate::simulate`] checks again (the fields are
+    /// public), which costs nothing next to a run.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        let (joints, bodies) = (&self.joints, &self.bodies);
         if joints.len() != bodies.len() || bodies.is_empty() {
+            let names: Vec<&str> = joints.iter().map(|j| j.name.as_str()).collect();
             return Err(ModelError::structure(
                 "joints",
                 format!(
-                    "one joint per body ({} bodies, {} joints)",
+                    "one joint per body expected: {} bodies, {} joints ({})",
                     bodies.len(),
-                    joints.len()
+                    joints.len(),
+                    names.join(", ")
                 ),
             ));
         }
-        for (i, j) in joints.iter().enumerate() {
-            for k in 0..3 {
-                crate::error::finite(format!("joints[{i}].offset[{k}]"), j.offset[k])?;
-                crate::error::finite(format!("joints[{i}].axis[{k}]"), j.axis[k])?;
+        let mut seen: Vec<&str> = Vec::new();
+        for j in joints {
+            let field = format!("joints.{}", j.name);
+            for (what, name) in [("name", &j.name), ("coordinate", &j.coordinate)] {
+                if !is_identifier(name) {
+                    return Err(ModelError::structure(
+                        format!("{field}.{what}"),
+                        format!("{name:?}: must be a name of letters, digits and _, not starting with a digit"),
+                    ));
+                }
             }
-            if j.friction.is_some() && !j.is_free() {
-                return Err(ModelError::structure(
-                    format!("joints[{i}].friction"),
-                    "only a free joint can carry friction",
-                ));
+            for name in [j.name.as_str(), j.coordinate.as_str()] {
+                if seen.contains(&name) {
+                    return Err(ModelError::structure(
+                        field,
+                        format!("the name {name:?} is used twice: joint and coordinate names must be unique"),
+                    ));
+                }
+            }
+            seen.push(&j.name);
+            if j.coordinate != j.name {
+                seen.push(&j.coordinate);
+            }
+            for k in 0..3 {
+                crate::error::finite(format!("{field}.offset[{k}]"), j.offset[k])?;
+                crate::error::finite(format!("{field}.axis[{k}]"), j.axis[k])?;
+            }
+            if let Some(f) = &j.friction {
+                if !j.is_free() {
+                    return Err(ModelError::structure(
+                        field,
+                        "only a free joint can carry friction (this one is driven)",
+                    ));
+                }
+                f.validate(&field)?;
             }
         }
-        if let Base::BoomTip { radius, height, .. } = &base {
+        if let Base::BoomTip { radius, height, .. } = &self.base {
             for (name, input) in [("boom_radius", radius), ("boom_height", height)] {
                 if let Input::Value(p) = input {
                     if !p.is_c1() {
@@ -296,12 +352,7 @@ impl Chain {
                 }
             }
         }
-        Ok(Chain {
-            base,
-            joints,
-            bodies,
-            gravity: Vector3::new(0.0, 0.0, -GRAVITY),
-        })
+        Ok(())
     }
 
     /// The crane's chain: Ω free about y of the lifting plane, P free about x of body I, Q
@@ -326,44 +377,36 @@ impl Chain {
         )
     }
 
-    /// A single pendulum: a point-like body of mass `m` at distance `l` below a fixed pivot,
-    /// swinging about y, with inertia `i_c` about its centre (about each axis).
-    pub fn pendulum(mass: f64, length: f64, i_c: f64) -> Self {
-        let body = Body {
+    /// A single pendulum: a body of mass `m` [kg] with its centre `l` [m] below a fixed pivot,
+    /// swinging about y, with inertia `i_c` [kg·m²] about its centre (about each axis). Built
+    /// and checked by the same constructors as any other chain.
+    pub fn pendulum(mass: f64, length: f64, i_c: f64) -> Result<Self, ModelError> {
+        let body = Body::from_mass(
+            "bodies[0]",
             mass,
-            com: Vector3::new(0.0, 0.0, -length),
-            inertia: Matrix3::identity() * i_c,
+            Vector3::new(0.0, 0.0, -length),
+            Matrix3::identity() * i_c,
             length,
-        };
-        Chain {
-            base: Base::Fixed {
-                position: Vector3::zeros(),
-                rotation: Rotation3::identity(),
-            },
-            joints: vec![Joint::free(
-                "pivot",
-                "theta1",
-                Vector3::y(),
-                Vector3::zeros(),
-            )],
-            bodies: vec![body],
-            gravity: Vector3::new(0.0, 0.0, -GRAVITY),
-        }
+        )?;
+        let pivot = Joint::free("pivot", "theta1", Vector3::y(), Vector3::zeros());
+        Chain::new(Base::fixed(), vec![pivot], vec![body])
     }
 
-    /// A planar chain of `n` identical uniform rods (mass `m`, length `l`) on parallel y axes.
-    pub fn planar_rods(n: usize, mass: f64, length: f64) -> Self {
-        let rod = Body {
+    /// A planar chain of `n` identical uniform rods (mass `m` [kg], length `l` [m]) on
+    /// parallel y axes, each joint at the far end of the rod before.
+    pub fn planar_rods(n: usize, mass: f64, length: f64) -> Result<Self, ModelError> {
+        // Thin rod: m l²/12 about x and y, a small value about its own axis.
+        let rod = Body::from_mass(
+            "bodies",
             mass,
-            com: Vector3::new(0.0, 0.0, -0.5 * length),
-            // Thin rod: m l²/12 about x and y, a small value about its own axis.
-            inertia: Matrix3::from_diagonal(&Vector3::new(
+            Vector3::new(0.0, 0.0, -0.5 * length),
+            Matrix3::from_diagonal(&Vector3::new(
                 mass * length * length / 12.0,
                 mass * length * length / 12.0,
                 1e-6 * mass * length * length,
             )),
             length,
-        };
+        )?;
         let joints = (0..n)
             .map(|i| {
                 let offset = if i == 0 {
@@ -379,15 +422,7 @@ impl Chain {
                 )
             })
             .collect();
-        Chain {
-            base: Base::Fixed {
-                position: Vector3::zeros(),
-                rotation: Rotation3::identity(),
-            },
-            joints,
-            bodies: vec![rod; n],
-            gravity: Vector3::new(0.0, 0.0, -GRAVITY),
-        }
+        Chain::new(Base::fixed(), joints, vec![rod; n])
     }
 
     /// Number of free joints (degrees of freedom).
@@ -422,4 +457,12 @@ impl Chain {
         b.dedup();
         b
     }
+}
+
+/// Whether `s` can name a joint or coordinate: it becomes part of column names, TOML keys and
+/// sweep paths.
+fn is_identifier(s: &str) -> bool {
+    let mut c = s.chars();
+    c.next().is_some_and(|f| f.is_ascii_alphabetic() || f == '_')
+        && c.all(|x| x.is_ascii_alphanumeric() || x == '_')
 }

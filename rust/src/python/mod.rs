@@ -1,5 +1,6 @@
-//! PyO3 bindings (feature `python`, turned on by maturin): the crane scenario in as JSON,
-//! table out as one NumPy array (column after column). The polars frame is built on the Python side.
+//! PyO3 bindings (feature `python`, turned on by maturin): a scenario in as JSON, the table out
+//! as one NumPy array (column after column) with its column table (name, unit, description).
+//! The polars frame is built on the Python side.
 
 mod errors;
 
@@ -13,34 +14,27 @@ use rayon::prelude::*;
 
 use crate::dynamics::Dynamics;
 use crate::model::Chain;
-use crate::scenario::CraneScenario;
+use crate::output::Columns;
+use crate::scenario::ScenarioData;
 use crate::simulate::{simulate_with_progress, Output};
-use crate::summary::{summarize, Summary};
+use crate::summary::{metrics, summarize, Summary};
 
 fn prepare(py: Python<'_>, scenario_json: &str) -> PyResult<crate::scenario::Prepared> {
-    let sc = CraneScenario::from_json(scenario_json).map_err(|e| errors::model_error(py, &e))?;
+    let sc = ScenarioData::from_json(scenario_json).map_err(|e| errors::model_error(py, &e))?;
     sc.prepare().map_err(|e| errors::model_error(py, &e))
 }
 
-/// The summary as a flat dict with the names of `Result.summary()`.
+/// The summary as a flat dict, keyed by the metric names of [`metrics`].
 fn summary_dict<'py>(py: Python<'py>, chain: &Chain, s: &Summary) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    d.set_item("drive_end", s.drive_end)?;
-    let free: Vec<&crate::model::Joint> = chain.joints.iter().filter(|j| j.is_free()).collect();
-    for (k, j) in free.iter().enumerate() {
-        d.set_item(format!("peak_{}", j.coordinate), s.peak_swing[k])?;
-        d.set_item(format!("residual_{}", j.coordinate), s.residual_swing[k])?;
-    }
-    d.set_item("time_to_rest", s.time_to_rest)?;
-    d.set_item("energy_dissipated", s.energy_dissipated)?;
-    for (k, j) in free.iter().enumerate() {
-        let p = crate::simulate::point_name(&j.name);
-        d.set_item(format!("max_F_{p}_radial"), s.max_radial[k])?;
-        d.set_item(format!("max_abs_F_{p}_axial"), s.max_axial[k])?;
-        d.set_item(format!("max_abs_M_f{}", k + 1), s.max_friction_moment[k])?;
+    for (m, v) in metrics(chain).iter().zip(s.values()) {
+        d.set_item(&m.name, v)?;
     }
     Ok(d)
 }
+
+/// (name, unit, description) rows.
+type Described = Vec<(String, String, String)>;
 
 fn output_dict<'py>(py: Python<'py>, out: Output) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
@@ -96,15 +90,15 @@ fn output_dict<'py>(py: Python<'py>, out: Output) -> PyResult<Bound<'py, PyDict>
     Ok(d)
 }
 
-/// Simulate a crane scenario given as JSON; returns a dict: `names`, `data` (the table, one
+/// Simulate a scenario given as JSON; returns a dict: `names`, `data` (the table, one
 /// NumPy array, column i at `data[i·capacity : i·capacity + rows]`), `capacity`, `rows`,
-/// `events`, `stats`, `summary`.
+/// `columns` ((name, unit, description) of each), `events`, `stats`, `summary`.
 /// Raises `cranepy.exceptions.ScenarioError` for bad input, `IntegrationError` (with the
 /// partial results as `partial_data`) for a run that fails. `progress`, if given, is called
 /// with the simulated time about every 0.1 s of wall time (errors in it are ignored).
 #[pyfunction]
 #[pyo3(signature = (scenario_json, progress=None))]
-fn simulate_crane<'py>(
+fn simulate<'py>(
     py: Python<'py>,
     scenario_json: &str,
     progress: Option<Py<PyAny>>,
@@ -177,7 +171,7 @@ enum SweepItem {
 }
 
 fn sweep_one(json: &str, keep: bool) -> SweepItem {
-    let prepared = crate::scenario::CraneScenario::from_json(json).and_then(|s| s.prepare());
+    let prepared = ScenarioData::from_json(json).and_then(|s| s.prepare());
     let p = match prepared {
         Ok(p) => p,
         Err(e) => {
@@ -232,14 +226,14 @@ fn sweep_one(json: &str, keep: bool) -> SweepItem {
     }
 }
 
-/// Run many crane scenarios (JSON) in parallel on `workers` threads (default: all cores),
+/// Run many scenarios (JSON) in parallel on `workers` threads (default: all cores),
 /// with the GIL released. Returns, in input order, a dict per scenario: `summary` (as in
 /// `simulate_crane`) or `error` (message) with `error_type`; `data` (the columns) when
 /// `tables` is set. Results do not depend on the number of workers: each scenario is run on
 /// its own, start to end, by one thread. `progress(done)` is called about every 0.1 s.
 #[pyfunction]
 #[pyo3(signature = (scenario_jsons, workers=None, tables=false, progress=None))]
-fn sweep_crane<'py>(
+fn sweep<'py>(
     py: Python<'py>,
     scenario_jsons: Vec<String>,
     workers: Option<usize>,
@@ -318,31 +312,38 @@ fn sweep_crane<'py>(
 
 /// Check a scenario without running it (raises `ScenarioError`).
 #[pyfunction]
-fn validate_crane(py: Python<'_>, scenario_json: &str) -> PyResult<()> {
+fn validate(py: Python<'_>, scenario_json: &str) -> PyResult<()> {
     prepare(py, scenario_json).map(|_| ())
 }
 
 /// (M, h) as NumPy arrays.
 type MassAndBias<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>);
 
-/// M(q, t) and h(q, q̇, t) of the crane's chain (frictionless), for checks against an
-/// independent derivation.
+/// M(q, t) and h(q, q̇, t) of the scenario's chain (frictionless, no sources' forces in h),
+/// for checks against an independent derivation.
 #[pyfunction]
-fn crane_dynamics<'py>(
+fn dynamics_at<'py>(
     py: Python<'py>,
     scenario_json: &str,
     t: f64,
-    q: [f64; 2],
-    qd: [f64; 2],
+    q: Vec<f64>,
+    qd: Vec<f64>,
 ) -> PyResult<MassAndBias<'py>> {
     let p = prepare(py, scenario_json)?;
+    let dof = p.chain.dof();
+    if q.len() != dof || qd.len() != dof {
+        return Err(pyo3::exceptions::PyValueError::new_err(format!(
+            "q and qd: {dof} values each expected, got {} and {}",
+            q.len(),
+            qd.len()
+        )));
+    }
     let mut d = Dynamics::new(&p.chain);
     d.update(&p.chain, t, t, &q, &qd);
-    let m = vec![
-        vec![d.mass[(0, 0)], d.mass[(0, 1)]],
-        vec![d.mass[(1, 0)], d.mass[(1, 1)]],
-    ];
-    let h = vec![d.bias[0], d.bias[1]];
+    let m: Vec<Vec<f64>> = (0..dof)
+        .map(|r| (0..dof).map(|c| d.mass[(r, c)]).collect())
+        .collect();
+    let h: Vec<f64> = d.bias.iter().copied().collect();
     Ok((
         PyArray2::from_vec2(py, &m)
             .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?,
@@ -350,33 +351,128 @@ fn crane_dynamics<'py>(
     ))
 }
 
-/// Masses [kg], centres [m] and inertia tensors [kg·m²] of the scenario's bodies (body frame).
+/// The output columns of the scenario's table: (name, unit, description), in order.
 #[pyfunction]
-fn crane_bodies<'py>(py: Python<'py>, scenario_json: &str) -> PyResult<Bound<'py, PyList>> {
+fn columns(py: Python<'_>, scenario_json: &str) -> PyResult<Described> {
     let p = prepare(py, scenario_json)?;
-    let out = PyList::empty(py);
-    for b in &p.chain.bodies {
-        let d = PyDict::new(py);
-        d.set_item("mass", b.mass)?;
-        d.set_item("centre", b.com.iter().copied().collect::<Vec<_>>())?;
+    Ok(Columns::new(&p.chain)
+        .iter()
+        .map(|c| (c.name.clone(), c.unit.to_string(), c.description.clone()))
+        .collect())
+}
+
+/// The summary metrics of the scenario: (name, unit, description), in order.
+#[pyfunction]
+fn summary_metrics(py: Python<'_>, scenario_json: &str) -> PyResult<Described> {
+    let p = prepare(py, scenario_json)?;
+    Ok(metrics(&p.chain)
+        .into_iter()
+        .map(|m| (m.name, m.unit.to_string(), m.description))
+        .collect())
+}
+
+/// Masses, matrices, small-oscillation modes and static capacities of the scenario's chain at
+/// rest about q = 0 (the chain hanging straight down), inputs at t = 0 (see `crate::info`).
+#[pyfunction]
+fn info<'py>(py: Python<'py>, scenario_json: &str) -> PyResult<Bound<'py, PyDict>> {
+    let p = prepare(py, scenario_json)?;
+    let zeros = vec![0.0; p.chain.dof()];
+    let i = crate::info::chain_info(&p.chain, 0.0, &zeros)
+        .map_err(|e| errors::sim_error(py, &e, None, None))?;
+    let d = PyDict::new(py);
+    let bodies = PyList::empty(py);
+    for (b, j) in i.bodies.iter().zip(&p.chain.joints) {
+        let e = PyDict::new(py);
+        e.set_item("joint", &j.name)?;
+        e.set_item("mass", b.mass)?;
+        e.set_item("centre", b.centre.iter().copied().collect::<Vec<_>>())?;
         let rows: Vec<Vec<f64>> = (0..3)
             .map(|r| (0..3).map(|c| b.inertia[(r, c)]).collect())
             .collect();
-        d.set_item("inertia", rows)?;
-        d.set_item("length", b.length)?;
-        out.append(d)?;
+        e.set_item("inertia", rows)?;
+        e.set_item("length", b.length)?;
+        bodies.append(e)?;
     }
-    Ok(out)
+    d.set_item("bodies", bodies)?;
+    d.set_item("coordinates", i.coordinates.clone())?;
+    let matrix = |m: &nalgebra::DMatrix<f64>| -> Vec<Vec<f64>> {
+        (0..m.nrows())
+            .map(|r| (0..m.ncols()).map(|c| m[(r, c)]).collect())
+            .collect()
+    };
+    d.set_item("mass_matrix", matrix(&i.mass_matrix))?;
+    d.set_item("stiffness", matrix(&i.stiffness))?;
+    d.set_item("h_at_rest", i.bias.iter().copied().collect::<Vec<_>>())?;
+    let modes = PyList::empty(py);
+    for m in &i.modes {
+        let e = PyDict::new(py);
+        e.set_item("omega", m.omega)?;
+        e.set_item("frequency", m.frequency)?;
+        e.set_item("period", m.period)?;
+        e.set_item("shape", m.shape.clone())?;
+        modes.append(e)?;
+    }
+    d.set_item("modes", modes)?;
+    let caps = PyDict::new(py);
+    for c in &i.capacities {
+        let e = PyDict::new(py);
+        e.set_item("static_capacity", c.static_capacity)?;
+        e.set_item("radial", c.radial)?;
+        e.set_item("axial", c.axial)?;
+        caps.set_item(&c.joint, e)?;
+    }
+    d.set_item("capacities", caps)?;
+    Ok(d)
+}
+
+/// Frames of every body at output rows: the joints' points (origins) [m], shape (rows, n, 3),
+/// and the bodies' orientations (columns: body axes in the global frame), shape
+/// (rows, n, 3, 3), from the engine's kinematics at times `t` [s] and free angles `q`
+/// (rows × free joints) [rad].
+#[pyfunction]
+fn frames<'py>(
+    py: Python<'py>,
+    scenario_json: &str,
+    t: Vec<f64>,
+    q: Vec<Vec<f64>>,
+) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+    let p = prepare(py, scenario_json)?;
+    let (dof, n) = (p.chain.dof(), p.chain.bodies.len());
+    if q.len() != t.len() || q.iter().any(|r| r.len() != dof) {
+        return Err(pyo3::exceptions::PyValueError::new_err(format!(
+            "q: one row of {dof} angles per time expected ({} times)",
+            t.len()
+        )));
+    }
+    let mut kin = crate::kinematics::Kinematics::new(&p.chain);
+    let zeros = vec![0.0; dof];
+    let mut origins = Vec::with_capacity(t.len() * n * 3);
+    let mut rotations = Vec::with_capacity(t.len() * n * 9);
+    for (&ti, qi) in t.iter().zip(&q) {
+        kin.update(&p.chain, ti, ti, qi, &zeros);
+        for b in &kin.bodies {
+            origins.extend(b.origin.iter());
+            for r in 0..3 {
+                for c in 0..3 {
+                    rotations.push(b.rotation[(r, c)]);
+                }
+            }
+        }
+    }
+    Ok((origins.into_pyarray(py), rotations.into_pyarray(py)))
 }
 
 /// The compiled engine of cranepy.
 #[pymodule]
 fn _engine(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_function(wrap_pyfunction!(simulate_crane, m)?)?;
-    m.add_function(wrap_pyfunction!(validate_crane, m)?)?;
-    m.add_function(wrap_pyfunction!(sweep_crane, m)?)?;
-    m.add_function(wrap_pyfunction!(crane_dynamics, m)?)?;
-    m.add_function(wrap_pyfunction!(crane_bodies, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(validate, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(dynamics_at, m)?)?;
+    m.add_function(wrap_pyfunction!(columns, m)?)?;
+    m.add_function(wrap_pyfunction!(summary_metrics, m)?)?;
+    m.add_function(wrap_pyfunction!(info, m)?)?;
+    m.add_function(wrap_pyfunction!(frames, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -1,0 +1,541 @@
+//! Stick and slip as explicit discrete state (MODEL.md §6): the joints' modes, their event
+//! functions, the choice of consistent modes at rest, and what happens at the end of each step.
+//!
+//! State vector of the continuous part: `y = (q, q̇, W_drive, W_friction, W_s…)`, the works
+//! integrated with the motion so that `E(t) − E(0) = W_drive + W_friction + Σ W_s` holds to the
+//! integration tolerance (MODEL.md §3, §9).
+//!
+//! Each free joint with friction has two event functions ([`Slot`]); an event fires where its
+//! function goes from ≥ 0 to < 0:
+//!
+//! | mode                | [`Slot::Threshold`]                    | [`Slot::Zero`]    |
+//! |---------------------|----------------------------------------|-------------------|
+//! | slip, outside band  | `s − ε` (enters the band)              | —                 |
+//! | slip, inside band   | `ε − s` (leaves the band)              | `s` (velocity 0)  |
+//! | stick               | `M_T(μ_S) − |τ*|` (breakaway)          | —                 |
+//!
+//! with `s = sgn·θ̇` the speed in the slip direction. At a velocity zero, at a breakaway, at a
+//! drive breakpoint and at the start, the joints at rest get a consistent set of modes
+//! ([`Hybrid::decide`]).
+
+use crate::dynamics::{Dynamics, LoopSettings, Solution};
+use crate::error::SimError;
+use crate::friction::{Direction, Mode};
+use crate::integrate::{Integrator, StopReason, System};
+use crate::model::Chain;
+
+/// What happened at a mode change.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EventKind {
+    /// The joint's initial mode, decided at t = 0.
+    Initial,
+    /// A slipping joint came to rest and sticks.
+    Stick,
+    /// A stuck joint's τ* reached its static capacity (or jumped past it at a breakpoint).
+    Breakaway,
+    /// The velocity passed through zero and the joint slips on the other way.
+    Reversal,
+    /// |θ̇| fell below ε: the static coefficient applies (paper Fig. 2).
+    EnterBand,
+    /// |θ̇| rose to ε: the kinetic coefficient applies.
+    LeaveBand,
+}
+
+impl EventKind {
+    /// Label used in results.
+    pub fn label(self) -> &'static str {
+        match self {
+            EventKind::Initial => "initial",
+            EventKind::Stick => "stick",
+            EventKind::Breakaway => "breakaway",
+            EventKind::Reversal => "reversal",
+            EventKind::EnterBand => "enter_band",
+            EventKind::LeaveBand => "leave_band",
+        }
+    }
+}
+
+/// One mode change.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Event {
+    /// Time [s].
+    pub t: f64,
+    /// Name of the joint.
+    pub joint: String,
+    /// What happened.
+    pub kind: EventKind,
+    /// Mode before.
+    pub from: Mode,
+    /// Mode after.
+    pub to: Mode,
+}
+
+/// A mode change of free joint `joint` (index among the free joints), before it is an
+/// [`Event`] with its time and the joint's name.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Change {
+    pub joint: usize,
+    pub kind: EventKind,
+    pub from: Mode,
+    pub to: Mode,
+}
+
+/// The two event functions of a frictional joint (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Slot {
+    /// The band edge (slipping) or the breakaway threshold (stuck).
+    Threshold = 0,
+    /// The velocity reaching zero (slipping inside the band).
+    Zero = 1,
+}
+
+impl Slot {
+    /// Index of joint k's event function in the integrator's list.
+    fn index(self, k: usize) -> usize {
+        2 * k + self as usize
+    }
+
+    /// The joint and slot of event function `index`.
+    fn of(index: usize) -> (usize, Slot) {
+        let slot = if index % 2 == 0 {
+            Slot::Threshold
+        } else {
+            Slot::Zero
+        };
+        (index / 2, slot)
+    }
+}
+
+/// The chain with its modes, as an ODE system for the integrator.
+pub(crate) struct Hybrid<'a> {
+    pub chain: &'a Chain,
+    pub dynamics: Dynamics,
+    pub modes: Vec<Mode>,
+    loop_settings: LoopSettings,
+    pub dof: usize,
+    /// Stick band ε per free joint; `None` for a frictionless joint (no events).
+    bands: Vec<Option<f64>>,
+    /// The drives are evaluated on their pieces containing this time (see [`System::begin_step`]).
+    pub anchor: f64,
+}
+
+impl<'a> Hybrid<'a> {
+    /// The system for `chain`, its frictional joints slipping the way `qd0` points (modes at
+    /// rest are decided by [`Hybrid::start`]).
+    pub fn new(chain: &'a Chain, qd0: &[f64], loop_settings: LoopSettings) -> Self {
+        let bands: Vec<Option<f64>> = chain
+            .free_joints()
+            .iter()
+            .map(|&i| chain.joints[i].friction.map(|f| f.stick_band))
+            .collect();
+        let modes = (0..bands.len())
+            .map(|k| Mode::slipping(qd0[k], bands[k].unwrap_or(0.0)))
+            .collect();
+        Hybrid {
+            chain,
+            dynamics: Dynamics::new(chain),
+            modes,
+            loop_settings,
+            dof: bands.len(),
+            bands,
+            anchor: 0.0,
+        }
+    }
+
+    /// Dimension of the continuous state: q, q̇, W_drive, W_friction and one work per source.
+    pub fn state_len(chain: &Chain) -> usize {
+        2 * chain.dof() + 2 + chain.sources.len()
+    }
+
+    /// The dynamics solved at (t, y) with the current modes.
+    pub fn solve_at(&mut self, t: f64, y: &[f64]) -> Result<&Solution, SimError> {
+        let d = self.dof;
+        self.dynamics
+            .update(self.chain, t, self.anchor, &y[..d], &y[d..2 * d]);
+        self.dynamics
+            .solve(self.chain, &self.modes, &self.loop_settings)
+    }
+
+    /// Initial modes: the frictional joints at rest in `y` get consistent modes, each
+    /// recorded as an [`EventKind::Initial`] change (from the mode it would have slipping).
+    pub fn start(&mut self, y: &mut [f64]) -> Result<Vec<Change>, SimError> {
+        let d = self.dof;
+        let rest: Vec<usize> = (0..d)
+            .filter(|&k| self.bands[k].is_some() && y[d + k] == 0.0)
+            .collect();
+        if rest.is_empty() {
+            return Ok(vec![]);
+        }
+        self.begin_step(0.0);
+        let new = self.decide(0.0, y, &rest, None)?;
+        let changes = rest
+            .iter()
+            .map(|&k| Change {
+                joint: k,
+                kind: EventKind::Initial,
+                from: self.modes[k],
+                to: new[k],
+            })
+            .collect();
+        self.modes = new;
+        Ok(changes)
+    }
+
+    /// Choose consistent modes for the joints in `rest` (all at zero velocity, which `y` is
+    /// set to), others as they are; `must_slip` cannot stay stuck (it is breaking away).
+    /// Candidates are tried from the most stuck; the first consistent one wins: every stuck
+    /// joint within its static capacity, every slipping one accelerating the way it slips.
+    pub fn decide(
+        &mut self,
+        t: f64,
+        y: &mut [f64],
+        rest: &[usize],
+        must_slip: Option<usize>,
+    ) -> Result<Vec<Mode>, SimError> {
+        let d = self.dof;
+        for &k in rest {
+            y[d + k] = 0.0;
+        }
+        let options = |k: usize| -> Vec<Mode> {
+            let slips = [
+                Mode::Slip {
+                    dir: Direction::Forward,
+                    in_band: true,
+                },
+                Mode::Slip {
+                    dir: Direction::Backward,
+                    in_band: true,
+                },
+            ];
+            if Some(k) == must_slip {
+                slips.to_vec()
+            } else {
+                vec![Mode::Stick, slips[0], slips[1]]
+            }
+        };
+        let choices: Vec<Vec<Mode>> = rest.iter().map(|&k| options(k)).collect();
+        let mut candidates: Vec<Vec<Mode>> = vec![vec![]];
+        for c in &choices {
+            candidates = candidates
+                .into_iter()
+                .flat_map(|prefix| {
+                    c.iter().map(move |m| {
+                        let mut p = prefix.clone();
+                        p.push(*m);
+                        p
+                    })
+                })
+                .collect();
+        }
+        // Most stuck first; stable, so forward before backward among equals.
+        candidates
+            .sort_by_key(|c| std::cmp::Reverse(c.iter().filter(|m| **m == Mode::Stick).count()));
+        let saved = self.modes.clone();
+        let mut best: Option<(f64, Vec<Mode>)> = None;
+        for cand in candidates {
+            for (&k, &m) in rest.iter().zip(&cand) {
+                self.modes[k] = m;
+            }
+            let sol = self.solve_at(t, y)?;
+            let mut violation: f64 = 0.0;
+            for (&k, &m) in rest.iter().zip(&cand) {
+                match m {
+                    Mode::Stick => {
+                        let excess = sol.tau[k].abs() - sol.static_capacity[k];
+                        if excess > 1e-12 * sol.static_capacity[k] {
+                            violation += excess / sol.static_capacity[k].max(1e-300);
+                        }
+                    }
+                    Mode::Slip { dir, .. } => {
+                        let a = dir.sign() * sol.qdd[k];
+                        if a <= 0.0 {
+                            violation += -a + 1e-300;
+                        }
+                    }
+                }
+            }
+            let modes = self.modes.clone();
+            if violation == 0.0 {
+                self.modes = saved;
+                return Ok(modes);
+            }
+            if best.as_ref().map_or(true, |(v, _)| violation < *v) {
+                best = Some((violation, modes));
+            }
+        }
+        self.modes = saved;
+        // No consistent pair (possible with μ_S > μ_K in coupled joints): take the least
+        // inconsistent one; the run goes on and the event table shows the choice.
+        Ok(best.map(|(_, m)| m).unwrap_or_else(|| self.modes.clone()))
+    }
+
+    /// Joint `k` is at rest (a velocity zero, or `breaking` away from a stick): decide it and
+    /// the stuck joints together, recording the changes.
+    fn settle(
+        &mut self,
+        t: f64,
+        y: &mut [f64],
+        k: usize,
+        breaking: bool,
+        changed: &mut Vec<Change>,
+    ) -> Result<(), SimError> {
+        let rest: Vec<usize> = (0..self.dof)
+            .filter(|&j| j == k || self.modes[j] == Mode::Stick)
+            .collect();
+        let new = self.decide(t, y, &rest, breaking.then_some(k))?;
+        for &j in &rest {
+            let kind = match (self.modes[j], new[j]) {
+                (a, b) if a == b => continue,
+                (_, Mode::Stick) => EventKind::Stick,
+                (Mode::Stick, _) => EventKind::Breakaway,
+                _ => EventKind::Reversal,
+            };
+            changed.push(Change {
+                joint: j,
+                kind,
+                from: self.modes[j],
+                to: new[j],
+            });
+        }
+        self.modes = new;
+        Ok(())
+    }
+
+    /// Make the first slipping joint whose mode disagrees with its velocity agree: moving
+    /// against its slip direction → settled at rest; in/out of the band on the wrong side →
+    /// band change. Returns whether anything changed (`y` may be changed: velocities set to 0).
+    ///
+    /// `just`: the joint whose event was handled at this instant. Its band state flips only
+    /// when clearly on the wrong side (a band event located within its time tolerance may leave
+    /// |θ̇| a hair on either side of ε); every other joint is held to the exact edge.
+    fn normalize(
+        &mut self,
+        t: f64,
+        y: &mut [f64],
+        changed: &mut Vec<Change>,
+        just: Option<usize>,
+    ) -> Result<bool, SimError> {
+        let d = self.dof;
+        for k in 0..d {
+            let (Some(eps), Mode::Slip { dir, in_band }) = (self.bands[k], self.modes[k]) else {
+                continue;
+            };
+            let s = dir.sign() * y[d + k];
+            let margin = if just == Some(k) { 1e-3 * eps } else { 0.0 };
+            let (kind, to) = if s < 0.0 {
+                self.settle(t, y, k, false, changed)?;
+                return Ok(true);
+            } else if in_band && s >= eps + margin {
+                (
+                    EventKind::LeaveBand,
+                    Mode::Slip {
+                        dir,
+                        in_band: false,
+                    },
+                )
+            } else if !in_band && s < eps - margin {
+                (EventKind::EnterBand, Mode::Slip { dir, in_band: true })
+            } else {
+                continue;
+            };
+            changed.push(Change {
+                joint: k,
+                kind,
+                from: self.modes[k],
+                to,
+            });
+            self.modes[k] = to;
+            return Ok(true);
+        }
+        Ok(false)
+    }
+
+    /// What the end of a step means for the modes, at the integrator's current time: at a
+    /// drive breakpoint (`at_breakpoint`) the stuck joints are decided again with the values
+    /// after the jump; at an event the joint's band state flips, or it is settled at rest
+    /// (velocity zero, breakaway). After any change every other joint is brought in line with
+    /// its velocity (at most `max_rounds` rounds). The integrator restarts from the new modes.
+    pub fn handle_stop(
+        &mut self,
+        reason: StopReason,
+        at_breakpoint: bool,
+        it: &mut Integrator,
+        max_rounds: usize,
+    ) -> Result<Vec<Change>, SimError> {
+        let t = it.t;
+        let mut changed: Vec<Change> = Vec::new();
+        match reason {
+            StopReason::InternalStep => {}
+            StopReason::StopTime => {
+                if at_breakpoint {
+                    self.rethink_stuck(t, it, &mut changed)?;
+                }
+            }
+            StopReason::Event { index } => {
+                let (k, slot) = Slot::of(index);
+                let mut yy = it.y.clone();
+                self.begin_step(t);
+                match (self.modes[k], slot) {
+                    (
+                        Mode::Slip {
+                            dir,
+                            in_band: false,
+                        },
+                        _,
+                    ) => self.set_mode(k, EventKind::EnterBand, dir, true, &mut changed),
+                    (Mode::Slip { dir, in_band: true }, Slot::Threshold) => {
+                        self.set_mode(k, EventKind::LeaveBand, dir, false, &mut changed)
+                    }
+                    (old, _) => {
+                        // Velocity zero (slip) or breakaway (stick): decide the joints at rest.
+                        let breaking = old == Mode::Stick;
+                        self.settle(t, &mut yy, k, breaking, &mut changed)?;
+                    }
+                }
+                it.reset(self, t, &yy)?;
+            }
+        }
+        if matches!(reason, StopReason::Event { .. }) || !changed.is_empty() {
+            // A mode change at t can leave another joint inconsistent with its mode: its
+            // velocity passed zero or the band edge within the location tolerance of this
+            // event, or it broke away on a round-off τ* the wrong way. Bring every mode in
+            // line with its velocity before going on (bounded like any other instant).
+            let just = match reason {
+                StopReason::Event { index } => Some(Slot::of(index).0),
+                _ => None,
+            };
+            for _ in 0..=max_rounds {
+                let mut yy = it.y.clone();
+                self.begin_step(t);
+                if !self.normalize(t, &mut yy, &mut changed, just)? {
+                    break;
+                }
+                it.reset(self, t, &yy)?;
+            }
+        }
+        Ok(changed)
+    }
+
+    /// A slipping joint's band state flips (an [`EventKind::EnterBand`] or `LeaveBand`).
+    fn set_mode(
+        &mut self,
+        k: usize,
+        kind: EventKind,
+        dir: Direction,
+        in_band: bool,
+        changed: &mut Vec<Change>,
+    ) {
+        let to = Mode::Slip { dir, in_band };
+        changed.push(Change {
+            joint: k,
+            kind,
+            from: self.modes[k],
+            to,
+        });
+        self.modes[k] = to;
+    }
+
+    /// At a drive breakpoint the accelerations jump: a stuck joint may break away after the
+    /// jump. Decide the stuck joints with the values after it.
+    fn rethink_stuck(
+        &mut self,
+        t: f64,
+        it: &mut Integrator,
+        changed: &mut Vec<Change>,
+    ) -> Result<(), SimError> {
+        let stuck: Vec<usize> = (0..self.dof)
+            .filter(|&k| self.modes[k] == Mode::Stick)
+            .collect();
+        if stuck.is_empty() {
+            return Ok(());
+        }
+        let mut yy = it.y.clone();
+        self.begin_step(t);
+        let new = self.decide(t, &mut yy, &stuck, None)?;
+        for &k in &stuck {
+            if new[k] != self.modes[k] {
+                changed.push(Change {
+                    joint: k,
+                    kind: EventKind::Breakaway,
+                    from: self.modes[k],
+                    to: new[k],
+                });
+            }
+        }
+        if !changed.is_empty() {
+            self.modes = new;
+            it.reset(self, t, &yy)?;
+        }
+        Ok(())
+    }
+}
+
+impl System for Hybrid<'_> {
+    fn dim(&self) -> usize {
+        Hybrid::state_len(self.chain)
+    }
+
+    fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), SimError> {
+        let d = self.dof;
+        // The RHS needs reactions only for friction and the drive's power (decided in solve);
+        // output rows and event functions ask for them by default.
+        self.dynamics.outputs_wanted = false;
+        let result = self.solve_at(t, y).map(|_| ());
+        self.dynamics.outputs_wanted = true;
+        result?;
+        let sol = self.dynamics.solution();
+        dy[..d].copy_from_slice(&y[d..2 * d]);
+        dy[d..2 * d].copy_from_slice(&sol.qdd);
+        dy[2 * d] = sol.p_drive;
+        dy[2 * d + 1] = sol.p_friction;
+        dy[2 * d + 2..].copy_from_slice(&sol.p_sources);
+        for k in 0..d {
+            if self.modes[k] == Mode::Stick {
+                dy[k] = 0.0;
+            }
+        }
+        Ok(())
+    }
+
+    fn n_events(&self) -> usize {
+        // Only joints with friction have events.
+        if self.bands.iter().any(Option::is_some) {
+            2 * self.dof
+        } else {
+            0
+        }
+    }
+
+    fn events(&mut self, t: f64, y: &[f64], g: &mut [f64]) -> Result<(), SimError> {
+        let d = self.dof;
+        if self.modes.contains(&Mode::Stick) {
+            self.solve_at(t, y)?;
+        }
+        for k in 0..d {
+            let (threshold, zero) = (Slot::Threshold.index(k), Slot::Zero.index(k));
+            g[threshold] = 1.0;
+            g[zero] = 1.0;
+            let Some(eps) = self.bands[k] else { continue };
+            match self.modes[k] {
+                Mode::Stick => {
+                    let sol = self.dynamics.solution();
+                    g[threshold] = sol.static_capacity[k] - sol.tau[k].abs();
+                }
+                Mode::Slip { dir, in_band } => {
+                    let s = dir.sign() * y[d + k];
+                    if in_band {
+                        g[threshold] = eps - s;
+                        g[zero] = s;
+                    } else {
+                        g[threshold] = s - eps;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn begin_step(&mut self, t0: f64) {
+        self.anchor = t0;
+    }
+}

@@ -1,0 +1,472 @@
+//! What leaves the engine: the output columns as data, the table that holds them and the
+//! sampler that fills a row of it from the state.
+//!
+//! [`Columns::new`] lists, once per run, every column of a chain's table: its name, unit,
+//! description and a typed [`Quantity`] that says what it holds. Every layer reads this list
+//! (the sampler, the summary, the bindings and so the Python package); none types a column
+//! name again. Names follow the chain's own names: a free joint's coordinate (`theta1`,
+//! `dtheta1`, `ddtheta1`), a driven joint's coordinate (`Phi`, `dPhi`), a joint's point, its
+//! name capitalised (`Omega_x`, `F_Omega_radial`), body i's centre (`C1_x`), and per free joint k
+//! (1-based) its friction moment and mode (`M_f1`, `mode1`).
+
+use crate::dynamics::Dynamics;
+use crate::friction::Mode;
+use crate::model::{Base, Chain};
+
+/// What a column holds. Indices: `k` counts the free joints (degrees of freedom) from 0, `i`
+/// the joints (and bodies) of the chain from 0, `axis` is 0, 1, 2 for x, y, z, `s` the
+/// chain's sources.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Quantity {
+    /// Time [s].
+    Time,
+    /// Angle of free joint k [rad].
+    Angle(usize),
+    /// Angular velocity of free joint k [rad/s].
+    Rate(usize),
+    /// Angular acceleration of free joint k [rad/s²].
+    Acceleration(usize),
+    /// Slewing angle φ of the boom tip [rad].
+    Slew,
+    /// Slewing rate φ̇ [rad/s].
+    SlewRate,
+    /// Angle of driven joint i [rad].
+    DrivenAngle(usize),
+    /// Rate of driven joint i [rad/s].
+    DrivenRate(usize),
+    /// Coordinate `axis` of joint i's point (the origin of body i's frame) [m].
+    Point(usize, usize),
+    /// Coordinate `axis` of body i's centre of mass [m].
+    Centre(usize, usize),
+    /// Kinetic energy [J].
+    KineticEnergy,
+    /// Potential energy of gravity [J].
+    PotentialEnergy,
+    /// Total energy [J].
+    Energy,
+    /// Power of the drive [W].
+    DrivePower,
+    /// Work of the drive [J].
+    DriveWork,
+    /// Friction moment of free joint k [N·m] (τ* while stuck).
+    FrictionMoment(usize),
+    /// Radial reaction |R⊥| at free joint k [N].
+    RadialForce(usize),
+    /// Axial reaction F·e at free joint k [N].
+    AxialForce(usize),
+    /// Stick/slip mode of free joint k (0 stick, +1 slip+, −1 slip−).
+    Mode(usize),
+    /// Power of friction [W].
+    FrictionPower,
+    /// Work of friction [J].
+    FrictionWork,
+    /// Power of source s [W].
+    SourcePower(usize),
+    /// Work of source s [J].
+    SourceWork(usize),
+}
+
+/// One output column.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Column {
+    /// Name in the table.
+    pub name: String,
+    /// SI unit (`"-"` for a code or a pure number).
+    pub unit: &'static str,
+    /// What it is, in words.
+    pub description: String,
+    /// What it holds.
+    pub quantity: Quantity,
+}
+
+/// The columns of a chain's output table, in order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Columns(Vec<Column>);
+
+/// Capitalised joint name: the point's name in results (`omega` → `Omega`).
+pub fn point_name(joint: &str) -> String {
+    let mut c = joint.chars();
+    match c.next() {
+        Some(f) => f.to_uppercase().chain(c).collect(),
+        None => String::new(),
+    }
+}
+
+const AXES: [&str; 3] = ["x", "y", "z"];
+
+impl Columns {
+    /// The columns for `chain`: `t`; per free joint θ, θ̇, θ̈; `phi, dphi` for a boom-tip base;
+    /// per driven joint its angle and rate; per joint its point; per body its centre;
+    /// `E_kin, E_pot, E, P_drive, W_drive`; per free joint the friction moment, the radial and
+    /// axial reactions and the mode; `P_friction, W_friction`; per source `P_<name>, W_<name>`.
+    pub fn new(chain: &Chain) -> Self {
+        let mut out = Vec::new();
+        let mut add = |name: String, unit: &'static str, description: String, q: Quantity| {
+            out.push(Column {
+                name,
+                unit,
+                description,
+                quantity: q,
+            })
+        };
+        add("t".into(), "s", "time".into(), Quantity::Time);
+        let free: Vec<(usize, &crate::model::Joint)> = chain
+            .joints
+            .iter()
+            .enumerate()
+            .filter(|(_, j)| j.is_free())
+            .collect();
+        let kinds: [(&str, &'static str, &str, fn(usize) -> Quantity); 3] = [
+            ("", "rad", "angle", Quantity::Angle),
+            ("d", "rad/s", "angular velocity", Quantity::Rate),
+            ("dd", "rad/s²", "angular acceleration", Quantity::Acceleration),
+        ];
+        for (prefix, unit, what, q) in kinds {
+            for (k, (_, j)) in free.iter().enumerate() {
+                add(
+                    format!("{prefix}{}", j.coordinate),
+                    unit,
+                    format!("{what} of joint {} (free)", j.name),
+                    q(k),
+                );
+            }
+        }
+        if let Base::BoomTip { .. } = chain.base {
+            add(
+                "phi".into(),
+                "rad",
+                "slewing angle φ of the boom".into(),
+                Quantity::Slew,
+            );
+            add(
+                "dphi".into(),
+                "rad/s",
+                "slewing rate φ̇".into(),
+                Quantity::SlewRate,
+            );
+        }
+        for (i, j) in chain.joints.iter().enumerate() {
+            if !j.is_free() {
+                add(
+                    j.coordinate.clone(),
+                    "rad",
+                    format!("angle of joint {} (driven)", j.name),
+                    Quantity::DrivenAngle(i),
+                );
+                add(
+                    format!("d{}", j.coordinate),
+                    "rad/s",
+                    format!("rate of joint {} (driven)", j.name),
+                    Quantity::DrivenRate(i),
+                );
+            }
+        }
+        for (i, j) in chain.joints.iter().enumerate() {
+            for (a, axis) in AXES.iter().enumerate() {
+                add(
+                    format!("{}_{axis}", point_name(&j.name)),
+                    "m",
+                    format!("{axis} of joint {}'s point, global frame", j.name),
+                    Quantity::Point(i, a),
+                );
+            }
+        }
+        for i in 0..chain.bodies.len() {
+            for (a, axis) in AXES.iter().enumerate() {
+                add(
+                    format!("C{}_{axis}", i + 1),
+                    "m",
+                    format!("{axis} of body {}'s centre of mass, global frame", i + 1),
+                    Quantity::Centre(i, a),
+                );
+            }
+        }
+        add(
+            "E_kin".into(),
+            "J",
+            "kinetic energy".into(),
+            Quantity::KineticEnergy,
+        );
+        add(
+            "E_pot".into(),
+            "J",
+            "potential energy of gravity (Z = 0 level)".into(),
+            Quantity::PotentialEnergy,
+        );
+        add(
+            "E".into(),
+            "J",
+            "total energy E_kin + E_pot".into(),
+            Quantity::Energy,
+        );
+        add(
+            "P_drive".into(),
+            "W",
+            "power of the drive (boom tip and driven joints) on the chain".into(),
+            Quantity::DrivePower,
+        );
+        add(
+            "W_drive".into(),
+            "J",
+            "work of the drive, integrated with the motion".into(),
+            Quantity::DriveWork,
+        );
+        for (k, (_, j)) in free.iter().enumerate() {
+            add(
+                format!("M_f{}", k + 1),
+                "N·m",
+                format!(
+                    "friction moment in joint {} (while stuck: the moment friction holds)",
+                    j.name
+                ),
+                Quantity::FrictionMoment(k),
+            );
+        }
+        for (k, (_, j)) in free.iter().enumerate() {
+            let p = point_name(&j.name);
+            add(
+                format!("F_{p}_radial"),
+                "N",
+                format!("radial reaction |R⊥| at joint {}", j.name),
+                Quantity::RadialForce(k),
+            );
+            add(
+                format!("F_{p}_axial"),
+                "N",
+                format!("axial reaction F·e at joint {} (signed)", j.name),
+                Quantity::AxialForce(k),
+            );
+        }
+        for (k, (_, j)) in free.iter().enumerate() {
+            add(
+                format!("mode{}", k + 1),
+                "-",
+                format!(
+                    "stick/slip mode of joint {}: stick, slip+, slip- (0, +1, −1)",
+                    j.name
+                ),
+                Quantity::Mode(k),
+            );
+        }
+        add(
+            "P_friction".into(),
+            "W",
+            "power of joint friction (≤ 0)".into(),
+            Quantity::FrictionPower,
+        );
+        add(
+            "W_friction".into(),
+            "J",
+            "work of joint friction, integrated with the motion (≤ 0)".into(),
+            Quantity::FrictionWork,
+        );
+        for (s, source) in chain.sources.iter().enumerate() {
+            add(
+                format!("P_{}", source.name()),
+                "W",
+                format!("power of {}", source.name()),
+                Quantity::SourcePower(s),
+            );
+            add(
+                format!("W_{}", source.name()),
+                "J",
+                format!("work of {}, integrated with the motion", source.name()),
+                Quantity::SourceWork(s),
+            );
+        }
+        Columns(out)
+    }
+
+    /// The columns in order.
+    pub fn iter(&self) -> impl Iterator<Item = &Column> {
+        self.0.iter()
+    }
+
+    /// Number of columns.
+    pub fn len(&self) -> usize {
+        self.0.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+
+    /// The names in order.
+    pub fn names(&self) -> Vec<String> {
+        self.0.iter().map(|c| c.name.clone()).collect()
+    }
+
+    /// Position of the column holding `q`.
+    pub fn index(&self, q: Quantity) -> Option<usize> {
+        self.0.iter().position(|c| c.quantity == q)
+    }
+}
+
+/// Results on the output grid, column by column in one contiguous buffer (handed to NumPy and
+/// polars without copying: column i is `data[i·capacity .. i·capacity + rows]`).
+#[derive(Debug, Clone, Default)]
+pub struct Table {
+    /// Column names (those of [`Columns`]).
+    pub names: Vec<String>,
+    data: Vec<f64>,
+    rows: usize,
+    capacity: usize,
+}
+
+/// Equal names and equal rows (whatever room either has left).
+impl PartialEq for Table {
+    fn eq(&self, other: &Self) -> bool {
+        self.names == other.names
+            && self.rows == other.rows
+            && self.columns().zip(other.columns()).all(|(a, b)| a == b)
+    }
+}
+
+impl Table {
+    /// An empty table with room for `capacity` rows (allocated, and zeroed lazily by the OS).
+    pub fn with_capacity(names: Vec<String>, capacity: usize) -> Self {
+        Table {
+            data: vec![0.0; names.len() * capacity],
+            names,
+            rows: 0,
+            capacity,
+        }
+    }
+
+    /// The column called `name`.
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        self.names
+            .iter()
+            .position(|n| n == name)
+            .map(|i| self.column_at(i))
+    }
+
+    /// The columns in order.
+    pub fn columns(&self) -> impl Iterator<Item = &[f64]> {
+        (0..self.names.len()).map(|i| self.column_at(i))
+    }
+
+    /// Column `i` (in the order of [`Columns`]).
+    pub fn column_at(&self, i: usize) -> &[f64] {
+        &self.data[i * self.capacity..i * self.capacity + self.rows]
+    }
+
+    /// Number of rows.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// Append a row (one value per column); grows the storage if it is full.
+    pub fn push_row(&mut self, row: &[f64]) {
+        assert_eq!(row.len(), self.names.len(), "one value per column");
+        if self.rows == self.capacity {
+            let capacity = (2 * self.capacity).max(16);
+            let mut data = vec![0.0; self.names.len() * capacity];
+            for i in 0..self.names.len() {
+                data[i * capacity..i * capacity + self.rows].copy_from_slice(self.column_at(i));
+            }
+            self.data = data;
+            self.capacity = capacity;
+        }
+        for (i, &v) in row.iter().enumerate() {
+            self.data[i * self.capacity + self.rows] = v;
+        }
+        self.rows += 1;
+    }
+
+    /// The storage, for handing it over without a copy: `(names, data, capacity, rows)`,
+    /// column i in `data[i·capacity .. i·capacity + rows]`.
+    pub fn into_raw(self) -> (Vec<String>, Vec<f64>, usize, usize) {
+        (self.names, self.data, self.capacity, self.rows)
+    }
+}
+
+/// The state of the hybrid system that one output row shows.
+pub(crate) struct RowState<'a> {
+    pub t: f64,
+    /// `(q, q̇, W_drive, W_friction, W_s…)`.
+    pub y: &'a [f64],
+    pub modes: &'a [Mode],
+    /// The piece of the drives the row's step is on ([`crate::drive::Profile::eval_at`]).
+    pub anchor: f64,
+}
+
+/// Fills the output rows on the regular grid.
+pub(crate) struct Sampler {
+    pub columns: Columns,
+    pub table: Table,
+    /// Index of the next grid row.
+    pub next: usize,
+    count: usize,
+    dt: f64,
+    row: Vec<f64>,
+}
+
+impl Sampler {
+    /// A sampler of `count` rows `dt` apart for `chain`.
+    pub fn new(chain: &Chain, count: usize, dt: f64) -> Self {
+        let columns = Columns::new(chain);
+        Sampler {
+            table: Table::with_capacity(columns.names(), count),
+            row: Vec::with_capacity(columns.len()),
+            columns,
+            next: 0,
+            count,
+            dt,
+        }
+    }
+
+    /// Time of grid row i [s].
+    pub fn time(&self, i: usize) -> f64 {
+        i as f64 * self.dt
+    }
+
+    /// Whether grid rows remain.
+    pub fn pending(&self) -> bool {
+        self.next < self.count
+    }
+
+    /// One row from `dynamics`, solved at the row's state.
+    pub fn push(&mut self, chain: &Chain, dynamics: &Dynamics, s: &RowState<'_>) {
+        let d = dynamics.free.len();
+        let sol = dynamics.solution();
+        let kin = &dynamics.kin;
+        let slew = match &chain.base {
+            Base::BoomTip { slew, .. } => slew.eval_at(s.t, s.anchor),
+            Base::Fixed { .. } => (0.0, 0.0, 0.0),
+        };
+        let (ek, ep) = dynamics.energy(chain);
+        let free = &dynamics.free;
+        self.row.clear();
+        for c in self.columns.iter() {
+            self.row.push(match c.quantity {
+                Quantity::Time => s.t,
+                Quantity::Angle(k) => s.y[k],
+                Quantity::Rate(k) => s.y[d + k],
+                Quantity::Acceleration(k) => sol.qdd[k],
+                Quantity::Slew => slew.0,
+                Quantity::SlewRate => slew.1,
+                Quantity::DrivenAngle(i) => kin.angle[i],
+                Quantity::DrivenRate(i) => kin.rate[i],
+                Quantity::Point(i, a) => kin.bodies[i].origin[a],
+                Quantity::Centre(i, a) => kin.bodies[i].com[a],
+                Quantity::KineticEnergy => ek,
+                Quantity::PotentialEnergy => ep,
+                Quantity::Energy => ek + ep,
+                Quantity::DrivePower => sol.p_drive,
+                Quantity::DriveWork => s.y[2 * d],
+                Quantity::FrictionMoment(k) => sol.tau[k],
+                Quantity::RadialForce(k) => sol.loads[free[k]].radial(),
+                Quantity::AxialForce(k) => sol.loads[free[k]].axial(),
+                Quantity::Mode(k) => f64::from(s.modes[k].code()),
+                Quantity::FrictionPower => sol.p_friction,
+                Quantity::FrictionWork => s.y[2 * d + 1],
+                Quantity::SourcePower(i) => sol.p_sources[i],
+                Quantity::SourceWork(i) => s.y[2 * d + 2 + i],
+            });
+        }
+        self.table.push_row(&self.row);
+        self.next += 1;
+    }
+}

@@ -1,7 +1,23 @@
-//! Event location: the first root of an event function inside a step.
+//! Event location: the earliest event inside an accepted step, found on the step's
+//! interpolant.
+//!
+//! An event function fires where it goes from ≥ 0 at the start of a step to < 0 at its end;
+//! only the ends are compared, so a dip below zero and back within one step goes unseen. The
+//! located time is within the time tolerance past the root, where g < 0 on the interpolant, but
+//! the step that ends there is retaken, and on its state the function can come out ≥ 0 again;
+//! it would then fire a second time in the next step. So an event that fired is disarmed until
+//! it is seen > 0 at the end of a step (the integrator's `armed` flags; a reset re-arms all).
+//!
+//! Every armed function that fires is located, on the step's dense output
+//! ([`StepRecord::interpolate`]) rather than by new steps, so the search costs evaluations of
+//! the event functions only, never of f. The earliest root wins: past it the system may be a
+//! different one (a mode change), which is why the integrator retakes the step to end there.
 
-/// Finds where an event function crosses from positive to non-positive inside a step, to a
-/// time tolerance, by the Illinois variant of regula falsi (bracketing, superlinear).
+use super::{StepRecord, System};
+use crate::error::SimError;
+
+/// Finds where an event function goes from ≥ 0 to < 0 inside a step, to a time tolerance, by
+/// the Illinois variant of regula falsi (bracketing, superlinear).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EventLocator {
     /// Time tolerance [s] (default 1e-12 s; never below four ulps of the time).
@@ -61,6 +77,52 @@ impl EventLocator {
         }
         Ok(b)
     }
+
+    /// The earliest event inside the step `step`: `(time, index)` of the first root among the
+    /// armed functions that go from ≥ 0 to < 0 over it, `None` if none does (ties go to the
+    /// lower index). `y` and `g` are scratch of the state's and the events' sizes; each
+    /// evaluation inside the step adds one to `event_evals`.
+    pub(super) fn first_in_step(
+        &self,
+        step: &StepEvents,
+        sys: &mut impl System,
+        y: &mut [f64],
+        g: &mut [f64],
+        event_evals: &mut usize,
+    ) -> Result<Option<(f64, usize)>, SimError> {
+        let rec = step.record;
+        let mut first: Option<(f64, usize)> = None;
+        for i in 0..step.g0.len() {
+            if step.armed[i] && step.g0[i] >= 0.0 && step.g1[i] < 0.0 {
+                let te = self.locate(rec.t0, step.g0[i], rec.t1, step.g1[i], |t| {
+                    // Inside the step the inputs are those of the piece it started on, as for
+                    // the step itself.
+                    sys.begin_step(rec.t0);
+                    rec.interpolate(t, y);
+                    sys.events(t, y, g)?;
+                    *event_evals += 1;
+                    Ok::<f64, SimError>(g[i])
+                })?;
+                if first.map_or(true, |(t, _)| te < t) {
+                    first = Some((te, i));
+                }
+            }
+        }
+        Ok(first)
+    }
+}
+
+/// An accepted step as [`EventLocator::first_in_step`] searches it.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct StepEvents<'a> {
+    /// The step; its interpolant gives the state inside it.
+    pub record: &'a StepRecord,
+    /// The event functions at `record.t0`.
+    pub g0: &'a [f64],
+    /// The event functions at `record.t1`.
+    pub g1: &'a [f64],
+    /// Which functions can fire.
+    pub armed: &'a [bool],
 }
 
 #[cfg(test)]
@@ -75,5 +137,54 @@ mod tests {
         };
         let r: Result<f64, ()> = loc.locate(0.0, 1.0, 2.0, 2f64.cos(), |t| Ok(t.cos()));
         assert!((r.unwrap() - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+    }
+
+    /// y = t; events at y = 0.7, 0.4 and 0.2 (the last one disarmed) and one that stays positive.
+    struct Ramp;
+    impl System for Ramp {
+        fn dim(&self) -> usize {
+            1
+        }
+        fn rhs(&mut self, _t: f64, _y: &[f64], dy: &mut [f64]) -> Result<(), SimError> {
+            dy[0] = 1.0;
+            Ok(())
+        }
+        fn n_events(&self) -> usize {
+            4
+        }
+        fn events(&mut self, _t: f64, y: &[f64], g: &mut [f64]) -> Result<(), SimError> {
+            g.copy_from_slice(&[0.7 - y[0], 0.4 - y[0], 0.2 - y[0], 1.0 + y[0]]);
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn first_in_step_takes_the_earliest_armed() {
+        let record = StepRecord::new(0.0, 1.0, &[0.0], &[1.0], &[1.0], &[1.0]);
+        let (mut g0, mut g1) = ([0.0; 4], [0.0; 4]);
+        Ramp.events(0.0, &record.y0, &mut g0).unwrap();
+        Ramp.events(1.0, &record.y1, &mut g1).unwrap();
+        let step = StepEvents {
+            record: &record,
+            g0: &g0,
+            g1: &g1,
+            armed: &[true, true, false, true],
+        };
+        let (mut y, mut g, mut evals) = ([0.0], [0.0; 4], 0);
+        let first = EventLocator::default()
+            .first_in_step(&step, &mut Ramp, &mut y, &mut g, &mut evals)
+            .unwrap();
+        let (te, index) = first.unwrap();
+        assert_eq!(index, 1);
+        assert!(te >= 0.4 && te - 0.4 < 1e-12, "{te}");
+        assert!(evals > 0);
+        let none = StepEvents {
+            armed: &[false, false, false, true],
+            ..step
+        };
+        let first = EventLocator::default()
+            .first_in_step(&none, &mut Ramp, &mut y, &mut g, &mut evals)
+            .unwrap();
+        assert_eq!(first, None);
     }
 }

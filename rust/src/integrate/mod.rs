@@ -1,13 +1,61 @@
-//! Classical RK4 with step control by step doubling, breakpoints, dense output and event
-//! location.
+//! Classical RK4 with error control, stop times, dense output and event location.
 //!
-//! Each step is taken twice, once with h and once as two steps of h/2; their difference
-//! estimates the error (`(y₂ − y₁)/(2⁴ − 1)`, Richardson) and the accepted value is the
-//! extrapolation `y₂ + (y₂ − y₁)/15`, fifth-order locally. Steps never cross a stop time
-//! (a drive breakpoint, the end): they land on it exactly. After a step, event functions are
-//! checked for a crossing from positive to non-positive; the first is located on the step's
-//! Hermite interpolant (quintic through the midpoint for step doubling, see [`StepRecord`]) and
-//! the step is retaken to end exactly there.
+//! # Error estimates
+//!
+//! [`ErrorEstimate::StepDoubling`] (the default) takes each step once with h and once as two
+//! steps of h/2. Their difference estimates the error of the two half steps,
+//! `(y₂ − y₁)/(2⁴ − 1)` (Richardson), and the value accepted is `y₂` plus that estimate, fifth
+//! order locally: the step is controlled by the error of the fourth-order value and the result
+//! is better than that. An accepted step costs 11 evaluations of f (3 new stages in each of the
+//! three RK4 steps, f at the midpoint, f at the end, which is also the next step's first
+//! stage). The midpoint's value and slope come with it, so the dense output is the quintic
+//! Hermite interpolant through the ends and the midpoint ([`StepRecord`]).
+//!
+//! [`ErrorEstimate::Embedded`] compares RK4 with its third-order companion (see [`RK4`]), which
+//! also uses f at the step's end; that evaluation is needed anyway as the next step's first
+//! stage (FSAL), so a step costs 4 evaluations. The fourth-order value is accepted, and the
+//! dense output is the cubic Hermite interpolant of the end values and slopes.
+//!
+//! The error norm is the largest component of the estimate scaled by
+//! `atol + rtol·max(|y|, |y_new|)`; a step with norm ≤ 1 is accepted. A trial state that is not
+//! finite counts as an infinite error, so the step is retried smaller instead of carrying NaN
+//! on.
+//!
+//! # Step size
+//!
+//! After an accepted step the next one is proposed by a PI controller (Gustafsson;
+//! Hairer–Wanner II §IV.2), `h·0.9·err^(−0.7/k)·err_prev^(0.4/k)` with k one more than the
+//! order of the estimated error term (5 for step doubling, 4 for the embedded estimate), the
+//! factor within [0.2, 5]: taking the previous error into account damps the oscillation of step
+//! sizes that plain control shows, so fewer steps are rejected. `err_prev` is kept at least
+//! 1e-4 so that one very accurate step does not hold the next ones back. A rejected step is
+//! retried with `h·0.9·err^(−1/k)`, the factor within [0.1, 0.9]; below `min_step` the run
+//! stops with [`SimError::StepSizeTooSmall`]. No step exceeds `max_step`.
+//!
+//! # Time and stop times
+//!
+//! The time is advanced by a compensated sum (TwoSum, the rounding kept apart): after a long
+//! run of equal steps it is where they add up to (30 000 steps of 1 ms would otherwise be off
+//! by ~5e-11 s), and does not drift against the output grid and the stop times.
+//! [`Integrator::step`] never passes the stop time it is given (a drive breakpoint, the end of
+//! the run): a step that reaches it, or would end barely short of it, lands on it exactly, so
+//! that an input's jump falls between steps and not inside one. A step's inputs are those of
+//! the piece containing its start ([`System::begin_step`]), so the landing step's record keeps
+//! f from the left, and f and the event functions are evaluated anew at the stop time for the
+//! next step, from the right. A short landing step does not shrink the proposal for the next
+//! one.
+//!
+//! # Events
+//!
+//! After a step is accepted, event functions that go from ≥ 0 to < 0 over it fire; one that
+//! fired must be seen > 0 at the end of a step before it can fire again, and
+//! [`Integrator::reset`] re-arms all. The earliest of those that fire is located on the step's
+//! interpolant (the `events` module), and the step is retaken from its start to end exactly
+//! there ([`StopReason::Event`]): the state at the event is as accurate as at the end of any
+//! step, and nothing past the event, where the system may have changed, is kept.
+//!
+//! An ordinary step allocates nothing: the record of the step being accepted is written into a
+//! spare that is then swapped with [`Integrator::last`].
 
 mod dense;
 mod events;
@@ -15,6 +63,7 @@ mod tableau;
 
 pub use dense::StepRecord;
 pub use events::EventLocator;
+use events::StepEvents;
 pub use tableau::{Tableau, RK4};
 
 use crate::error::SimError;
@@ -269,8 +318,9 @@ impl Integrator {
         }
     }
 
-    /// One step-doubling attempt of size h from the current point; fills `y_new`, returns the
-    /// scaled error norm (≤ 1 is acceptable).
+    /// One attempt of size h from the current point with the chosen error estimate; fills
+    /// `y_new` (and for step doubling the midpoint), returns the scaled error norm (≤ 1 is
+    /// acceptable).
     fn attempt(&mut self, sys: &mut impl System, h: f64) -> Result<f64, SimError> {
         self.f_new_valid = false;
         self.mid_valid = false;
@@ -408,7 +458,8 @@ impl Integrator {
         Ok(())
     }
 
-    /// Commit the attempted step ending at t_new, unless an event fires inside it.
+    /// Accept the attempted step ending at `t_new`: commit it, or, if an event fires inside
+    /// it, retake it to end at the event.
     fn accept(
         &mut self,
         sys: &mut impl System,
@@ -421,7 +472,17 @@ impl Integrator {
             self.stats.rhs_evals += 1;
         }
         check_finite(t_new, &self.f_new, "derivative")?;
-        let mut record = std::mem::take(&mut self.pending);
+        self.record_attempt(t_new);
+        if let Some((te, index)) = self.first_event(sys, t_new)? {
+            return self.retake_to_event(sys, te, index);
+        }
+        self.commit(sys, t_new, lands)
+    }
+
+    /// The attempted step into `pending`: its interpolant is what events are located on, and
+    /// it becomes `last` when the step is committed.
+    fn record_attempt(&mut self, t_new: f64) {
+        let record = &mut self.pending;
         record.t0 = self.t;
         record.t1 = t_new;
         record.y0.copy_from_slice(&self.y);
@@ -433,92 +494,52 @@ impl Integrator {
             record.ym.copy_from_slice(&self.y_half);
             record.fm.copy_from_slice(&self.f_half);
         }
-        if !self.g.is_empty() {
-            sys.events(t_new, &self.y_new, &mut self.g_new)?;
-            self.stats.event_evals += 1;
-            let mut first: Option<(f64, usize)> = None;
-            let mut buf = std::mem::take(&mut self.y_half);
-            let mut gbuf = std::mem::take(&mut self.g_scratch);
-            buf.resize(self.y.len(), 0.0);
-            gbuf.resize(self.g.len(), 0.0);
-            let mut located = Ok(());
-            for i in 0..self.g.len() {
-                if self.armed[i] && self.g[i] >= 0.0 && self.g_new[i] < 0.0 {
-                    let stats = &mut self.stats;
-                    let te = self.settings.locator.locate(
-                        record.t0,
-                        self.g[i],
-                        record.t1,
-                        self.g_new[i],
-                        |t| {
-                            sys.begin_step(record.t0);
-                            record.interpolate(t, &mut buf);
-                            sys.events(t, &buf, &mut gbuf)?;
-                            stats.event_evals += 1;
-                            Ok::<f64, SimError>(gbuf[i])
-                        },
-                    );
-                    match te {
-                        Ok(te) if first.map_or(true, |(t, _)| te < t) => first = Some((te, i)),
-                        Ok(_) => {}
-                        Err(e) => {
-                            located = Err(e);
-                            break;
-                        }
-                    }
-                }
-            }
-            // The scratch buffers go back before any error is passed on.
-            self.y_half = buf;
-            self.g_scratch = gbuf;
-            if let Err(e) = located {
-                self.pending = record;
-                return Err(e);
-            }
-            if let Some((te, index)) = first {
-                // Retake the step to end exactly at the event, as accurately as any step.
-                let h = te - self.t;
-                sys.begin_step(self.t);
-                if h > 0.0 {
-                    self.attempt(sys, h)?;
-                } else {
-                    self.y_new.copy_from_slice(&self.y);
-                    self.mid_valid = false;
-                }
-                let y_ev = self.y_new.clone();
-                check_finite(te, &y_ev, "state")?;
-                let mut f_ev = vec![0.0; self.y.len()];
-                if h > 0.0 && self.f_new_valid {
-                    f_ev.copy_from_slice(&self.f_new);
-                } else {
-                    sys.rhs(te, &y_ev, &mut f_ev)?;
-                    self.stats.rhs_evals += 1;
-                }
-                self.last = StepRecord::new(self.t, te, &self.y, &self.f, &y_ev, &f_ev);
-                if self.mid_valid {
-                    self.last.ym.copy_from_slice(&self.y_half);
-                    self.last.fm.copy_from_slice(&self.f_half);
-                    self.last.has_mid = true;
-                }
-                self.t = te;
-                self.t_comp = 0.0;
-                self.y = y_ev;
-                self.f = f_ev;
-                sys.begin_step(te);
-                sys.events(te, &self.y, &mut self.g)?;
-                // The event's own function must become positive again before it can fire.
-                self.armed[index] = false;
-                self.stats.steps += 1;
-                self.stats.events += 1;
-                self.pending = record;
-                return Ok(StopReason::Event { index });
-            }
-            std::mem::swap(&mut self.g, &mut self.g_new);
-            for (a, &g) in self.armed.iter_mut().zip(&self.g) {
-                *a |= g > 0.0;
-            }
+    }
+
+    /// The event functions at the end of the attempted step into `g_new`, and the earliest
+    /// event inside it, `(time, index)`, located on `pending`.
+    fn first_event(
+        &mut self,
+        sys: &mut impl System,
+        t_new: f64,
+    ) -> Result<Option<(f64, usize)>, SimError> {
+        if self.g.is_empty() {
+            return Ok(None);
         }
-        self.pending = std::mem::replace(&mut self.last, record);
+        sys.events(t_new, &self.y_new, &mut self.g_new)?;
+        self.stats.event_evals += 1;
+        let step = StepEvents {
+            record: &self.pending,
+            g0: &self.g,
+            g1: &self.g_new,
+            armed: &self.armed,
+        };
+        // The midpoint buffer is free as scratch: `pending` holds its copy, and it is read
+        // again only after an attempt has filled it anew.
+        self.settings.locator.first_in_step(
+            &step,
+            sys,
+            &mut self.y_half,
+            &mut self.g_scratch,
+            &mut self.stats.event_evals,
+        )
+    }
+
+    /// Make the attempted step, recorded in `pending`, the current one: it becomes `last`, and
+    /// its end the current point.
+    fn commit(
+        &mut self,
+        sys: &mut impl System,
+        t_new: f64,
+        lands: bool,
+    ) -> Result<StopReason, SimError> {
+        std::mem::swap(&mut self.g, &mut self.g_new);
+        for (a, &g) in self.armed.iter_mut().zip(&self.g) {
+            *a |= g > 0.0;
+        }
+        std::mem::swap(&mut self.pending, &mut self.last);
+        // `last` is public and may have been replaced by one that does not fit the state; the
+        // spare must fit it.
         if self.pending.y0.len() != self.y.len() {
             let zeros = vec![0.0; self.y.len()];
             self.pending = StepRecord::new(0.0, 0.0, &zeros, &zeros, &zeros, &zeros);
@@ -542,6 +563,53 @@ impl Integrator {
         } else {
             StopReason::InternalStep
         })
+    }
+
+    /// Retake the step from the current point to end exactly at the event `index` at `te`, so
+    /// that the state there is as accurate as at the end of any step (the interpolant is less
+    /// so), and make that the current step. The retaken step is shorter than the one just
+    /// accepted from the same point, so its error is not tested again.
+    fn retake_to_event(
+        &mut self,
+        sys: &mut impl System,
+        te: f64,
+        index: usize,
+    ) -> Result<StopReason, SimError> {
+        let h = te - self.t;
+        sys.begin_step(self.t);
+        if h > 0.0 {
+            self.attempt(sys, h)?;
+        } else {
+            self.y_new.copy_from_slice(&self.y);
+            self.mid_valid = false;
+        }
+        let y_ev = self.y_new.clone();
+        check_finite(te, &y_ev, "state")?;
+        let mut f_ev = vec![0.0; self.y.len()];
+        if h > 0.0 && self.f_new_valid {
+            f_ev.copy_from_slice(&self.f_new);
+        } else {
+            sys.rhs(te, &y_ev, &mut f_ev)?;
+            self.stats.rhs_evals += 1;
+        }
+        self.last = StepRecord::new(self.t, te, &self.y, &self.f, &y_ev, &f_ev);
+        if self.mid_valid {
+            self.last.ym.copy_from_slice(&self.y_half);
+            self.last.fm.copy_from_slice(&self.f_half);
+            self.last.has_mid = true;
+        }
+        self.t = te;
+        // te is a located time, not a sum of steps: there is no rounding of `t` to carry on.
+        self.t_comp = 0.0;
+        self.y = y_ev;
+        self.f = f_ev;
+        sys.begin_step(te);
+        sys.events(te, &self.y, &mut self.g)?;
+        // The event's own function must become positive again before it can fire.
+        self.armed[index] = false;
+        self.stats.steps += 1;
+        self.stats.events += 1;
+        Ok(StopReason::Event { index })
     }
 }
 

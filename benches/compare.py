@@ -551,7 +551,7 @@ def main() -> int:
 
     # --- bodies: the independent table against cranepy's own ---------------------------------
     base = cranepy.Scenario(friction=False, initial={"theta1": THETA0[0], "theta2": THETA0[1]}, t_end=T_END)
-    eng_bodies = _engine.crane_bodies(base.to_engine_json())
+    eng_bodies = cranepy.info(base)["bodies"]
     body_dev = 0.0
     for cb, eb in zip(cuboids(), eng_bodies):
         body_dev = max(body_dev, abs(cb.mass - eb["mass"]) / cb.mass,
@@ -614,7 +614,7 @@ def main() -> int:
         if row["err"] <= TARGET and not row["default"]:
             # The engine alone (no polars table), for the candidates of the same-accuracy comparison.
             row["bare"] = k + "|bare"
-            pool.add(row["bare"], (lambda s=sc: _engine.simulate_crane(s.to_engine_json())))
+            pool.add(row["bare"], (lambda s=sc: _engine.simulate(s.to_engine_json())))
         cp_rows.append(row)
 
     for label, kw, group in settings:
@@ -934,7 +934,7 @@ def main() -> int:
     same = [
         ["cranepy", cp_best["label"] if cp_best else "none reaches 1e-8", fmt_e(cp_best["err"]) if cp_best else "—",
          fmt_ms(t_ref), "1"],
-        ["cranepy engine alone (`_engine.simulate_crane`)", cp_best["label"] if cp_best else "—",
+        ["cranepy engine alone (`_engine.simulate`)", cp_best["label"] if cp_best else "—",
          fmt_e(cp_best["err"]) if cp_best else "—", fmt_ms(cp_best["ms_bare"]) if cp_best else "—",
          fmt_ratio(cp_best["ms_bare"] / t_ref) if cp_best else "—"],
         ["MuJoCo RK4", f"{mj_best['step_ms']:.4g} ms" if mj_best else "none", fmt_e(mj_best["err"]) if mj_best else "—",
@@ -1014,7 +1014,7 @@ def main() -> int:
     except ImportError:
         _to_result = None
     n_pairs_cap = 9 if quick else 41
-    log("\n[overhead] cranepy.simulate vs _engine.simulate_crane(sc.to_engine_json()), paired ...")
+    log("\n[overhead] cranepy.simulate vs _engine.simulate(sc.to_engine_json()), paired ...")
     ov_rows = []
     ov_data = []
     settings_by_label = dict(paper_settings)
@@ -1032,7 +1032,7 @@ def main() -> int:
                 if which == 0:
                     cranepy.simulate(sc, progress=False)
                 else:
-                    _engine.simulate_crane(sc.to_engine_json())
+                    _engine.simulate(sc.to_engine_json())
                 dt = time.perf_counter() - t0
                 gc.enable()
                 (sims if which == 0 else bares).append(dt)
@@ -1047,7 +1047,7 @@ def main() -> int:
         t_json = (time.perf_counter() - t0) / reps * 1e3
         t_conv = math.nan
         if _to_result is not None:
-            raw = _engine.simulate_crane(sc.to_engine_json())
+            raw = _engine.simulate(sc.to_engine_json())
             conv = []
             for _ in range(30):
                 t0 = time.perf_counter()

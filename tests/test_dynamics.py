@@ -27,7 +27,7 @@ from hypothesis import strategies as st
 
 import cranepy
 from cranepy import Body, Constant, Scenario, Tabulated, Trapezoid
-from cranepy._engine import crane_dynamics
+from cranepy._engine import dynamics_at as crane_dynamics
 
 G = 9.81
 PAPER_DIMS = ((0.1, 0.15, 1.0), (0.15, 0.1, 0.9), (3.0, 0.4, 0.6))
@@ -380,8 +380,7 @@ def test_log_yaw_couples_the_modes(lagrange):
 def test_mass_properties_body_equals_cuboid(state, t, data, dims, densities):
     """A body given by mass, centre and inertia equal to a cuboid's gives the cuboid's M and h."""
     q, qd = state
-    bodies = [engine_body for engine_body in cranepy._engine.crane_bodies(
-        Scenario(bodies=tuple(Body(dims=d, density=r) for d, r in zip(dims, densities))).to_engine_json())]
+    bodies = cranepy.info(Scenario(bodies=tuple(Body(dims=d, density=r) for d, r in zip(dims, densities))))["bodies"]
     as_mass = tuple(Body(mass=b["mass"], centre=tuple(b["centre"]), inertia=tuple(map(tuple, b["inertia"])),
                          length=b["length"]) for b in bodies)
     as_cuboid = tuple(Body(dims=d, density=r) for d, r in zip(dims, densities))

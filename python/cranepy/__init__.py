@@ -2,7 +2,7 @@
 
 A link, a gripper and a log hang from the boom tip on revolute joints with load-dependent
 Coulomb friction and exact stick–slip, driven by the crane's working cycle (the model:
-``MODEL.md``). Quick start::
+``docs/model.md``). Quick start::
 
     import cranepy
     r = cranepy.simulate(cranepy.Scenario.paper())
@@ -12,8 +12,8 @@ Coulomb friction and exact stick–slip, driven by the crane's working cycle (th
 
 from ._engine import __version__
 from .exceptions import CraneError, IntegrationError, InternalError, ScenarioError
-from .results import Result, simulate
-from .scenario import Body, Constant, Friction, Scenario, Tabulated, Trapezoid
+from .results import Result, columns, info, metrics, simulate
+from .scenario import Body, Constant, Friction, Joint, Scenario, Tabulated, Trapezoid
 from .sweep import sweep
 
 __all__ = [
@@ -23,12 +23,16 @@ __all__ = [
     "Friction",
     "IntegrationError",
     "InternalError",
+    "Joint",
     "Result",
     "Scenario",
     "ScenarioError",
     "Tabulated",
     "Trapezoid",
     "__version__",
+    "columns",
+    "info",
+    "metrics",
     "simulate",
     "sweep",
 ]

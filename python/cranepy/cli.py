@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import time
 from pathlib import Path
@@ -27,12 +26,9 @@ def load_scenario(name: str):
 
 
 def _write_atomic(frame: Any, path: Path, fmt: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    if fmt == "csv":
-        frame.write_csv(tmp)
-    else:
-        frame.write_parquet(tmp)
-    tmp.replace(path)
+    from ._io import write_atomic
+
+    write_atomic(path, frame.write_csv if fmt == "csv" else frame.write_parquet)
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -68,7 +64,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     print(f"{args.scenario}: {r.table.height} rows to t = {last['t']:g} s in {elapsed:.3f} s "
           f"({r.stats['steps']} steps, {r.stats['rejected']} rejected, {r.stats['rhs_evals']} RHS evaluations, "
           f"{r.events.height} events)")
-    print(f"final θ₁ = {last['theta1']:.6g} rad, θ₂ = {last['theta2']:.6g} rad")
+    print("final " + ", ".join(f"{c} = {last[c]:.6g} rad" for c in sc.coordinates))
     for p in written:
         print(f"  wrote {p}")
     return 0
@@ -120,60 +116,32 @@ def _animate(r: Any, out: Path, fmt: str) -> Path:
 
 
 def chain_info(sc: Any) -> dict[str, Any]:
-    """Masses, inertias, small-oscillation modes at rest and static friction capacities."""
-    import numpy as np
+    """Masses, inertias, small-oscillation modes at rest and static friction capacities, as
+    computed by the engine (:func:`cranepy.info`)."""
+    from .results import info
 
-    from . import _engine
-
-    js = sc.to_engine_json()
-    bodies = _engine.crane_bodies(js)
-    q0 = np.zeros(2)
-    m0, h0 = _engine.crane_dynamics(js, 0.0, list(q0), [0.0, 0.0])
-    # Stiffness K = ∂h/∂q at rest (central differences; h is gravity only at rest).
-    k = np.zeros((2, 2))
-    d = 1e-6
-    for j in range(2):
-        e = np.zeros(2)
-        e[j] = d
-        hp = _engine.crane_dynamics(js, 0.0, list(q0 + e), [0.0, 0.0])[1]
-        hm = _engine.crane_dynamics(js, 0.0, list(q0 - e), [0.0, 0.0])[1]
-        k[:, j] = (hp - hm) / (2 * d)
-    k = 0.5 * (k + k.T)
-    lam, vec = np.linalg.eig(np.linalg.solve(m0, k))
-    order = np.argsort(lam.real)
-    modes = []
-    for i in order:
-        w = math.sqrt(max(lam[i].real, 0.0))
-        v = vec[:, i].real
-        modes.append({"omega": w, "frequency": w / (2 * math.pi), "period": 2 * math.pi / w if w else math.inf,
-                      "shape": (v / np.abs(v).max()).tolist()})
-    g = 9.81
-    weights = [sum(b["mass"] for b in bodies) * g, sum(b["mass"] for b in bodies[1:]) * g]
-    capacities = {}
-    for (name, fr), w in zip(sc.joints.items(), weights):
-        mu = fr.static
-        normal = w / math.sqrt(1 + mu * mu) if fr.friction_circle else w
-        capacities[name] = fr.journal_radius * mu * normal
-    return {"bodies": bodies, "mass_matrix": m0.tolist(), "stiffness": k.tolist(), "modes": modes,
-            "static_capacity_at_rest": capacities, "h_at_rest": h0.tolist()}
+    return info(sc)
 
 
 def _cmd_info(args: argparse.Namespace) -> int:
     sc = load_scenario(args.scenario)
     info = chain_info(sc)
-    names = ("I (link)", "II (gripper)", "III (load)")
-    print("bodies (inertia about the centre, body frame):")
-    for n, b in zip(names, info["bodies"]):
+    names = list(sc.joints)
+    print("bodies (inertia about the centre, body frame; each named by the joint that carries it):")
+    for name, b in zip(names, info["bodies"]):
         diag = ", ".join(f"{b['inertia'][i][i]:.4g}" for i in range(3))
-        print(f"  {n:13s} mass {b['mass']:9.3f} kg   I_xx, I_yy, I_zz = {diag} kg·m²   length {b['length']:g} m")
-    print("small oscillations about the rest position (drive at rest):")
+        print(f"  {name:8s} mass {b['mass']:9.3f} kg   I_xx, I_yy, I_zz = {diag} kg·m²   length {b['length']:g} m")
+    coords = info["coordinates"]
+    print("small oscillations about the hanging position q = 0 (drive at rest):")
     for i, m in enumerate(info["modes"], 1):
+        shape = ", ".join(f"{v:+.3f}" for v in m["shape"])
         print(f"  mode {i}: ω = {m['omega']:.5f} rad/s, f = {m['frequency']:.5f} Hz, T = {m['period']:.5f} s, "
-              f"shape (θ₁, θ₂) = ({m['shape'][0]:+.3f}, {m['shape'][1]:+.3f})")
-    if sc.friction:
-        print("static friction capacity at rest (journal, weight below the joint; no ring load at rest):")
-        for j, c in info["static_capacity_at_rest"].items():
-            print(f"  {j:5s} M_T(μ_S) = {c:.4g} N·m")
+              f"shape ({', '.join(coords)}) = ({shape})")
+    if info["capacities"]:
+        print("static friction capacity at rest (under the weight below each joint):")
+        for j, c in info["capacities"].items():
+            print(f"  {j:5s} M_T(μ_S) = {c['static_capacity']:.4g} N·m  (radial {c['radial']:.6g} N, "
+                  f"axial {c['axial']:.6g} N)")
     else:
         print("friction: off")
     return 0

@@ -3,7 +3,8 @@
 :func:`simulate` runs the engine; :class:`Result` holds the output grid as a polars DataFrame
 (``table``), the mode changes (``events``) and the solver's work counters (``stats``).
 
-Columns of ``table`` (SI units, angles in radians):
+The columns of any scenario's table, with units and descriptions, come from the engine:
+:func:`columns` (``cranepy.columns(scenario)``). For the crane (SI units, angles in radians):
 
 =========================================  ===============================================
 ``t``                                      time [s], on the regular grid ``output_step``
@@ -70,9 +71,10 @@ class Result:
         """Key figures of the run (SI units), computed by the engine (the metrics of
         :func:`cranepy.sweep`, listed in :data:`cranepy.sweep.METRICS`): per joint the peak
         swing max|θ| [rad] and the residual swing (half the peak-to-peak range of θ once the
-        drive has stopped) [rad]; ``drive_end`` [s]; ``time_to_rest`` [s] (the last mode change when both joints
-        are stuck at the end, else None); ``energy_dissipated`` −W_friction [J]; the largest
-        reactions [N] and friction moments [N·m]."""
+        drive has stopped) [rad]; ``drive_end`` [s]; ``time_to_rest`` [s] (the last mode change when every joint
+        with friction is stuck at the end; None when the chain still moves at t_end or no joint has friction);
+        ``energy_dissipated`` −W_friction [J]; the largest reactions [N] and friction moments [N·m]. Names,
+        units and descriptions: :func:`cranepy.metrics`."""
         return dict(self.summary_data)
 
     def to_parquet(self, path: str | Path) -> None:
@@ -89,16 +91,43 @@ class Result:
     def _write_parquet(self, frame: pl.DataFrame, path: Path) -> None:
         from . import __version__, tomlio
 
-        tmp = path.with_name(path.name + ".tmp")
-        frame.write_parquet(tmp, metadata={"cranepy_version": __version__,
-                                           "cranepy_scenario": tomlio.dumps(self.scenario)})
-        tmp.replace(path)
+        from ._io import write_atomic
+
+        metadata = {"cranepy_version": __version__, "cranepy_scenario": tomlio.dumps(self.scenario)}
+        write_atomic(path, lambda tmp: frame.write_parquet(tmp, metadata=metadata))
 
     def plot(self, out: str | Path, **kwargs: Any) -> list[Path]:
         """Draw the standard figures into the folder ``out``; returns the files written."""
         from .plot import save_figures
 
         return save_figures(self, Path(out), **kwargs)
+
+
+def columns(scenario: Scenario) -> pl.DataFrame:
+    """The output columns of ``scenario``'s table, in order: ``name``, ``unit`` (SI),
+    ``description``, as the engine defines them (per joint they take the joint's and its
+    coordinate's names)."""
+    rows = _engine.columns(scenario.to_engine_json())
+    return pl.DataFrame(rows, schema={"name": pl.String, "unit": pl.String, "description": pl.String}, orient="row")
+
+
+def metrics(scenario: Scenario) -> pl.DataFrame:
+    """The summary metrics of ``scenario`` (:meth:`Result.summary`, the metric columns of
+    :func:`cranepy.sweep`): ``name``, ``unit``, ``description``, as the engine defines them."""
+    rows = _engine.summary_metrics(scenario.to_engine_json())
+    return pl.DataFrame(rows, schema={"name": pl.String, "unit": pl.String, "description": pl.String}, orient="row")
+
+
+def info(scenario: Scenario) -> dict[str, Any]:
+    """What the engine knows of ``scenario``'s chain before it moves (SI units): ``bodies``
+    (per body: ``joint``, ``mass`` [kg], ``centre`` [m], ``inertia`` [kg·m²] about the centre in
+    the body frame, ``length`` [m]); ``coordinates`` (the free joints' angles, the order of
+    what follows); ``mass_matrix`` M [kg·m²] and ``stiffness`` K = ∂h/∂q [N·m/rad] at q = 0,
+    ``h_at_rest`` [N·m]; ``modes``, slowest first (``omega`` [rad/s], ``frequency`` [Hz],
+    ``period`` [s], ``shape``: δq, largest component +1); ``capacities``: per joint with
+    friction its static capacity M_T(μ_S) [N·m] under the reactions at rest (``radial``,
+    ``axial`` [N])."""
+    return dict(_engine.info(scenario.to_engine_json()))
 
 
 _EMPTY_EVENTS = pl.DataFrame(schema={"t": pl.Float64, "joint": pl.String, "kind": pl.String,
@@ -111,17 +140,16 @@ def _to_result(scenario: Scenario, raw: dict[str, Any]) -> Result:
     data = pl.Series("", raw["data"])
     cap, rows = raw["capacity"], raw["rows"]
     cols = []
-    for i, name in enumerate(raw["names"]):
-        if name.startswith("mode"):
-            if scenario.friction:
-                # The engine's codes −1, 0, +1 → positions in the Enum, gathered from its
-                # categories (no Python strings, no per-value mapping in polars).
-                codes = raw["data"][i * cap:i * cap + rows].astype(np.int64)
-                if codes.size and (codes.min() < -1 or codes.max() > 1):
-                    raise InternalError(f"engine returned mode codes outside -1, 0, +1 in {name}")
-                col = _MODE_CATEGORIES.gather(_MODE_POSITION[codes + 1]).alias(name)
-            else:
-                col = pl.Series(name, [None] * rows, dtype=_MODE_DTYPE)
+    for i, (name, kind) in enumerate(zip(raw["names"], raw["kinds"])):
+        if kind == "no_mode":
+            col = pl.Series(name, [None] * rows, dtype=_MODE_DTYPE)
+        elif kind == "mode":
+            # The engine's codes −1, 0, +1 → positions in the Enum, gathered from its
+            # categories (no Python strings, no per-value mapping in polars).
+            codes = raw["data"][i * cap:i * cap + rows].astype(np.int64)
+            if codes.size and (codes.min() < -1 or codes.max() > 1):
+                raise InternalError(f"engine returned mode codes outside -1, 0, +1 in {name}")
+            col = _MODE_CATEGORIES.gather(_MODE_POSITION[codes + 1]).alias(name)
         else:
             col = data.slice(i * cap, rows).alias(name)
         cols.append(col)
@@ -163,7 +191,7 @@ def simulate(scenario: Scenario, progress: bool | None = None) -> Result:
         def callback(t: float) -> None:
             bar.update(t - bar.n)
     try:
-        raw = _engine.simulate_crane(scenario.to_engine_json(), callback)
+        raw = _engine.simulate(scenario.to_engine_json(), callback)
         if bar is not None:
             bar.update(scenario.t_end - bar.n)
     except IntegrationError as e:

@@ -14,7 +14,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any, Union
+from typing import Any, Callable, Union
 
 from .exceptions import ScenarioError
 
@@ -139,10 +139,121 @@ class Friction:
         return {**out, "ring": self.ring, "friction_circle": self.friction_circle}
 
 
+#: The fields of a joint's friction data (:class:`Friction`).
+FRICTION_FIELDS = ("static", "kinetic", "journal_radius", "ring_outer_radius", "stick_band", "ring", "friction_circle")
+_AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
+
+
+@dataclass(frozen=True)
+class Joint:
+    """A revolute joint: the one that carries the body of the same position in
+    :attr:`Scenario.bodies` (MODEL.md §1–2, §5–6).
+
+    - ``axis``: the rotation axis in the parent's frame (the boom tip's lifting-plane frame for
+      the first joint, else the previous body's frame): ``"x"``, ``"y"``, ``"z"`` or a vector.
+    - ``coordinate``: the name of its angle in the results and in ``initial`` (default
+      ``theta<i>``, i its position in the chain from 1).
+    - ``offset``: its position in the parent's frame [m]; default the boom tip for the first
+      joint, the parent's far end (0, 0, −L) for the others.
+    - ``drive``: None for a free joint (a degree of freedom); a profile of the joint's rate
+      θ̇(t) [rad/s] for a driven one, whose angle is ``angle0`` [rad] at t = 0 plus its integral.
+    - Friction (free joints only), as :class:`Friction`: ``static`` μ_S, ``kinetic`` μ_K,
+      ``journal_radius`` r₁ [m], ``ring_outer_radius`` r₂ [m], ``stick_band`` ε [rad/s],
+      ``ring``, ``friction_circle``. A frictionless joint leaves the first four out (None).
+    """
+
+    axis: str | tuple[float, float, float] = "y"
+    coordinate: str | None = None
+    offset: tuple[float, float, float] | None = None
+    drive: "Profile | None" = None
+    angle0: float = 0.0
+    static: float | None = None
+    kinetic: float | None = None
+    journal_radius: float | None = None
+    ring_outer_radius: float | None = None
+    stick_band: float = 1e-6
+    ring: bool = True
+    friction_circle: bool = True
+
+    @property
+    def is_free(self) -> bool:
+        """Whether the joint is a degree of freedom (not driven)."""
+        return self.drive is None
+
+    @property
+    def has_friction(self) -> bool:
+        """Whether friction data is given (static, kinetic, journal_radius, ring_outer_radius)."""
+        return any(getattr(self, k) is not None for k in FRICTION_FIELDS[:4])
+
+    def friction(self) -> "Friction | None":
+        """The joint's friction data, or None."""
+        if not self.has_friction:
+            return None
+        return Friction(**{k: getattr(self, k) for k in FRICTION_FIELDS})
+
+    def with_friction(self, friction: "Friction") -> "Joint":
+        """This joint with ``friction``'s data."""
+        return dataclasses.replace(self, **{k: getattr(friction, k) for k in FRICTION_FIELDS})
+
+    def to_engine(self, name: str, paths: Callable[[str], str]) -> dict[str, Any]:
+        """The joint as the engine reads it; ``paths`` maps a field path to the one errors name."""
+        path = f"joints.{name}"
+        if isinstance(self.axis, str):
+            if self.axis not in _AXES:
+                raise ScenarioError(f"{path}.axis = {self.axis!r}: must be \"x\", \"y\", \"z\" or 3 numbers",
+                                    field=f"{path}.axis", value=self.axis)
+            axis = list(_AXES[self.axis])
+        else:
+            axis = _vec(self.axis, f"{path}.axis", 3)
+        if not isinstance(self.coordinate, str):
+            raise ScenarioError(f"{path}.coordinate = {self.coordinate!r}: a name expected", field=f"{path}.coordinate")
+        out: dict[str, Any] = {"name": name, "coordinate": self.coordinate, "axis": axis}
+        if self.offset is not None:
+            field = paths(f"{path}.offset")
+            out["offset"], out["offset_field"] = _vec(self.offset, field, 3), field
+        if self.drive is not None:
+            field = paths(f"{path}.drive")
+            if not isinstance(self.drive, (Trapezoid, Constant, Tabulated)):
+                raise ScenarioError(f"{field}: a Trapezoid, Constant or Tabulated profile expected", field=field)
+            out["drive"], out["drive_field"] = self.drive.to_engine(field), field
+            field = paths(f"{path}.angle0")
+            out["angle0"], out["angle0_field"] = _num(self.angle0, field), field
+        friction = self.friction()
+        if friction is not None:
+            missing = [k for k in FRICTION_FIELDS[:4] if getattr(self, k) is None]
+            if missing:
+                raise ScenarioError(f"{path}: friction needs static, kinetic, journal_radius and ring_outer_radius; "
+                                    f"missing {', '.join(missing)} (a frictionless joint gives none of them)",
+                                    field=path)
+            out["friction"] = friction.to_engine(path)
+        return out
+
+
+def _joint_of(friction: Friction, axis: str, coordinate: str) -> Joint:
+    return Joint(axis=axis, coordinate=coordinate).with_friction(friction)
+
+
 #: Table II of the paper.
 PAPER_JOINTS: Mapping[str, Friction] = MappingProxyType({
     "omega": Friction(static=0.2, kinetic=0.1, journal_radius=0.05, ring_outer_radius=0.06, stick_band=1e-6),
     "P": Friction(static=0.3, kinetic=0.2, journal_radius=0.04, ring_outer_radius=0.05, stick_band=1e-6),
+})
+
+#: The crane's chain (MODEL.md §1): Ω free about y of the lifting plane, P free about x of
+#: body I, Q driven about z of body II (the rotator), with the friction of Table II.
+CRANE_JOINTS: Mapping[str, Joint] = MappingProxyType({
+    "omega": _joint_of(PAPER_JOINTS["omega"], "y", "theta1"),
+    "P": _joint_of(PAPER_JOINTS["P"], "x", "theta2"),
+    "Q": Joint(axis="z", coordinate="Phi", drive=Constant(0.0)),
+})
+
+#: The crane's own names for fields of its joints: Scenario keywords, TOML keys and sweep paths
+#: that stand for the field path they map to.
+ALIASES: Mapping[str, str] = MappingProxyType({
+    "rotation": "joints.Q.drive",
+    "Phi0": "joints.Q.angle0",
+    "joint_p": "joints.P.offset",
+    "joint_q": "joints.Q.offset",
 })
 
 #: Table I of the paper: link, gripper, load.
@@ -152,32 +263,80 @@ PAPER_BODIES: tuple[Body, Body, Body] = (
     Body(dims=(3.0, 0.4, 0.6), density=900.0),
 )
 
-INITIAL_KEYS = ("theta1", "theta2", "dtheta1", "dtheta2")
+
+def canonical_path(path: str) -> str:
+    """``path`` with a crane alias at its start replaced (``rotation.peak`` → ``joints.Q.drive.peak``)."""
+    for alias, target in ALIASES.items():
+        if path == alias or path.startswith((alias + ".", alias + "[")):
+            return target + path[len(alias):]
+    return path
 
 
-def _initial_default() -> Mapping[str, float]:
-    return MappingProxyType({k: 0.0 for k in INITIAL_KEYS})
+def _alias_path(path: str) -> str:
+    """The crane's name for a field path, where it has one (the inverse of canonical_path)."""
+    for alias, target in ALIASES.items():
+        if path == target or path.startswith((target + ".", target + "[")):
+            return alias + path[len(target):]
+    return path
 
 
 def _no_motion() -> Constant:
     return Constant(0.0)
 
 
-@dataclass(frozen=True)
+def _resolve_joints(given: Any, base: Mapping[str, Joint]) -> dict[str, Joint]:
+    """The joints a scenario is given, as a dict of :class:`Joint`: a mapping of Joints is the
+    chain itself; a mapping of :class:`Friction` values sets the friction of the joints of
+    those names in ``base``."""
+    if not isinstance(given, Mapping):
+        raise ScenarioError(f"joints: a mapping of joint names to cranepy.Joint expected, got {type(given).__name__}",
+                            field="joints")
+    for k, v in given.items():
+        if not isinstance(k, str):
+            raise ScenarioError(f"joints: joint names must be strings, got {k!r}", field="joints")
+        if not isinstance(v, (Joint, Friction)):
+            raise ScenarioError(f"joints.{k}: a cranepy.Joint or cranepy.Friction expected, got {type(v).__name__}",
+                                field=f"joints.{k}")
+    if given and all(isinstance(v, Friction) for v in given.values()):
+        out = dict(base)
+        for k, fr in given.items():
+            if k not in out or not out[k].is_free:
+                free = [n for n, j in out.items() if j.is_free]
+                raise ScenarioError(f"joints: friction for {k!r}, which is not a free joint of the chain; "
+                                    f"free joints: {', '.join(free)}", field="joints")
+            out[k] = out[k].with_friction(fr)
+        return out
+    mixed = [k for k, v in given.items() if isinstance(v, Friction)]
+    if mixed:
+        raise ScenarioError(f"joints.{mixed[0]}: a cranepy.Joint expected in a mapping of Joints (a mapping of "
+                            "Friction values alone sets the friction of existing joints)", field=f"joints.{mixed[0]}")
+    return dict(given)
+
+
+@dataclass(frozen=True, init=False)
 class Scenario:
-    """One run of the crane's load carrying system (MODEL.md). Defaults: the paper's system
-    (Tables I–III) at rest, without a working cycle; :meth:`paper` adds the working cycle.
+    """One run of a chain of bodies hanging from a crane's boom tip (MODEL.md). Defaults: the
+    paper's crane (Tables I–III) at rest, without a working cycle; :meth:`paper` adds the
+    working cycle.
 
     Fields (SI units):
 
-    - ``bodies``: link, gripper, load (:class:`Body`).
+    - ``bodies``: the bodies from the boom tip outward (:class:`Body`); the crane's are link,
+      gripper, load.
+    - ``joints``: one :class:`Joint` per body, by name, in chain order; the crane's are
+      ``"omega"`` (θ₁), ``"P"`` (θ₂) and ``"Q"`` (the rotator, Φ). A mapping of
+      :class:`Friction` values sets the friction of the crane's joints of those names (given to
+      :meth:`replace`, of the scenario's joints of those names); ``friction``: whether joint
+      friction acts.
     - ``boom_radius`` ρ [m], ``boom_height`` h [m]: the boom tip, a number or a
       :class:`Tabulated` ρ(t), h(t) (positions must be smooth: no :class:`Trapezoid`).
-    - ``slew``: φ̇(t) [rad/s], ``rotation``: Φ̇(t) [rad/s], profiles; ``phi0``, ``Phi0``: φ(0),
-      Φ(0) [rad].
-    - ``initial``: ``theta1``, ``theta2`` [rad], ``dtheta1``, ``dtheta2`` [rad/s] at t = 0.
-    - ``joints``: ``"omega"`` and ``"P"`` → :class:`Friction`; ``friction``: whether it acts.
-    - ``joint_p``, ``joint_q``: positions of P in body I and of Q in body II [m] (default
+    - ``slew``: φ̇(t) [rad/s], a profile; ``phi0``: φ(0) [rad].
+    - ``initial``: the free joints' angles ``<coordinate>`` [rad] and rates ``d<coordinate>``
+      [rad/s] at t = 0 (the crane's ``theta1``, ``theta2``, ``dtheta1``, ``dtheta2``); missing: 0.
+    - The crane's names for its joints' fields, as keywords here and in :meth:`replace`,
+      properties, TOML keys and sweep paths: ``rotation`` Φ̇(t) [rad/s] (``joints.Q.drive``),
+      ``Phi0`` Φ(0) [rad] (``joints.Q.angle0``), ``joint_p``, ``joint_q``: positions of P in
+      body I and of Q in body II [m] (``joints.P.offset``, ``joints.Q.offset``; default
       (0, 0, −L₁), (0, 0, −L₂)).
     - ``t_end`` [s], ``output_step`` [s] (regular output grid), ``rtol``, ``atol`` (local error
       tolerances of the step control), ``max_step`` [s] (default 0.001, the paper's),
@@ -189,18 +348,14 @@ class Scenario:
       third-order FSAL companion, 4 evaluations a step).
     """
 
-    bodies: tuple[Body, Body, Body] = PAPER_BODIES
+    bodies: tuple[Body, ...] = PAPER_BODIES
+    joints: Mapping[str, Joint] = field(default_factory=lambda: CRANE_JOINTS)
     boom_radius: float | Profile = 2.898
     boom_height: float | Profile = 5.298
     slew: Profile = field(default_factory=_no_motion)
-    rotation: Profile = field(default_factory=_no_motion)
     phi0: float = 0.0
-    Phi0: float = 0.0
-    initial: Mapping[str, float] = field(default_factory=_initial_default)
-    joints: Mapping[str, Friction] = field(default_factory=lambda: PAPER_JOINTS)
+    initial: Mapping[str, float] = field(default_factory=lambda: MappingProxyType({}))
     friction: bool = True
-    joint_p: tuple[float, float, float] | None = None
-    joint_q: tuple[float, float, float] | None = None
     t_end: float = 30.0
     output_step: float = 0.01
     rtol: float = 1e-9
@@ -212,29 +367,94 @@ class Scenario:
     max_steps: int = 100_000_000
     error_estimate: str = "step-doubling"
 
-    def __post_init__(self) -> None:
-        bodies = tuple(self.bodies)
-        if len(bodies) != 3 or not all(isinstance(b, Body) for b in bodies):
-            raise ScenarioError("bodies: three cranepy.Body (link, gripper, load) expected", field="bodies")
+    def __init__(self, _joints_given: bool | None = None, **values: Any) -> None:
+        names = [f.name for f in dataclasses.fields(Scenario)]
+        bad = sorted(set(values) - set(names) - set(ALIASES))
+        if bad:
+            raise ScenarioError(f"unknown Scenario fields {bad}; allowed: {', '.join([*names, *ALIASES])}",
+                                field=bad[0])
+        for f in dataclasses.fields(Scenario):
+            if f.name in values:
+                v = values[f.name]
+            elif f.default is not dataclasses.MISSING:
+                v = f.default
+            else:
+                v = f.default_factory()  # type: ignore[misc]
+            object.__setattr__(self, f.name, v)
+        self._normalize(given_joints=("joints" in values) if _joints_given is None else _joints_given,
+                        aliases={k: values[k] for k in ALIASES if k in values})
+
+    def _normalize(self, given_joints: bool, aliases: Mapping[str, Any]) -> None:
+        bodies = tuple(self.bodies) if _is_sequence(self.bodies) else None
+        if not bodies or not all(isinstance(b, Body) for b in bodies):
+            raise ScenarioError("bodies: a non-empty sequence of cranepy.Body expected (the crane's: link, gripper, "
+                                "load)", field="bodies")
         object.__setattr__(self, "bodies", bodies)
-        initial = dict(self.initial)
-        unknown = set(initial) - set(INITIAL_KEYS)
-        if unknown:
-            raise ScenarioError(f"initial: unknown keys {sorted(unknown)}; allowed: {list(INITIAL_KEYS)}", field="initial")
-        full = {k: _num(initial.get(k, 0.0), f"initial.{k}") for k in INITIAL_KEYS}
-        object.__setattr__(self, "initial", MappingProxyType(full))
-        joints = dict(self.joints)
-        if set(joints) != {"omega", "P"}:
-            raise ScenarioError(f"joints: keys 'omega' and 'P' expected, got {sorted(joints)}", field="joints")
-        for k, v in joints.items():
-            if not isinstance(v, Friction):
-                raise ScenarioError(f"joints.{k}: a cranepy.Friction expected, got {type(v).__name__}", field=f"joints.{k}")
+        joints = _resolve_joints(self.joints, CRANE_JOINTS)
+        for alias, value in aliases.items():
+            _, name, attr = ALIASES[alias].split(".")
+            if name not in joints:
+                raise ScenarioError(f"{alias}: the chain has no joint {name!r} (joints: {', '.join(joints)})",
+                                    field=alias)
+            joints[name] = dataclasses.replace(joints[name], **{attr: value})
+        for i, (name, j) in enumerate(joints.items()):
+            if j.coordinate is None:
+                joints[name] = dataclasses.replace(j, coordinate=f"theta{i + 1}")
+        if len(joints) != len(bodies):
+            where = "joints" if given_joints else "bodies"
+            raise ScenarioError(f"{where}: one joint per body expected: {len(bodies)} bodies, {len(joints)} joints "
+                                f"({', '.join(joints)}); the crane's joints are omega, P, Q", field=where)
         object.__setattr__(self, "joints", MappingProxyType(joints))
-        for name in ("slew", "rotation"):
-            if not isinstance(getattr(self, name), (Trapezoid, Constant, Tabulated)):
-                raise ScenarioError(f"{name}: a Trapezoid, Constant or Tabulated profile expected", field=name)
+        if not isinstance(self.initial, Mapping):
+            raise ScenarioError(f"initial: a mapping of coordinate names to numbers expected, got {self.initial!r}",
+                                field="initial")
+        keys = [k for j in joints.values() if j.is_free and isinstance(j.coordinate, str)
+                for k in (j.coordinate, f"d{j.coordinate}")]
+        keys = keys[0::2] + keys[1::2]
+        initial = dict(self.initial)
+        unknown = set(initial) - set(keys)
+        if unknown:
+            bad = sorted(unknown)
+            raise ScenarioError(f"initial: unknown key{'s' if len(bad) > 1 else ''} "
+                                f"{', '.join(f'initial.{k}' for k in bad)}; allowed: {', '.join(keys)} "
+                                "(a driven joint's angle at t = 0 is its angle0)", field="initial")
+        full = {k: _num(initial.get(k, 0.0), f"initial.{k}") for k in keys}
+        object.__setattr__(self, "initial", MappingProxyType(full))
+        if not isinstance(self.slew, (Trapezoid, Constant, Tabulated)):
+            raise ScenarioError("slew: a Trapezoid, Constant or Tabulated profile expected", field="slew")
         if not isinstance(self.friction, bool):
             raise ScenarioError(f"friction: True or False expected, got {self.friction!r}", field="friction")
+
+    @property
+    def rotation(self) -> Profile:
+        """Φ̇(t) [rad/s] of the crane's rotator Q (``joints["Q"].drive``)."""
+        return self._crane_field("rotation")
+
+    @property
+    def Phi0(self) -> float:  # noqa: N802 (the paper's symbol)
+        """Φ(0) [rad] of the crane's rotator Q (``joints["Q"].angle0``)."""
+        return self._crane_field("Phi0")
+
+    @property
+    def joint_p(self) -> tuple[float, float, float] | None:
+        """Position of P in body I [m] (``joints["P"].offset``; None: (0, 0, −L₁))."""
+        return self._crane_field("joint_p")
+
+    @property
+    def joint_q(self) -> tuple[float, float, float] | None:
+        """Position of Q in body II [m] (``joints["Q"].offset``; None: (0, 0, −L₂))."""
+        return self._crane_field("joint_q")
+
+    def _crane_field(self, alias: str) -> Any:
+        _, name, attr = ALIASES[alias].split(".")
+        if name not in self.joints:
+            raise AttributeError(f"{alias}: this chain has no joint {name!r} (joints: {', '.join(self.joints)})")
+        return getattr(self.joints[name], attr)
+
+    @property
+    def coordinates(self) -> tuple[str, ...]:
+        """Names of the free joints' angles, in chain order (the crane's ``theta1``, ``theta2``)."""
+        return tuple(str(j.coordinate) for j in self.joints.values() if j.is_free)
 
     @classmethod
     def paper(cls, **changes: Any) -> "Scenario":
@@ -267,16 +487,18 @@ class Scenario:
                 return float(p.times[-1])
             return 0.0
 
-        return max(end(self.slew), end(self.rotation), end(self.boom_radius), end(self.boom_height))
+        drives = [j.drive for j in self.joints.values() if j.drive is not None]
+        return max(end(p) for p in (self.slew, self.boom_radius, self.boom_height, *drives))
 
     def replace(self, **changes: Any) -> "Scenario":
-        """A copy with ``changes`` applied (field names as keyword arguments)."""
-        names = [f.name for f in dataclasses.fields(self)]
-        bad = set(changes) - set(names)
-        if bad:
-            raise ScenarioError(f"unknown Scenario fields {sorted(bad)}; allowed: {', '.join(names)}",
-                                field=sorted(bad)[0])
-        return dataclasses.replace(self, **changes)
+        """A copy with ``changes`` applied (field names, or the crane's names ``rotation``,
+        ``Phi0``, ``joint_p``, ``joint_q``, as keyword arguments). ``joints`` given as a mapping of
+        :class:`Friction` values changes the friction of those joints only."""
+        joints = changes.get("joints")
+        if isinstance(joints, Mapping) and joints and all(isinstance(v, Friction) for v in joints.values()):
+            changes = {**changes, "joints": _resolve_joints(joints, self.joints)}
+        fields = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        return Scenario(_joints_given="joints" in changes, **{**fields, **changes})
 
     def to_engine(self) -> dict[str, Any]:
         """The scenario as the engine reads it (plain data)."""
@@ -287,16 +509,12 @@ class Scenario:
 
         return {
             "bodies": [b.to_engine(f"bodies[{i}]") for i, b in enumerate(self.bodies)],
-            "joint_p": None if self.joint_p is None else _vec(self.joint_p, "joint_p", 3),
-            "joint_q": None if self.joint_q is None else _vec(self.joint_q, "joint_q", 3),
+            "joints": [j.to_engine(name, _alias_path) for name, j in self.joints.items()],
             "boom_radius": position(self.boom_radius, "boom_radius"),
             "boom_height": position(self.boom_height, "boom_height"),
             "slew": self.slew.to_engine("slew"),
-            "rotation": self.rotation.to_engine("rotation"),
             "phi0": _num(self.phi0, "phi0"),
-            "Phi0": _num(self.Phi0, "Phi0"),
             "initial": {k: _num(v, f"initial.{k}") for k, v in self.initial.items()},
-            "joints": {k: v.to_engine(f"joints.{k}") for k, v in self.joints.items()},
             "friction": self.friction,
             "t_end": _num(self.t_end, "t_end"),
             "output_step": _num(self.output_step, "output_step"),
@@ -320,7 +538,7 @@ class Scenario:
         """Check every field without running (raises :class:`ScenarioError`)."""
         from . import _engine
 
-        _engine.validate_crane(self.to_engine_json())
+        _engine.validate(self.to_engine_json())
 
 
 def _num(x: Any, path: str) -> float:

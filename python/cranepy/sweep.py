@@ -25,18 +25,17 @@ import polars as pl
 
 from . import _engine
 from .exceptions import CraneError, ScenarioError
-from .scenario import Scenario
+from .results import _to_result
+from .results import metrics as metrics_of
+from .scenario import FRICTION_FIELDS, Joint, Scenario, canonical_path
 
-METRICS = (
-    "drive_end", "peak_theta1", "peak_theta2", "residual_theta1", "residual_theta2", "time_to_rest",
-    "energy_dissipated", "max_F_Omega_radial", "max_F_P_radial", "max_abs_F_Omega_axial", "max_abs_F_P_axial",
-    "max_abs_M_f1", "max_abs_M_f2",
-)
-"""Summary metrics (SI units): ``drive_end`` [s] (when the drive inputs stop changing),
-``peak_theta*`` max|θ| [rad], ``residual_theta*`` half the peak-to-peak range of θ after
-the drive stops [rad], ``time_to_rest`` [s] (null if the chain is still moving at t_end, or without
-friction), ``energy_dissipated`` −W_friction [J], largest radial and |axial| reactions [N],
-largest |friction moment| [N·m]."""
+METRICS: tuple[str, ...] = tuple(metrics_of(Scenario())["name"])
+"""Summary metrics of the crane (SI units), as the engine names them (any scenario's, with
+units and descriptions: :func:`cranepy.metrics`): ``drive_end`` [s] (when the drive inputs
+stop changing), ``peak_theta*`` max|θ| [rad], ``residual_theta*`` half the peak-to-peak range
+of θ after the drive stops [rad], ``time_to_rest`` [s] (null if the chain is still moving at
+t_end, or without friction), ``energy_dissipated`` −W_friction [J], largest radial and |axial|
+reactions [N], largest |friction moment| [N·m]."""
 
 class ParameterPathError(ScenarioError):
     """A sweep parameter path that does not lead to a Scenario field."""
@@ -74,6 +73,9 @@ def _set(obj: Any, tokens: list[str | int], value: Any, path: str) -> Any:
         d = dict(obj)
         d[tok] = _set(d[tok], rest, value, path)
         return d
+    if isinstance(obj, Joint) and not obj.is_free and tok in FRICTION_FIELDS:
+        raise ParameterPathError(f"{path}: the joint is driven; friction ({tok}) applies to free joints only",
+                                 field=path)
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
         names = [f.name for f in dataclasses.fields(obj)]
         if tok not in names:
@@ -87,13 +89,13 @@ def with_parameters(base: Scenario, params: Mapping[str, Any]) -> Scenario:
     """``base`` with each dotted path in ``params`` set to its value."""
     sc: Any = base
     for path, value in params.items():
-        sc = _set(sc, _tokens(path), value, path)
+        sc = _set(sc, _tokens(canonical_path(path)), value, path)
     return sc
 
 
 def _run_chunk(jsons: list[str], workers: int | None, tables: bool) -> list[dict[str, Any]]:
     """Run a chunk of scenarios in this process (used locally and on Dask workers)."""
-    return _engine.sweep_crane(jsons, workers, tables)
+    return _engine.sweep(jsons, workers, tables)
 
 
 def sweep(
@@ -111,7 +113,8 @@ def sweep(
 
     - ``grid``: ``{"slew.peak": [...], "bodies[2].density": [...]}``, the Cartesian product.
     - ``scenarios``: an explicit list, of Scenarios or of ``{path: value}`` changes to ``base``.
-    - ``metrics``: which of :data:`METRICS` to keep (default all).
+    - ``metrics``: which of ``base``'s metrics (:func:`cranepy.metrics`; the crane's are
+      :data:`METRICS`) to keep (default all).
     - ``workers``: threads of the Rust engine (default: all cores; per Dask worker with
       ``client``).
     - ``progress``: a tqdm bar with scenarios per second (default: only on a terminal).
@@ -123,14 +126,13 @@ def sweep(
     A scenario that is invalid or fails part-way gives a row with its ``error`` and null
     metrics; the sweep goes on.
     """
-    from .results import _to_result
-
     if (grid is None) == (scenarios is None):
         raise ValueError("sweep: give exactly one of grid= or scenarios=")
-    keep = list(METRICS if metrics is None else metrics)
-    unknown = [m for m in keep if m not in METRICS]
+    available = tuple(metrics_of(base)["name"])
+    keep = list(available if metrics is None else metrics)
+    unknown = [m for m in keep if m not in available]
     if unknown:
-        raise ValueError(f"sweep: unknown metrics {unknown}; available: {', '.join(METRICS)}")
+        raise ValueError(f"sweep: unknown metrics {unknown}; available: {', '.join(available)}")
     if workers is not None and (not isinstance(workers, int) or workers < 1):
         raise ValueError(f"sweep: workers = {workers!r}: must be a whole number ≥ 1")
 
@@ -222,7 +224,7 @@ def _dispatch(jsons: list[str], workers: int | None, tables: bool, progress: boo
                 if bar is not None:
                     bar.update(n - bar.n)
 
-            out = _engine.sweep_crane(jsons, workers, tables, report if bar is not None else None)
+            out = _engine.sweep(jsons, workers, tables, report if bar is not None else None)
         else:
             out = _dispatch_dask(jsons, workers, tables, client, chunk_size, bar)
         if bar is not None:

@@ -10,10 +10,17 @@ Layout (``examples/paper.toml`` is the paper's computation)::
     kind = "trapezoid"           # or "constant" (value) or "tabulated" (times, values)
     start = 3.0
     ...
-    [initial]                    # theta1, theta2 [rad], dtheta1, dtheta2 [rad/s]
-    [[bodies]]                   # three: dims [m] + density [kg/m³], or mass, centre, inertia, length
-    [joints.omega]               # static, kinetic, journal_radius, ring_outer_radius, stick_band, ring, friction_circle
-    [joints.P]
+    [initial]                    # the free joints' angles [rad] and rates [rad/s]: theta1, dtheta1, ...
+    [[bodies]]                   # one per body: dims [m] + density [kg/m³], or mass, centre, inertia, length
+    [joints.omega]               # axis, coordinate, offset, angle0, static, kinetic, journal_radius,
+                                 # ring_outer_radius, stick_band, ring, friction_circle
+    [joints.Q.drive]             # a driven joint's rate θ̇(t) [rad/s], a profile table
+
+Tables ``[joints.<name>]`` named like the crane's joints (omega, P, Q), with the crane's three
+bodies, change those joints (a joint or key left out keeps its default: Table II); tables with
+other names define the whole chain, one joint per body, in file order. The crane's names
+``rotation`` (a table), ``Phi0``, ``joint_p``, ``joint_q`` stand for ``joints.Q.drive``,
+``joints.Q.angle0``, ``joints.P.offset``, ``joints.Q.offset``.
 
 Floats are written with Python's shortest round-trip repr, so ``to_toml`` then ``from_toml``
 gives back an equal scenario. Unknown keys are errors; every error names the file, the key and
@@ -30,7 +37,7 @@ from pathlib import Path
 from typing import Any
 
 from .exceptions import ScenarioError
-from .scenario import Body, Constant, Friction, Scenario, Tabulated, Trapezoid
+from .scenario import ALIASES, CRANE_JOINTS, Body, Constant, Joint, Scenario, Tabulated, Trapezoid
 
 _PROFILE_KEYS = {"trapezoid": ("start", "end", "peak", "ramp"), "constant": ("value",), "tabulated": ("times", "values")}
 _SCALARS = ("t_end", "output_step", "rtol", "atol", "max_step", "min_step", "event_tolerance", "max_rows", "max_steps", "error_estimate", "friction",
@@ -64,7 +71,7 @@ def dumps(sc: Scenario) -> str:
     """The scenario as TOML text."""
     lines = ["# cranepy scenario: SI units (m, kg, s, rad)"]
     for name in ("t_end", "output_step", "rtol", "atol", "max_step", "min_step", "event_tolerance", "friction",
-                 "phi0", "Phi0"):
+                 "phi0"):
         lines.append(f"{name} = {_fmt(getattr(sc, name))}")
     for name in ("max_rows", "max_steps"):
         lines.append(f"{name} = {int(getattr(sc, name))}")
@@ -73,23 +80,24 @@ def dumps(sc: Scenario) -> str:
         v = getattr(sc, name)
         if not isinstance(v, (Trapezoid, Constant, Tabulated)):
             lines.append(f"{name} = {_fmt(v)}")
-    for name in ("joint_p", "joint_q"):
-        v = getattr(sc, name)
-        if v is not None:
-            lines.append(f"{name} = {_fmt(list(v))}")
     tables: list[tuple[str, dict[str, Any]]] = []
     for name in ("boom_radius", "boom_height"):
         v = getattr(sc, name)
         if isinstance(v, (Trapezoid, Constant, Tabulated)):
             tables.append((f"[{name}]", _profile_table(v)))
     tables.append(("[slew]", _profile_table(sc.slew)))
-    tables.append(("[rotation]", _profile_table(sc.rotation)))
     tables.append(("[initial]", dict(sc.initial)))
     for b in sc.bodies:
         tables.append(("[[bodies]]", {f.name: getattr(b, f.name) for f in dataclasses.fields(b)
                                       if getattr(b, f.name) is not None}))
-    for j, fr in sc.joints.items():
-        tables.append((f"[joints.{j}]", dataclasses.asdict(fr)))
+    for name, j in sc.joints.items():
+        items = {f.name: getattr(j, f.name) for f in dataclasses.fields(j)
+                 if f.name != "drive" and getattr(j, f.name) is not None}
+        if j.drive is None:
+            items.pop("angle0")
+        tables.append((f"[joints.{name}]", items))
+        if j.drive is not None:
+            tables.append((f"[joints.{name}.drive]", _profile_table(j.drive)))
     for header, items in tables:
         lines.append("")
         lines.append(header)
@@ -169,7 +177,7 @@ def loads(text: str, source: str = "<string>") -> Scenario:
         except ScenarioError as e:
             raise fail(f"{field}.{e.field}" if e.field else field, str(e), e.value) from None
 
-    fields = {f.name for f in dataclasses.fields(Scenario)}
+    fields = {f.name for f in dataclasses.fields(Scenario)} | set(ALIASES)
     check_keys(data, tuple(sorted(fields)), "")
     changes: dict[str, Any] = {}
     for name in _SCALARS:
@@ -182,7 +190,6 @@ def loads(text: str, source: str = "<string>") -> Scenario:
         if name in data:
             changes[name] = profile(data[name], name)
     if "initial" in data:
-        check_keys(data["initial"], ("theta1", "theta2", "dtheta1", "dtheta2"), "initial")
         changes["initial"] = data["initial"]
     if "bodies" in data:
         bodies = []
@@ -194,16 +201,26 @@ def loads(text: str, source: str = "<string>") -> Scenario:
             bodies.append(Body(**b))
         changes["bodies"] = tuple(bodies)
     if "joints" in data:
-        joints = dict(Scenario().joints)
-        fr_keys = tuple(f.name for f in dataclasses.fields(Friction))
-        for j, fr in data["joints"].items():
-            if not isinstance(fr, dict):
-                raise fail(f"joints.{j}", "a table of friction data expected")
-            check_keys(fr, fr_keys, f"joints.{j}")
-            missing = [k for k in ("static", "kinetic", "journal_radius", "ring_outer_radius") if k not in fr]
-            if missing:
-                raise fail(f"joints.{j}", f"missing {', '.join(missing)}")
-            joints[j] = Friction(**fr)
+        tables = data["joints"]
+        if not isinstance(tables, dict):
+            raise fail("joints", "a table of joint tables expected ([joints.<name>])")
+        n_bodies = len(changes.get("bodies", Scenario().bodies))
+        # Tables named like the crane's joints, with the crane's three bodies, change those
+        # joints (a joint or a key left out keeps its default); any other names define the chain.
+        crane = set(tables) <= set(CRANE_JOINTS) and n_bodies == len(CRANE_JOINTS)
+        joint_keys = tuple(f.name for f in dataclasses.fields(Joint))
+        joints = dict(CRANE_JOINTS) if crane else {}
+        for name, table in tables.items():
+            if not isinstance(table, dict):
+                raise fail(f"joints.{name}", "a table of joint data expected")
+            check_keys(table, joint_keys, f"joints.{name}")
+            values = {k: (tuple(v) if isinstance(v, list) else v) for k, v in table.items()}
+            if "drive" in values:
+                values["drive"] = profile(values["drive"], f"joints.{name}.drive")
+            try:
+                joints[name] = dataclasses.replace(joints[name], **values) if name in joints else Joint(**values)
+            except ScenarioError as e:
+                raise fail(e.field or f"joints.{name}", str(e), e.value) from None
         changes["joints"] = joints
     try:
         sc = Scenario(**changes)
@@ -225,7 +242,7 @@ def read(path: str | Path) -> Scenario:
 
 def write(sc: Scenario, path: str | Path) -> None:
     """Write a scenario file (to a temporary name, then renamed into place)."""
-    p = Path(path)
-    tmp = p.with_name(p.name + ".tmp")
-    tmp.write_text(dumps(sc), encoding="utf-8")
-    tmp.replace(p)
+    from ._io import write_atomic
+
+    text = dumps(sc)
+    write_atomic(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))

@@ -36,11 +36,26 @@ fn summary_dict<'py>(py: Python<'py>, chain: &Chain, s: &Summary) -> PyResult<Bo
 /// (name, unit, description) rows.
 type Described = Vec<(String, String, String)>;
 
-fn output_dict<'py>(py: Python<'py>, out: Output) -> PyResult<Bound<'py, PyDict>> {
+/// How Python builds each column: `"value"` (floats), `"mode"` (the codes of a joint with
+/// friction, as stick/slip+/slip-), `"no_mode"` (a frictionless joint's: null).
+fn column_kinds(chain: &Chain) -> Vec<&'static str> {
+    let free = chain.free_joints();
+    Columns::new(chain)
+        .iter()
+        .map(|c| match c.quantity {
+            crate::output::Quantity::Mode(k) if chain.joints[free[k]].friction.is_some() => "mode",
+            crate::output::Quantity::Mode(_) => "no_mode",
+            _ => "value",
+        })
+        .collect()
+}
+
+fn output_dict<'py>(py: Python<'py>, chain: &Chain, out: Output) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     // One buffer, column after column: polars slices it without copying.
     let (names, data, capacity, rows) = out.table.into_raw();
     d.set_item("names", PyList::new(py, &names)?)?;
+    d.set_item("kinds", column_kinds(chain))?;
     d.set_item("data", data.into_pyarray(py))?;
     d.set_item("capacity", capacity)?;
     d.set_item("rows", rows)?;
@@ -121,7 +136,7 @@ fn simulate<'py>(
     match result {
         Ok(out) => {
             let summary = summarize(&p.chain, &out);
-            let d = output_dict(py, out)?;
+            let d = output_dict(py, &p.chain, out)?;
             d.set_item("summary", summary_dict(py, &p.chain, &summary)?)?;
             Ok(d)
         }
@@ -145,7 +160,7 @@ fn simulate<'py>(
                 );
                 (*t, values)
             });
-            let partial = output_dict(py, fail.partial)?;
+            let partial = output_dict(py, &p.chain, fail.partial)?;
             Err(errors::sim_error(
                 py,
                 &fail.error,
@@ -292,7 +307,7 @@ fn sweep<'py>(
             } => {
                 d.set_item("summary", summary_dict(py, &chain, &summary)?)?;
                 if let Some(o) = output {
-                    d.set_item("data", output_dict(py, o)?)?;
+                    d.set_item("data", output_dict(py, &chain, o)?)?;
                 }
             }
             SweepItem::Failed {

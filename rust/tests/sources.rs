@@ -1,0 +1,385 @@
+//! Tests of the named sources of generalized force (`cranepy::sources`, MODEL.md §9) against
+//! known answers. The sources are defined here: a viscous damper (joint moments) and a push (a
+//! force at a body's centre of mass), each implementing [`Source`].
+
+use cranepy::integrate::StepSettings;
+use cranepy::kinematics::Kinematics;
+use cranepy::model::{Chain, CraneSpec, GRAVITY};
+use cranepy::simulate::{simulate, Columns, Output, Quantity, Settings};
+use cranepy::sources::{Contribution, Source};
+use nalgebra::Vector3;
+use std::f64::consts::PI;
+
+/// Viscous damping of every free joint, `τ_k = −c_k·θ̇_k`.
+#[derive(Debug)]
+struct Damper {
+    name: &'static str,
+    /// c_k [N·m·s/rad], one per free joint.
+    c: Vec<f64>,
+}
+
+impl Source for Damper {
+    fn name(&self) -> &str {
+        self.name
+    }
+
+    fn contribute(
+        &self,
+        _t: f64,
+        _kin: &Kinematics,
+        _free: &[usize],
+        qd: &[f64],
+        out: &mut Contribution<'_>,
+    ) {
+        for (k, (&c, &w)) in self.c.iter().zip(qd).enumerate() {
+            out.joint[k] = -c * w;
+        }
+    }
+}
+
+/// A force on one body at its centre of mass, world frame: `F(t) = f0 + f1·sin(ω t)`.
+#[derive(Debug)]
+struct Push {
+    name: &'static str,
+    body: usize,
+    f0: Vector3<f64>,
+    f1: Vector3<f64>,
+    omega: f64,
+}
+
+impl Push {
+    fn force(&self, t: f64) -> Vector3<f64> {
+        self.f0 + self.f1 * (self.omega * t).sin()
+    }
+}
+
+impl Source for Push {
+    fn name(&self) -> &str {
+        self.name
+    }
+
+    fn contribute(
+        &self,
+        t: f64,
+        _kin: &Kinematics,
+        _free: &[usize],
+        _qd: &[f64],
+        out: &mut Contribution<'_>,
+    ) {
+        out.body[self.body] = self.force(t);
+    }
+}
+
+fn col<'a>(out: &'a Output, name: &str) -> &'a [f64] {
+    out.table
+        .column(name)
+        .unwrap_or_else(|| panic!("no column {name}"))
+}
+
+fn tight(t_end: f64, output_step: f64) -> Settings {
+    Settings {
+        t_end,
+        output_step,
+        step: StepSettings {
+            rtol: 1e-11,
+            atol: 1e-13,
+            max_step: 1e-2,
+            ..StepSettings::default()
+        },
+        ..Settings::default()
+    }
+}
+
+/// Local maxima of column `name`, refined by the parabola through the three rows around each:
+/// (time, value).
+fn peaks(out: &Output, name: &str) -> Vec<(f64, f64)> {
+    let t = col(out, "t");
+    let x = col(out, name);
+    let h = t[1] - t[0];
+    (1..x.len() - 1)
+        .filter(|&i| x[i] > x[i - 1] && x[i] >= x[i + 1])
+        .map(|i| {
+            let (a, b, c) = (x[i - 1], x[i], x[i + 1]);
+            let curv = a - 2.0 * b + c;
+            let s = 0.5 * (a - c) / curv;
+            (t[i] + s * h, b - 0.25 * (a - c) * s)
+        })
+        .collect()
+}
+
+/// 1. Viscous damping on a single frictionless pendulum: `J θ̈ + c θ̇ + m g l θ = 0` in the
+///    small, with J = I_c + m l². The maxima of `θ = A e^{−ζω₀t} cos(ω_d t − ψ)` are a damped
+///    period `T_d = 2π/(ω₀√(1−ζ²))` apart and shrink by `exp(−2πζ/√(1−ζ²))` from one to the
+///    next.
+#[test]
+fn viscous_damping_gives_the_damped_oscillators_log_decrement() {
+    let (m, l, ic) = (2.0, 1.5, 0.1);
+    let j = ic + m * l * l;
+    let k = m * GRAVITY * l;
+    let zeta = 0.02;
+    let c = 2.0 * zeta * (j * k).sqrt();
+    let mut chain = Chain::pendulum(m, l, ic).unwrap();
+    chain.sources.push(Damper {
+        name: "damping",
+        c: vec![c],
+    });
+    let omega0 = (k / j).sqrt();
+    let period_d = 2.0 * PI / (omega0 * (1.0 - zeta * zeta).sqrt());
+    let ratio = (-2.0 * PI * zeta / (1.0 - zeta * zeta).sqrt()).exp();
+    let out = simulate(&chain, &[1e-3], &[0.0], &tight(6.0 * period_d, 1e-3)).unwrap();
+    let p = peaks(&out, "theta1");
+    assert!(p.len() >= 5, "{} peaks", p.len());
+    let mut worst_ratio: f64 = 0.0;
+    let mut worst_spacing: f64 = 0.0;
+    for w in p.windows(2) {
+        let r = w[1].1 / w[0].1;
+        worst_ratio = worst_ratio.max((r / ratio - 1.0).abs());
+        worst_spacing = worst_spacing.max(((w[1].0 - w[0].0) / period_d - 1.0).abs());
+    }
+    let n = (p.len() - 1) as f64;
+    let decrement = (p[0].1 / p[p.len() - 1].1).ln() / n;
+    let exact = 2.0 * PI * zeta / (1.0 - zeta * zeta).sqrt();
+    println!(
+        "peaks {}: peak ratio rel. error {worst_ratio:.2e}, log decrement {decrement} vs {exact} \
+         (rel. {:.2e}), spacing vs T_d rel. {worst_spacing:.2e}",
+        p.len(),
+        (decrement / exact - 1.0).abs()
+    );
+    assert!(worst_ratio < 1e-4, "peak ratio off by {worst_ratio:e}");
+    assert!((decrement / exact - 1.0).abs() < 1e-4);
+    assert!(worst_spacing < 1e-5, "peak spacing off by {worst_spacing:e}");
+    // The damper only takes energy out, and all of it is its work.
+    let (e, w, pw) = (col(&out, "E"), col(&out, "W_damping"), col(&out, "P_damping"));
+    let dtheta = col(&out, "dtheta1");
+    let scale = e.iter().map(|x| x.abs()).fold(0.0, f64::max);
+    for i in 0..e.len() {
+        assert!(pw[i] <= 0.0);
+        assert!((pw[i] + c * dtheta[i] * dtheta[i]).abs() <= 1e-15 * c * dtheta[i].powi(2));
+        assert!((e[i] - e[0] - w[i]).abs() < 1e-10 * scale, "row {i}");
+    }
+}
+
+/// 2. A constant horizontal force F along +X on the pendulum's centre, with a damper so that
+///    it comes to rest.
+///
+///    Sign convention (kinematics.rs, `Axis::Y`): body frame `R = R_y(θ)` with columns
+///    `(cos θ, 0, −sin θ)`, `(0, 1, 0)`, `(sin θ, 0, cos θ)`, so the centre `(0, 0, −l)` of the
+///    body frame sits at `C = (−l sin θ, 0, −l cos θ)`: a positive θ moves the centre towards
+///    −X (right-hand rule: about +y, +z turns towards +x, so −z towards −x).
+///    Potential `V = −m g l cos θ − F·C_x = −m g l cos θ + F l sin θ`;
+///    `V' = m g l sin θ + F l cos θ = 0` at `tan θ = −F/(m g)`: the centre goes to +X,
+///    `C_x = l sin(atan(F/(m g))) > 0`, as a push along +X must do.
+#[test]
+fn constant_force_deflects_the_pendulum_to_its_static_angle() {
+    let (m, l, ic) = (2.0, 1.5, 0.1);
+    let force = 5.0;
+    let j = ic + m * l * l;
+    // Stiffness about the deflected equilibrium: V'' = l·√((m g)² + F²); ζ ≈ 0.7 there.
+    let k_eq = l * ((m * GRAVITY).powi(2) + force * force).sqrt();
+    let c = 2.0 * 0.7 * (j * k_eq).sqrt();
+    let mut chain = Chain::pendulum(m, l, ic).unwrap();
+    chain.sources.push(Damper {
+        name: "damping",
+        c: vec![c],
+    });
+    chain.sources.push(Push {
+        name: "push",
+        body: 0,
+        f0: Vector3::new(force, 0.0, 0.0),
+        f1: Vector3::zeros(),
+        omega: 0.0,
+    });
+    let out = simulate(&chain, &[0.0], &[0.0], &tight(20.0, 1e-2)).unwrap();
+    let theta = col(&out, "theta1");
+    let expected = -(force / (m * GRAVITY)).atan();
+    let last = theta.len() - 1;
+    let err = (theta[last] - expected).abs();
+    println!(
+        "θ_end = {} rad, expected {expected} rad: error {err:.2e} rad; dθ_end {:.2e}",
+        theta[last],
+        col(&out, "dtheta1")[last]
+    );
+    assert!(err < 1e-6, "θ = {} vs {expected}", theta[last]);
+    assert!(col(&out, "dtheta1")[last].abs() < 1e-6);
+    let cx = col(&out, "C1_x");
+    assert!((cx[last] - l * (force / (m * GRAVITY)).atan().sin()).abs() < 1e-6);
+    assert!(cx[last] > 0.0, "a push along +X moves the centre to +X");
+    // A constant force is conservative: its work is F·ΔC_x on every row; with the damper's
+    // work it accounts for the whole change of E.
+    let (e, wp, wd) = (col(&out, "E"), col(&out, "W_push"), col(&out, "W_damping"));
+    let scale = e.iter().map(|x| x.abs()).fold(0.0, f64::max);
+    let mut worst_work: f64 = 0.0;
+    let mut worst_balance: f64 = 0.0;
+    for i in 0..e.len() {
+        worst_work = worst_work.max((wp[i] - force * (cx[i] - cx[0])).abs());
+        worst_balance = worst_balance.max((e[i] - e[0] - wp[i] - wd[i]).abs());
+    }
+    println!("|W_push − FΔC_x| ≤ {worst_work:.2e} J, balance ≤ {worst_balance:.2e} J (scale {scale:.3} J)");
+    assert!(worst_work < 1e-10 * scale);
+    assert!(worst_balance < 1e-10 * scale);
+}
+
+/// The paper's crane with friction, and what a run needs for the source tests.
+fn paper_crane() -> Chain {
+    Chain::crane(CraneSpec::paper(true)).unwrap()
+}
+
+/// A time-varying horizontal force on the log (body index 2, body III), small enough at t = 0
+/// that both joints start stuck.
+fn crane_push() -> Push {
+    Push {
+        name: "push",
+        body: 2,
+        f0: Vector3::new(20.0, 30.0, 0.0),
+        f1: Vector3::new(150.0, -250.0, 0.0),
+        omega: 1.1,
+    }
+}
+
+/// The paper's crane with a damper on both free joints and [`crane_push`].
+fn crane_with_sources() -> Chain {
+    let mut chain = paper_crane();
+    chain.sources.push(Damper {
+        name: "damping",
+        c: vec![60.0, 40.0],
+    });
+    chain.sources.push(crane_push());
+    chain
+}
+
+/// 3. Energy balance with sources on (MODEL.md §9): `E − E(0) = W_drive + W_friction + Σ W_s` on
+///    every row, on the paper's crane with friction, a damper and a force on the log. The
+///    reaction pass sees the body force: at t = 0 the chain hangs at rest with both joints
+///    stuck (all accelerations zero), so `F_Ω = Σ m_i (a_i − g) − F = (−F_x, −F_y, M g)`: at Ω
+///    (axis +Y at φ = 0) `|R⊥| = √(F_x² + (M g)²)` and `F·e = −F_y`; at P (axis +X of body I)
+///    `F_P = (−F_x, −F_y, (m₂ + m₃) g)`, `|R⊥| = √(F_y² + ((m₂ + m₃) g)²)`, `F·e = −F_x`.
+#[test]
+fn energy_balance_holds_with_sources_and_reactions_see_the_body_force() {
+    let chain = crane_with_sources();
+    let push = crane_push();
+    let s = Settings {
+        t_end: 20.0,
+        ..Settings::default()
+    };
+    let out = simulate(&chain, &[0.0, 0.0], &[0.0, 0.0], &s).unwrap();
+    let e = col(&out, "E");
+    let (wd, wf) = (col(&out, "W_drive"), col(&out, "W_friction"));
+    let (wdamp, wpush) = (col(&out, "W_damping"), col(&out, "W_push"));
+    let scale = e.iter().map(|x| x.abs()).fold(0.0, f64::max);
+    let mut worst: f64 = 0.0;
+    for i in 0..e.len() {
+        let balance = e[i] - e[0] - (wd[i] + wf[i] + wdamp[i] + wpush[i]);
+        worst = worst.max(balance.abs());
+    }
+    let last = e.len() - 1;
+    println!(
+        "balance ≤ {worst:.2e} J (scale max|E| {scale:.1} J, {:.2e}); W_drive {:.1} J, \
+         W_friction {:.1} J, W_damping {:.1} J, W_push {:.1} J at the end",
+        worst / scale,
+        wd[last],
+        wf[last],
+        wdamp[last],
+        wpush[last]
+    );
+    assert!(worst < 1e-8 * scale, "balance off by {worst} J");
+    // Every source did something, and the damper only takes energy out.
+    assert!(wdamp[last] < -1.0 && wpush[last].abs() > 1.0 && wf[last] < -1.0);
+    assert!(col(&out, "P_damping").iter().all(|&p| p <= 0.0));
+    assert!(wdamp.windows(2).all(|w| w[1] <= w[0]));
+    // Row 0: everything at rest, both joints stuck; the reactions carry the push.
+    for mode in ["mode1", "mode2"] {
+        assert_eq!(col(&out, mode)[0], 0.0, "{mode} starts stuck");
+    }
+    let mass: Vec<f64> = chain.bodies.iter().map(|b| b.mass).collect();
+    let (w_all, w_p) = (
+        mass.iter().sum::<f64>() * GRAVITY,
+        (mass[1] + mass[2]) * GRAVITY,
+    );
+    let f = push.force(0.0);
+    let expect = [
+        ("F_Omega_radial", (f.x * f.x + w_all * w_all).sqrt()),
+        ("F_Omega_axial", -f.y),
+        ("F_P_radial", (f.y * f.y + w_p * w_p).sqrt()),
+        ("F_P_axial", -f.x),
+    ];
+    for (name, value) in expect {
+        let got = col(&out, name)[0];
+        println!("{name}(0) = {got} N, expected {value} N");
+        assert!((got - value).abs() < 1e-9 * w_all, "{name}: {got} vs {value}");
+    }
+    // Against the same run without the sources: the reaction at Ω differs.
+    let plain = simulate(&paper_crane(), &[0.0, 0.0], &[0.0, 0.0], &s).unwrap();
+    let (a, b) = (col(&out, "F_Omega_radial"), col(&plain, "F_Omega_radial"));
+    let diff = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    println!("max |ΔF_Omega_radial| against the run without sources: {diff:.2} N");
+    assert!(diff > 10.0, "the push must change the reaction at Ω ({diff} N)");
+    assert!((a[0] - b[0]).abs() > 1e-3, "row 0 must differ");
+}
+
+/// 4. A chain without sources: its run does not depend on sources pushed onto a clone, it has no
+///    source columns, and a source that contributes nothing leaves the motion bit for bit as it
+///    was (the step control's max-norm sees an error of exactly 0 in the extra work).
+#[test]
+fn a_chain_without_sources_is_unchanged() {
+    let chain = paper_crane();
+    let mut with = chain.clone();
+    with.sources.push(Damper {
+        name: "damping",
+        c: vec![60.0, 40.0],
+    });
+    assert!(chain.sources.is_empty() && with.sources.len() == 1);
+    assert_ne!(chain, with);
+    let s = Settings::default();
+    let a = simulate(&chain, &[0.0, 0.0], &[0.0, 0.0], &s).unwrap();
+    let b = simulate(&chain.clone(), &[0.0, 0.0], &[0.0, 0.0], &s).unwrap();
+    assert_eq!(a.table.names, b.table.names);
+    assert_eq!(a.table.rows(), b.table.rows());
+    for (name, (x, y)) in a.table.names.iter().zip(a.table.columns().zip(b.table.columns())) {
+        assert!(
+            x.iter().zip(y).all(|(u, v)| u.to_bits() == v.to_bits()),
+            "column {name} differs"
+        );
+    }
+    assert_eq!(a.events, b.events);
+    assert_eq!(a.stats, b.stats);
+    // No source columns: none holds a source's power or work, and the only powers and works
+    // are the drive's and friction's (`P_x`, `P_y`, `P_z` are joint P's point).
+    let columns = Columns::new(&chain);
+    assert_eq!(columns.names(), a.table.names);
+    assert!(columns.iter().all(|c| !matches!(
+        c.quantity,
+        Quantity::SourcePower(_) | Quantity::SourceWork(_)
+    )));
+    let power_or_work: Vec<&str> = columns
+        .iter()
+        .filter(|c| c.unit == "W" || c.unit == "J")
+        .filter(|c| c.name.starts_with("P_") || c.name.starts_with("W_"))
+        .map(|c| c.name.as_str())
+        .collect();
+    assert_eq!(
+        power_or_work,
+        ["P_drive", "W_drive", "P_friction", "W_friction"]
+    );
+    // A source that is there but puts nothing on the chain: same motion, bit for bit.
+    let mut null = chain.clone();
+    null.sources.push(Damper {
+        name: "idle",
+        c: vec![0.0, 0.0],
+    });
+    let n = simulate(&null, &[0.0, 0.0], &[0.0, 0.0], &s).unwrap();
+    assert_eq!(n.table.names.len(), a.table.names.len() + 2);
+    for (name, x) in a.table.names.iter().zip(a.table.columns()) {
+        let y = n.table.column(name).unwrap();
+        assert!(
+            x.iter().zip(y).all(|(u, v)| u.to_bits() == v.to_bits()),
+            "column {name} differs with an idle source"
+        );
+    }
+    assert!(col(&n, "W_idle").iter().all(|&w| w == 0.0));
+    assert_eq!(a.events, n.events);
+    assert_eq!(a.stats.steps, n.stats.steps);
+}

@@ -81,7 +81,7 @@ def test_log_rotation_against_an_off_axis_centre() -> None:
                                 joint_p=(0.02, 0.01, -1.0), joint_q=(0.0, 0.03, -0.9), phi0=0.3, Phi0=0.5,
                                 initial={"theta1": 0.2, "theta2": 0.1})
     r = cranepy.simulate(sc)
-    origins, rots = view3d._chain_frames(r, slice(None))
+    origins, rots = view3d.chain_frames(r, slice(None))
     table = lambda k: np.stack([r.table[f"{k}_{a}"].to_numpy() for a in "xyz"], -1)  # noqa: E731
     np.testing.assert_allclose(origins[:, 1], table("P"), rtol=0, atol=1e-9)
     np.testing.assert_allclose(origins[:, 2], table("Q"), rtol=0, atol=1e-9)

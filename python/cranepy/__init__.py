@@ -15,6 +15,7 @@ from .exceptions import CraneError, IntegrationError, InternalError, ScenarioErr
 from .results import Result, columns, info, metrics, simulate
 from .scenario import Body, Constant, Friction, Joint, Scenario, Tabulated, Trapezoid
 from .sweep import sweep
+from . import plot as _plot, tomlio as _tomlio  # noqa: E402,F401  (they give Result.plot, Scenario.to_toml/from_toml)
 
 __all__ = [
     "Body",

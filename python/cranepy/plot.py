@@ -6,30 +6,47 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import matplotlib
-
-matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from . import results as _results  # noqa: E402
+
 if TYPE_CHECKING:
+    from typing import Any
+
     from matplotlib.figure import Figure
 
     from .results import Result
 
-STYLE = {
-    "figure.figsize": (7.0, 4.2),
-    "figure.dpi": 120,
-    "axes.grid": True,
-    "grid.alpha": 0.3,
-    "axes.spines.top": False,
-    "axes.spines.right": False,
-    "font.size": 10,
-    "legend.frameon": False,
-    "savefig.bbox": "tight",
-}
+from ._style import STYLE  # noqa: E402
 
-POINTS = (("Omega", "Ω (boom tip)"), ("C1", "C₁ (link)"), ("C2", "C₂ (gripper)"), ("C3", "C₃ (load)"))
+#: The crane's symbols for its coordinates and joints (other chains are labelled by their names).
+SYMBOLS = {"theta1": "θ₁", "theta2": "θ₂", "theta3": "θ₃", "theta4": "θ₄", "Phi": "Φ", "omega": "Ω"}
+#: The crane's names of its bodies.
+CRANE_BODIES = ("link", "gripper", "load")
+
+
+def _sym(name: str) -> str:
+    return SYMBOLS.get(name, name)
+
+
+def _free(r: "Result") -> list[tuple[str, str]]:
+    """(joint name, coordinate) of each free joint, in order."""
+    return [(n, str(j.coordinate)) for n, j in r.scenario.joints.items() if j.is_free]
+
+
+def _points(r: "Result") -> list[tuple[str, str]]:
+    """The boom tip and the bodies' centres: (column prefix, label)."""
+    first = next(iter(r.scenario.joints))
+    nb = len(r.scenario.bodies)
+    names = CRANE_BODIES if nb == len(CRANE_BODIES) else tuple(f"body {i + 1}" for i in range(nb))
+    subs = "₀₁₂₃₄₅₆₇₈₉"
+    return [(first[:1].upper() + first[1:], "Ω (boom tip)"),
+            *((f"C{i + 1}", f"C{''.join(subs[int(d)] for d in str(i + 1))} ({names[i]})") for i in range(nb))]
+
+
+def _has_friction(r: "Result") -> bool:
+    return r.scenario.friction and any(j.has_friction for j in r.scenario.joints.values() if j.is_free)
 
 
 def _col(r: "Result", name: str) -> np.ndarray:
@@ -51,19 +68,21 @@ def _against_time(r: "Result", series: tuple[tuple[str, str], ...], ylabel: str,
 
 def fig_drive(r: "Result") -> "Figure":
     """Fig. 5: the kinematic forcing, φ̇ and Φ̇ against time."""
-    return _against_time(r, (("dphi", "φ̇ (slewing)"), ("dPhi", "Φ̇ (rotator)")),
+    driven = [(f"d{j.coordinate}", "Φ̇ (rotator)" if j.coordinate == "Phi" else f"d{j.coordinate}/dt (joint {n})")
+              for n, j in r.scenario.joints.items() if not j.is_free]
+    return _against_time(r, (("dphi", "φ̇ (slewing)"), *driven),
                          "angular velocity [rad/s]", "Kinematic forcing (paper Fig. 5)")
 
 
 def fig_angles(r: "Result") -> "Figure":
     """Fig. 6: the response θ₁, θ₂ against time."""
-    return _against_time(r, (("theta1", "θ₁ (joint Ω)"), ("theta2", "θ₂ (joint P)")),
+    return _against_time(r, tuple((c, f"{_sym(c)} (joint {_sym(n)})") for n, c in _free(r)),
                          "angle [rad]", "Generalized coordinates (paper Fig. 6)")
 
 
 def _projection(r: "Result", second: str, title: str) -> "Figure":
     fig, ax = plt.subplots(figsize=(6.0, 5.5))
-    for key, label in POINTS:
+    for key, label in _points(r):
         x, y = _col(r, f"{key}_x"), _col(r, f"{key}_{second}")
         ax.plot(x, y, label=label)
         ax.plot(x[:1], y[:1], "o", color=ax.lines[-1].get_color(), ms=4)
@@ -108,21 +127,24 @@ def fig_energy(r: "Result") -> "Figure":
 
 def fig_friction(r: "Result") -> "Figure":
     """Friction moments M_f1 (Ω), M_f2 (P) against time."""
-    return _against_time(r, (("M_f1", "M_f1 (joint Ω)"), ("M_f2", "M_f2 (joint P)")),
+    return _against_time(r, tuple((f"M_f{k + 1}", f"M_f{k + 1} (joint {_sym(n)})") for k, (n, _) in enumerate(_free(r))),
                          "friction moment [N·m]", "Friction moments")
 
 
 def fig_reactions(r: "Result") -> "Figure":
     """Reaction magnitudes at Ω and P: radial |R⊥| and axial F·e."""
-    fig, (a1, a2) = plt.subplots(2, 1, sharex=True, figsize=(7.0, 5.5))
+    free = _free(r)
+    fig, axes = plt.subplots(len(free), 1, sharex=True, figsize=(7.0, 1.2 + 2.15 * len(free)), squeeze=False)
     t = _col(r, "t")
-    for ax, key, name in ((a1, "Omega", "Ω"), (a2, "P", "P")):
+    for ax, (name, _) in zip(axes[:, 0], free):
+        key = name[:1].upper() + name[1:]
+        name = _sym(name)
         ax.plot(t, _col(r, f"F_{key}_radial"), label=f"radial |R⊥| at {name}")
         ax.plot(t, _col(r, f"F_{key}_axial"), label=f"axial F·e at {name}")
         ax.set_ylabel("force [N]")
         ax.legend(fontsize=8)
-    a1.set_title("Joint reactions")
-    a2.set_xlabel("time t [s]")
+    axes[0, 0].set_title("Joint reactions")
+    axes[-1, 0].set_xlabel("time t [s]")
     return fig
 
 
@@ -131,7 +153,8 @@ def fig_stick_slip(r: "Result") -> "Figure":
     fig, ax = plt.subplots(figsize=(7.0, 2.6))
     t = _col(r, "t")
     colors = {"stick": "tab:red", "slip+": "tab:blue", "slip-": "tab:cyan"}
-    for row, (col, name) in enumerate((("mode1", "Ω"), ("mode2", "P"))):
+    free = _free(r)
+    for row, (col, name) in enumerate((f"mode{k + 1}", _sym(n)) for k, (n, _) in enumerate(free)):
         modes = r.table[col].cast(str).to_list()
         start = 0
         for i in range(1, len(modes) + 1):
@@ -140,7 +163,7 @@ def fig_stick_slip(r: "Result") -> "Figure":
                     end = t[i] if i < len(modes) else t[-1]
                     ax.barh(row, end - t[start], left=t[start], color=colors[modes[start]], height=0.6)
                 start = i
-    ax.set_yticks([0, 1], ["joint Ω", "joint P"])
+    ax.set_yticks(list(range(len(free))), [f"joint {_sym(n)}" for n, _ in free])
     ax.set_xlabel("time t [s]")
     handles = [plt.Rectangle((0, 0), 1, 1, color=c) for c in colors.values()]
     ax.legend(handles, list(colors), ncol=3, loc="lower right", bbox_to_anchor=(1.0, 1.02), fontsize=8)
@@ -174,7 +197,7 @@ def save_figures(r: "Result", out: Path, names: list[str] | None = None) -> list
     figures = dict(FIGURES)
     figures["reactions"] = fig_reactions
     figures["chain_3d"] = fig_chain_3d
-    if r.scenario.friction:
+    if _has_friction(r):
         figures.update(FRICTION_FIGURES)
     if names is not None:
         unknown = set(names) - set(figures)
@@ -190,3 +213,12 @@ def save_figures(r: "Result", out: Path, names: list[str] | None = None) -> list
             plt.close(fig)
             paths.append(path)
     return paths
+
+
+def _plot(self: "Result", out: str | Path, **kwargs: "Any") -> list[Path]:
+    """Draw the standard figures into the folder ``out``; returns the files written."""
+    return save_figures(self, Path(out), **kwargs)
+
+
+# Figures sit above results (the module tree has no cycle): they give Result its plot method.
+_results.Result.plot = _plot  # type: ignore[method-assign]

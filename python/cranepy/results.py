@@ -36,7 +36,7 @@ from __future__ import annotations
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import polars as pl
@@ -89,18 +89,18 @@ class Result:
         self._write_parquet(self.events, Path(path))
 
     def _write_parquet(self, frame: pl.DataFrame, path: Path) -> None:
-        from . import __version__, tomlio
+        from . import tomlio
+        from ._engine import __version__
 
         from ._io import write_atomic
 
         metadata = {"cranepy_version": __version__, "cranepy_scenario": tomlio.dumps(self.scenario)}
         write_atomic(path, lambda tmp: frame.write_parquet(tmp, metadata=metadata))
 
-    def plot(self, out: str | Path, **kwargs: Any) -> list[Path]:
-        """Draw the standard figures into the folder ``out``; returns the files written."""
-        from .plot import save_figures
-
-        return save_figures(self, Path(out), **kwargs)
+    if TYPE_CHECKING:  # defined by cranepy.plot, which sits above this module
+        def plot(self, out: str | Path, **kwargs: Any) -> list[Path]:
+            """Draw the standard figures into the folder ``out``; returns the files written."""
+            ...
 
 
 def columns(scenario: Scenario) -> pl.DataFrame:

@@ -14,7 +14,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any, Callable, Union
+from typing import TYPE_CHECKING, Any, Callable, Union
 
 from .exceptions import ScenarioError
 
@@ -465,18 +465,13 @@ class Scenario:
                    rotation=Trapezoid(start=7.0, end=10.0, peak=0.5, ramp=0.5))
         return base.replace(**changes) if changes else base
 
-    @classmethod
-    def from_toml(cls, path: "str | Path") -> "Scenario":
-        """Read a scenario file (TOML, format in :mod:`cranepy.tomlio`)."""
-        from . import tomlio
+    if TYPE_CHECKING:  # defined by cranepy.tomlio, the file format, which sits above this module
+        @classmethod
+        def from_toml(cls, path: "str | Path") -> "Scenario":
+            """Read a scenario file (TOML, format in :mod:`cranepy.tomlio`)."""
 
-        return tomlio.read(path)
-
-    def to_toml(self, path: "str | Path") -> None:
-        """Write this scenario as a TOML file; :meth:`from_toml` reads back an equal scenario."""
-        from . import tomlio
-
-        tomlio.write(self, path)
+        def to_toml(self, path: "str | Path") -> None:
+            """Write this scenario as a TOML file; :meth:`from_toml` reads back an equal scenario."""
 
     def drive_end(self) -> float:
         """Time [s] after which every drive input is constant (0 if none moves)."""

@@ -246,3 +246,19 @@ def write(sc: Scenario, path: str | Path) -> None:
 
     text = dumps(sc)
     write_atomic(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+
+
+def _from_toml(cls: type[Scenario], path: str | Path) -> Scenario:
+    """Read a scenario file (TOML, format in :mod:`cranepy.tomlio`)."""
+    return read(path)
+
+
+def _to_toml(self: Scenario, path: str | Path) -> None:
+    """Write this scenario as a TOML file; :meth:`from_toml` reads back an equal scenario."""
+    write(self, path)
+
+
+# The file format sits above the scenario (the module tree has no cycle): it gives the Scenario
+# its TOML methods when the package is imported.
+Scenario.from_toml = classmethod(_from_toml)  # type: ignore[method-assign,assignment]
+Scenario.to_toml = _to_toml  # type: ignore[method-assign]

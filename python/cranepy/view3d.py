@@ -1,9 +1,10 @@
 """3-D views of a run: the chain (link, gripper, log) as boxes in the global frame OXYZ.
 
-The geometry is rebuilt from the result table with the conventions of MODEL.md §2: the angles
-``theta1``, ``theta2``, ``phi``, ``Phi`` [rad] and the boom tip ``Omega_*`` [m] give the
-rotations R₁ = Rz(φ)Ry(θ₁), R₂ = R₁Rx(θ₂), R₃ = R₂Rz(Φ) and the joints Ω, P, Q; each body is
-drawn as its box in its own frame (origin at the joint that carries it, hanging along −z).
+The geometry comes from the engine: for each output row, the joints' points and the bodies'
+orientations (for the crane R₁ = Rz(φ)Ry(θ₁), R₂ = R₁Rx(θ₂), R₃ = R₂Rz(Φ), docs/model.md) are
+evaluated by the engine's kinematics from the row's time and free angles
+(:func:`chain_frames`); each body is drawn as its box in its own frame (origin at the joint
+that carries it, hanging along −z). Any chain of bodies is drawn, not only the crane's three.
 
 - :func:`chain_boxes`: the 8 world-frame corners of each box at one instant [m].
 - :func:`fig_chain_3d`: a matplotlib 3-D figure of the chain at a few instants, with the traces
@@ -19,15 +20,12 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import matplotlib
-
-matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib import animation  # noqa: E402
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
 
-from .plot import STYLE  # noqa: E402
+from ._style import STYLE  # noqa: E402
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -35,11 +33,23 @@ if TYPE_CHECKING:
     from .results import Result
     from .scenario import Body
 
-#: Names of the three bodies, in chain order.
+#: Names of the crane's three bodies, in chain order (other chains: "body i").
 BODY_NAMES = ("link", "gripper", "log")
 #: Colours of the bodies and of their centres' traces (the same as C₁, C₂, C₃ in plot.py's
-#: trajectory figures, which use the default colour cycle after Ω).
-BODY_COLORS = ("tab:orange", "tab:green", "tab:red")
+#: trajectory figures, which use the default colour cycle after Ω); repeated for longer chains.
+BODY_COLORS = ("tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:olive")
+
+
+def _body_name(result: "Result", i: int) -> str:
+    return BODY_NAMES[i] if len(result.scenario.bodies) == len(BODY_NAMES) else f"body {i + 1}"
+
+
+def _body_color(i: int) -> str:
+    return BODY_COLORS[i % len(BODY_COLORS)]
+
+
+def _sub(i: int) -> str:
+    return "C" + "".join("₀₁₂₃₄₅₆₇₈₉"[int(d)] for d in str(i + 1))
 OMEGA_COLOR = "tab:blue"
 #: Width [m] of the box drawn for a body given by mass properties instead of dims.
 THIN_WIDTH = 0.1
@@ -79,43 +89,26 @@ def _local_corners(dims: tuple[float, float, float]) -> np.ndarray:
     return _CORNER_SIGNS * np.array([a / 2, b / 2, -c])
 
 
-def _rx(q: np.ndarray) -> np.ndarray:
-    c, s, o, i = np.cos(q), np.sin(q), np.zeros_like(q), np.ones_like(q)
-    return np.stack([np.stack([i, o, o], -1), np.stack([o, c, -s], -1), np.stack([o, s, c], -1)], -2)
+def chain_frames(result: "Result", rows: np.ndarray | slice) -> tuple[np.ndarray, np.ndarray]:
+    """Body frames at the table rows ``rows``, from the engine's kinematics: origins
+    (n, bodies, 3) [m] (the joints' points) and rotations (n, bodies, 3, 3) (columns: the body's
+    axes in the global frame), indexed [row, body, ...]."""
+    from . import _engine
 
-
-def _ry(q: np.ndarray) -> np.ndarray:
-    c, s, o, i = np.cos(q), np.sin(q), np.zeros_like(q), np.ones_like(q)
-    return np.stack([np.stack([c, o, s], -1), np.stack([o, i, o], -1), np.stack([-s, o, c], -1)], -2)
-
-
-def _rz(q: np.ndarray) -> np.ndarray:
-    c, s, o, i = np.cos(q), np.sin(q), np.zeros_like(q), np.ones_like(q)
-    return np.stack([np.stack([c, -s, o], -1), np.stack([s, c, o], -1), np.stack([o, o, i], -1)], -2)
-
-
-def _chain_frames(result: "Result", rows: np.ndarray | slice) -> tuple[np.ndarray, np.ndarray]:
-    """Body frames at the table rows ``rows``: origins (n, 3, 3) [m] (Ω, P, Q) and rotations
-    (n, 3, 3, 3) (R₁, R₂, R₃), indexed [row, body, ...]."""
     tab = result.table
-    col = lambda name: np.asarray(tab[name].to_numpy(), dtype=float)[rows]  # noqa: E731
-    r1 = _rz(col("phi")) @ _ry(col("theta1"))
-    r2 = r1 @ _rx(col("theta2"))
-    r3 = r2 @ _rz(col("Phi"))
-    omega = np.stack([col("Omega_x"), col("Omega_y"), col("Omega_z")], -1)
-    sc = result.scenario
-    l1, l2 = _body_dims(sc.bodies[0])[2], _body_dims(sc.bodies[1])[2]
-    d_p = np.array(sc.joint_p if sc.joint_p is not None else (0.0, 0.0, -l1), dtype=float)
-    d_q = np.array(sc.joint_q if sc.joint_q is not None else (0.0, 0.0, -l2), dtype=float)
-    p = omega + r1 @ d_p
-    q = p + r2 @ d_q
-    return np.stack([omega, p, q], 1), np.stack([r1, r2, r3], 1)
+    t = np.asarray(tab["t"].to_numpy(), dtype=float)[rows]
+    coords = result.scenario.coordinates
+    q = np.stack([np.asarray(tab[c].to_numpy(), dtype=float)[rows] for c in coords], -1) if coords \
+        else np.zeros((len(t), 0))
+    origins, rotations = _engine.frames(result.scenario.to_engine_json(), t.tolist(), q.tolist())
+    nb = len(result.scenario.bodies)
+    return origins.reshape(len(t), nb, 3), rotations.reshape(len(t), nb, 3, 3)
 
 
 def _boxes_at(result: "Result", rows: np.ndarray | slice) -> np.ndarray:
-    """World corners (n, 3, 8, 3) [m] of the three boxes at the table rows ``rows``."""
-    origins, rots = _chain_frames(result, rows)
-    local = np.stack([_local_corners(_body_dims(b)) for b in result.scenario.bodies])  # (3, 8, 3)
+    """World corners (n, bodies, 8, 3) [m] of the boxes at the table rows ``rows``."""
+    origins, rots = chain_frames(result, rows)
+    local = np.stack([_local_corners(_body_dims(b)) for b in result.scenario.bodies])  # (bodies, 8, 3)
     # corner_world = origin + R · corner_local
     return origins[:, :, None, :] + np.einsum("nbij,bkj->nbki", rots, local)
 
@@ -144,7 +137,7 @@ def chain_boxes(result: "Result", t: float) -> list[np.ndarray]:
     corners 0–3 of body I (4–7 of body II) is the joint P (of body II, Q).
     """
     boxes = _boxes_at(result, np.array([nearest_row(result, t)]))[0]
-    return [boxes[i].copy() for i in range(3)]
+    return [boxes[i].copy() for i in range(len(boxes))]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -171,7 +164,7 @@ def _limits(result: "Result", pad: float = 0.15) -> tuple[np.ndarray, np.ndarray
     n = result.table.height
     rows = np.unique(np.r_[np.arange(0, n, max(1, n // 600)), n - 1])
     pts = _boxes_at(result, rows).reshape(-1, 3)
-    omega = np.stack([result.table[f"Omega_{a}"].to_numpy() for a in "xyz"], -1)
+    omega = np.stack([result.table[f"{_base_point(result)}_{a}"].to_numpy() for a in "xyz"], -1)
     pts = np.vstack([pts, omega])
     return pts.min(0) - pad, pts.max(0) + pad
 
@@ -180,8 +173,8 @@ def _view_azimuth(result: "Result", rows: np.ndarray) -> float:
     """A view azimuth [deg] from which the log is seen side-on as much as possible at the rows
     ``rows``: the one (in 5° steps, nearest −60°, matplotlib's default, among equals) that
     maximizes the smallest angle between the line of sight and the log's horizontal long axis."""
-    _, rots = _chain_frames(result, rows)
-    ex = rots[:, 2, :, 0]  # log's x axis in the world frame
+    _, rots = chain_frames(result, rows)
+    ex = rots[:, -1, :, 0]  # the last body's (the log's) x axis in the world frame
     angles = np.arctan2(ex[:, 1], ex[:, 0])
     flat = np.hypot(ex[:, 0], ex[:, 1]) > 0.3  # ignore instants where the log stands upright
     if not flat.any():
@@ -211,9 +204,15 @@ def _faces(corners: np.ndarray) -> list[np.ndarray]:
     return [corners[list(f)] for f in BOX_FACES]
 
 
+def _base_point(result: "Result") -> str:
+    """Column prefix of the first joint's point (the boom tip Ω for the crane)."""
+    name = next(iter(result.scenario.joints))
+    return name[:1].upper() + name[1:]
+
+
 def _traces(result: "Result") -> dict[str, np.ndarray]:
     return {k: np.stack([result.table[f"{k}_{a}"].to_numpy() for a in "xyz"], -1)
-            for k in ("Omega", "C1", "C2", "C3")}
+            for k in (_base_point(result), *(f"C{i + 1}" for i in range(len(result.scenario.bodies))))}
 
 
 def fig_chain_3d(result: "Result", times: Sequence[float] | None = None) -> "Figure":
@@ -244,21 +243,22 @@ def fig_chain_3d(result: "Result", times: Sequence[float] | None = None) -> "Fig
         ax = fig.add_subplot(projection="3d")
         _setup_axes(ax, lo, hi, azim, zoom=1.05)
         handles, labels = [], []
-        for key, label, color, style in (("C1", "trace of C₁ (link)", BODY_COLORS[0], "-"),
-                                         ("C2", "trace of C₂ (gripper)", BODY_COLORS[1], "-"),
-                                         ("C3", "trace of C₃ (log)", BODY_COLORS[2], "-"),
-                                         ("Omega", "trace of Ω (boom tip)", OMEGA_COLOR, ":")):
+        nb = len(result.scenario.bodies)
+        series = [(f"C{i + 1}", f"trace of {_sub(i)} ({_body_name(result, i)})", _body_color(i), "-")
+                  for i in range(nb)]
+        series.append((_base_point(result), "trace of Ω (boom tip)", OMEGA_COLOR, ":"))
+        for key, label, color, style in series:
             p = traces[key]
             # over the (semi-transparent) boxes, else the boxes hide most of the traces
             handles += ax.plot(p[:, 0], p[:, 1], p[:, 2], style, color=color, lw=1.4, zorder=100)
             labels.append(label)
         for k, row in enumerate(rows):
-            for i in range(3):
+            for i in range(nb):
                 poly = Poly3DCollection(_faces(boxes[k, i]), facecolor=shades[k], edgecolor="0.2",
                                         linewidths=0.6, alpha=0.3)
                 poly.set_gid((i, float(tcol[row])))
                 ax.add_collection3d(poly)
-        o = traces["Omega"][rows]
+        o = traces[_base_point(result)][rows]
         handles += ax.plot(o[:, 0], o[:, 1], o[:, 2], "o", color=OMEGA_COLOR, ms=5, zorder=101)
         labels.append("boom tip Ω at the instants")
         handles += [plt.Rectangle((0, 0), 1, 1, facecolor=c, edgecolor="0.2", alpha=0.5) for c in shades]
@@ -308,17 +308,20 @@ class _Animator:
         self.ax = ax = fig.add_subplot(projection="3d")
         fig.subplots_adjust(left=0.0, right=0.97, bottom=0.02, top=0.95)
         _setup_axes(ax, lo, hi, _view_azimuth(result, np.unique(np.r_[rows[:: max(1, len(rows) // 100)], rows[-1]])))
-        self.lines = [ax.plot([], [], [], "-", color=c, lw=1.2)[0] for c in BODY_COLORS]
+        nb = len(result.scenario.bodies)
+        self.base = _base_point(result)
+        self.lines = [ax.plot([], [], [], "-", color=_body_color(i), lw=1.2)[0] for i in range(nb)]
         self.omega_trace = ax.plot([], [], [], ":", color=OMEGA_COLOR, lw=1.0)[0]
         self.omega_mark = ax.plot([], [], [], "o", color=OMEGA_COLOR, ms=6)[0]
         self.polys = []
-        for i in range(3):
-            poly = Poly3DCollection(_faces(self.boxes[0, i]), facecolor=BODY_COLORS[i], edgecolor="0.15",
+        for i in range(nb):
+            poly = Poly3DCollection(_faces(self.boxes[0, i]), facecolor=_body_color(i), edgecolor="0.15",
                                     linewidths=0.6, alpha=0.45)
             ax.add_collection3d(poly)
             self.polys.append(poly)
-        handles = [plt.Rectangle((0, 0), 1, 1, facecolor=c, edgecolor="0.15", alpha=0.6) for c in BODY_COLORS]
-        labels = [f"{name}, trace of {c}" for name, c in zip(BODY_NAMES, ("C₁", "C₂", "C₃"))]
+        handles = [plt.Rectangle((0, 0), 1, 1, facecolor=_body_color(i), edgecolor="0.15", alpha=0.6)
+                   for i in range(nb)]
+        labels = [f"{_body_name(result, i)}, trace of {_sub(i)}" for i in range(nb)]
         handles.append(plt.Line2D([], [], ls=":", marker="o", ms=5, color=OMEGA_COLOR))
         labels.append("boom tip Ω")
         ax.legend(handles, labels, fontsize=8, loc="upper left", bbox_to_anchor=(0.0, 1.0))
@@ -337,11 +340,11 @@ class _Animator:
         (height, width, 4), a view of the canvas buffer."""
         row = self.rows[k]
         ax, canvas = self.ax, self.fig.canvas
-        for i in range(3):
+        for i in range(len(self.polys)):
             self.polys[i].set_verts(_faces(self.boxes[k, i]))
             p = self.traces[f"C{i + 1}"][: row + 1]
             self.lines[i].set_data_3d(p[:, 0], p[:, 1], p[:, 2])
-        o = self.traces["Omega"][: row + 1]
+        o = self.traces[self.base][: row + 1]
         self.omega_trace.set_data_3d(o[:, 0], o[:, 1], o[:, 2])
         self.omega_mark.set_data_3d(o[-1:, 0], o[-1:, 1], o[-1:, 2])
         self.label.set_text(f"t = {self.times[row]:5.2f} s")

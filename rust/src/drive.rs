@@ -5,8 +5,15 @@
 //! a profile into a prescribed coordinate with value, rate and acceleration: either the profile
 //! is the coordinate's *rate* (φ̇ and Φ̇ in MODEL.md §8: the angle is its integral) or the
 //! coordinate's *value* itself (the boom-tip radius ρ(t) and height h(t)).
+//!
+//! A new kind of profile lives in this file alone on the engine's side: a variant of
+//! [`Profile`] (its values, integral and breakpoints), one of [`ProfileData`] (its fields as a
+//! scenario gives them) and the check in [`ProfileData::build`].
+
+use serde::Deserialize;
 
 use crate::error::ModelError;
+use crate::scenario::Num;
 
 /// A scalar function of time with derivatives, integral and breakpoints.
 #[derive(Debug, Clone, PartialEq)]
@@ -294,6 +301,58 @@ impl Pchip {
         let integral =
             before + self.cumulative[i] + h * (i00 * y0 + i10 * m0 + i01 * y1 + i11 * m1);
         (f, df, ddf, integral)
+    }
+}
+
+/// A profile as data (what a scenario file or the Python package sends): `{"kind": "trapezoid", start, end, peak, ramp}`, `{"kind": "constant", value}`
+/// or `{"kind": "tabulated", times, values}`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum ProfileData {
+    /// Velocity trapezoid.
+    Trapezoid {
+        /// [s]
+        start: Num,
+        /// [s]
+        end: Num,
+        /// rad/s or m/s
+        peak: Num,
+        /// [s]
+        ramp: Num,
+    },
+    /// A constant.
+    Constant {
+        /// The value.
+        value: Num,
+    },
+    /// A table.
+    Tabulated {
+        /// [s]
+        times: Vec<Num>,
+        /// values
+        values: Vec<Num>,
+    },
+}
+
+impl ProfileData {
+    /// The checked profile; `field` names it in errors.
+    pub fn build(&self, field: &str) -> Result<Profile, ModelError> {
+        match self {
+            ProfileData::Trapezoid {
+                start,
+                end,
+                peak,
+                ramp,
+            } => Profile::trapezoid(field, start.0, end.0, peak.0, ramp.0),
+            ProfileData::Constant { value } => {
+                Profile::constant(&format!("{field}.value"), value.0)
+            }
+            ProfileData::Tabulated { times, values } => {
+                let t: Vec<f64> = times.iter().map(|x| x.0).collect();
+                let v: Vec<f64> = values.iter().map(|x| x.0).collect();
+                Profile::tabulated(field, &t, &v)
+            }
+        }
     }
 }
 

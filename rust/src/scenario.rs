@@ -12,7 +12,7 @@
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Deserializer};
 
-use crate::drive::{Input, Profile};
+use crate::drive::{Input, Profile, ProfileData};
 use crate::error::{finite, ModelError};
 use crate::friction::JointFriction;
 use crate::integrate::{ErrorEstimate, EventLocator, StepSettings};
@@ -50,57 +50,6 @@ impl<'de> Deserialize<'de> for Num {
             }
         }
         d.deserialize_any(V)
-    }
-}
-
-/// A profile: `{"kind": "trapezoid", start, end, peak, ramp}`, `{"kind": "constant", value}`
-/// or `{"kind": "tabulated", times, values}`.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
-pub enum ProfileData {
-    /// Velocity trapezoid.
-    Trapezoid {
-        /// [s]
-        start: Num,
-        /// [s]
-        end: Num,
-        /// rad/s or m/s
-        peak: Num,
-        /// [s]
-        ramp: Num,
-    },
-    /// A constant.
-    Constant {
-        /// The value.
-        value: Num,
-    },
-    /// A table.
-    Tabulated {
-        /// [s]
-        times: Vec<Num>,
-        /// values
-        values: Vec<Num>,
-    },
-}
-
-impl ProfileData {
-    fn build(&self, field: &str) -> Result<Profile, ModelError> {
-        match self {
-            ProfileData::Trapezoid {
-                start,
-                end,
-                peak,
-                ramp,
-            } => Profile::trapezoid(field, start.0, end.0, peak.0, ramp.0),
-            ProfileData::Constant { value } => {
-                Profile::constant(&format!("{field}.value"), value.0)
-            }
-            ProfileData::Tabulated { times, values } => {
-                let t: Vec<f64> = times.iter().map(|x| x.0).collect();
-                let v: Vec<f64> = values.iter().map(|x| x.0).collect();
-                Profile::tabulated(field, &t, &v)
-            }
-        }
     }
 }
 
@@ -359,9 +308,18 @@ impl ScenarioData {
                 ));
             }
             let offset = match &j.offset {
-                Some(v) => vec3(j.offset_field.as_deref().unwrap_or(&format!("{field}.offset")), v)?,
+                Some(v) => vec3(
+                    j.offset_field
+                        .as_deref()
+                        .unwrap_or(&format!("{field}.offset")),
+                    v,
+                )?,
                 None if i == 0 => Vector3::zeros(),
-                None => Vector3::new(0.0, 0.0, -bodies.get(i - 1).map_or(0.0, |b: &Body| b.length)),
+                None => Vector3::new(
+                    0.0,
+                    0.0,
+                    -bodies.get(i - 1).map_or(0.0, |b: &Body| b.length),
+                ),
             };
             let mut joint = match &j.drive {
                 None => Joint::free(&j.name, &j.coordinate, axis, offset),
@@ -373,7 +331,13 @@ impl ScenarioData {
                         .unwrap_or(format!("initial.{}", j.coordinate));
                     let initial = finite(angle_field, j.angle0.map_or(0.0, |x| x.0))?;
                     let rate = p.build(&drive_field)?;
-                    Joint::driven(&j.name, &j.coordinate, axis, offset, Input::Rate { initial, rate })
+                    Joint::driven(
+                        &j.name,
+                        &j.coordinate,
+                        axis,
+                        offset,
+                        Input::Rate { initial, rate },
+                    )
                 }
             };
             if self.friction {
@@ -411,7 +375,10 @@ impl ScenarioData {
             ));
         }
         let value = |key: &str| -> Result<f64, ModelError> {
-            finite(format!("initial.{key}"), self.initial.get(key).map_or(0.0, |x| x.0))
+            finite(
+                format!("initial.{key}"),
+                self.initial.get(key).map_or(0.0, |x| x.0),
+            )
         };
         let mut q0 = Vec::with_capacity(free.len());
         let mut qd0 = Vec::with_capacity(free.len());

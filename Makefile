@@ -6,8 +6,11 @@ OUT ?= out/paper
 
 .PHONY: help setup run test test-rust test-python bench bench-quick lint clean
 
+# A help text may name $(OUT): it is printed with its value.
 help:  ## this list
-	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-12s %s\n", $$1, $$2}'
+	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' -v out='$(OUT)' \
+		'{ t = $$2; while ((i = index(t, "$$(OUT)")) > 0) t = substr(t, 1, i - 1) out substr(t, i + 6); \
+		   printf "  make %-12s %s\n", $$1, t }'
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -34,10 +37,12 @@ bench: setup  ## criterion benchmarks, then the comparison with MuJoCo and SciPy
 bench-quick:  ## the short variant: every criterion bench once, briefly (CI)
 	CRANEPY_BENCH_QUICK=1 cargo bench --bench engine --bench growth -- --warm-up-time 0.1 --measurement-time 0.3
 
-lint:  ## rustfmt, clippy (pure Rust and with the Python bindings)
+lint: setup  ## rustfmt, clippy (pure Rust and with the Python bindings), ruff and mypy on python/cranepy
 	cargo fmt --check
 	cargo clippy --all-targets -- -D warnings
 	cargo clippy --features python -- -D warnings
+	$(BIN)/ruff check python/cranepy
+	$(BIN)/mypy
 
 clean:  ## remove build products and the venv
 	rm -rf target $(VENV) out

@@ -10,12 +10,15 @@ Coulomb friction and exact stick–slip, driven by the crane's working cycle (th
     r.events         # mode changes (stick, breakaway, ...)
 """
 
+# Imported for their side effect: they give Result its plot method and Scenario its
+# to_toml/from_toml (they sit above results and scenario, so the module graph has no cycle).
+from . import plot as _plot  # noqa: F401
+from . import tomlio as _tomlio  # noqa: F401
 from ._engine import __version__
 from .exceptions import CraneError, IntegrationError, InternalError, ScenarioError
 from .results import Result, columns, info, metrics, simulate
 from .scenario import Body, Constant, Friction, Joint, Scenario, Tabulated, Trapezoid
 from .sweep import sweep
-from . import plot as _plot, tomlio as _tomlio  # noqa: E402,F401  (they give Result.plot, Scenario.to_toml/from_toml)
 
 __all__ = [
     "Body",

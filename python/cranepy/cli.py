@@ -6,15 +6,18 @@ import argparse
 import sys
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .exceptions import CraneError
+
+if TYPE_CHECKING:
+    from .scenario import Scenario
 
 PRESETS = {"paper": "the paper's exemplary computation (MODEL.md §8)"}
 SCENARIO_HELP = f"a preset ({', '.join(PRESETS)}) or a scenario file (.toml)"
 
 
-def load_scenario(name: str):
+def load_scenario(name: str) -> Scenario:
     """A preset by name, or a TOML scenario file."""
     from .scenario import Scenario
 
@@ -150,7 +153,8 @@ def _cmd_info(args: argparse.Namespace) -> int:
 def _cmd_validate(args: argparse.Namespace) -> int:
     sc = load_scenario(args.scenario)
     sc.validate()
-    print(f"{args.scenario}: valid ({sc.t_end:g} s, output every {sc.output_step:g} s, friction {'on' if sc.friction else 'off'})")
+    print(f"{args.scenario}: valid ({sc.t_end:g} s, output every {sc.output_step:g} s, "
+          f"friction {'on' if sc.friction else 'off'})")
     return 0
 
 
@@ -189,6 +193,11 @@ def main(argv: list[str] | None = None) -> int:
     except CraneError as e:
         print(f"cranepy: {e}", file=sys.stderr)
         return 1
+    except KeyboardInterrupt:
+        # Ctrl-C: one line, no traceback, the shell's code for SIGINT; files are written to a
+        # temporary name and renamed into place, so none is left half-written.
+        print("cranepy: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":  # pragma: no cover

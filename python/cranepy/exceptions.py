@@ -42,4 +42,17 @@ class InternalError(CraneError, RuntimeError):
     scenario. No Rust panic reaches Python as anything else."""
 
 
-__all__ = ["CraneError", "IntegrationError", "InternalError", "ScenarioError"]
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C (SIGINT) stopped a run or a sweep. A ``KeyboardInterrupt``, so that
+    ``except KeyboardInterrupt`` and the interpreter treat it as one; ``time`` is where the run
+    was [s] and ``partial`` the :class:`cranepy.Result` up to there (None for a sweep)."""
+
+    def __init__(self, message: str = "interrupted", time: float | None = None, cause: str | None = None,
+                 state: dict[str, float] | None = None, partial_data: Any = None) -> None:
+        super().__init__(message)
+        self.time = time
+        self.partial_data = partial_data
+        self.partial: Any = None
+
+
+__all__ = ["CraneError", "IntegrationError", "InternalError", "Interrupted", "ScenarioError"]

@@ -6,19 +6,19 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from . import results as _results  # noqa: E402
+from . import results as _results
+from ._style import STYLE
 
 if TYPE_CHECKING:
+    from collections.abc import Callable
     from typing import Any
 
     from matplotlib.figure import Figure
 
     from .results import Result
-
-from ._style import STYLE  # noqa: E402
 
 #: The crane's symbols for its coordinates and joints (other chains are labelled by their names).
 SYMBOLS = {"theta1": "θ₁", "theta2": "θ₂", "theta3": "θ₃", "theta4": "θ₄", "Phi": "Φ", "omega": "Ω"}
@@ -30,12 +30,12 @@ def _sym(name: str) -> str:
     return SYMBOLS.get(name, name)
 
 
-def _free(r: "Result") -> list[tuple[str, str]]:
+def _free(r: Result) -> list[tuple[str, str]]:
     """(joint name, coordinate) of each free joint, in order."""
     return [(n, str(j.coordinate)) for n, j in r.scenario.joints.items() if j.is_free]
 
 
-def _points(r: "Result") -> list[tuple[str, str]]:
+def _points(r: Result) -> list[tuple[str, str]]:
     """The boom tip and the bodies' centres: (column prefix, label)."""
     first = next(iter(r.scenario.joints))
     nb = len(r.scenario.bodies)
@@ -45,15 +45,15 @@ def _points(r: "Result") -> list[tuple[str, str]]:
             *((f"C{i + 1}", f"C{''.join(subs[int(d)] for d in str(i + 1))} ({names[i]})") for i in range(nb))]
 
 
-def _has_friction(r: "Result") -> bool:
+def _has_friction(r: Result) -> bool:
     return r.scenario.friction and any(j.has_friction for j in r.scenario.joints.values() if j.is_free)
 
 
-def _col(r: "Result", name: str) -> np.ndarray:
+def _col(r: Result, name: str) -> np.ndarray:
     return r.table[name].to_numpy()
 
 
-def _against_time(r: "Result", series: tuple[tuple[str, str], ...], ylabel: str, title: str) -> "Figure":
+def _against_time(r: Result, series: tuple[tuple[str, str], ...], ylabel: str, title: str) -> Figure:
     """Columns (name, legend label) against time on one axis."""
     fig, ax = plt.subplots()
     t = _col(r, "t")
@@ -66,7 +66,7 @@ def _against_time(r: "Result", series: tuple[tuple[str, str], ...], ylabel: str,
     return fig
 
 
-def fig_drive(r: "Result") -> "Figure":
+def fig_drive(r: Result) -> Figure:
     """Fig. 5: the kinematic forcing, φ̇ and Φ̇ against time."""
     driven = [(f"d{j.coordinate}", "Φ̇ (rotator)" if j.coordinate == "Phi" else f"d{j.coordinate}/dt (joint {n})")
               for n, j in r.scenario.joints.items() if not j.is_free]
@@ -74,13 +74,13 @@ def fig_drive(r: "Result") -> "Figure":
                          "angular velocity [rad/s]", "Kinematic forcing (paper Fig. 5)")
 
 
-def fig_angles(r: "Result") -> "Figure":
+def fig_angles(r: Result) -> Figure:
     """Fig. 6: the response θ₁, θ₂ against time."""
     return _against_time(r, tuple((c, f"{_sym(c)} (joint {_sym(n)})") for n, c in _free(r)),
                          "angle [rad]", "Generalized coordinates (paper Fig. 6)")
 
 
-def _projection(r: "Result", second: str, title: str) -> "Figure":
+def _projection(r: Result, second: str, title: str) -> Figure:
     fig, ax = plt.subplots(figsize=(6.0, 5.5))
     for key, label in _points(r):
         x, y = _col(r, f"{key}_x"), _col(r, f"{key}_{second}")
@@ -94,17 +94,17 @@ def _projection(r: "Result", second: str, title: str) -> "Figure":
     return fig
 
 
-def fig_oxy(r: "Result") -> "Figure":
+def fig_oxy(r: Result) -> Figure:
     """Fig. 7: OXY projection of the trajectories of C₁, C₂, C₃ and Ω (dots: start)."""
     return _projection(r, "y", "OXY projection of the trajectories (paper Fig. 7)")
 
 
-def fig_oxz(r: "Result") -> "Figure":
+def fig_oxz(r: Result) -> Figure:
     """Fig. 8: OXZ projection of the trajectories."""
     return _projection(r, "z", "OXZ projection of the trajectories (paper Fig. 8)")
 
 
-def fig_energy(r: "Result") -> "Figure":
+def fig_energy(r: Result) -> Figure:
     """Fig. 9: total energy; below it the balance E − E(0) against the works and the residual."""
     fig, (ax, ax2) = plt.subplots(2, 1, sharex=True, figsize=(7.0, 6.0), height_ratios=(2, 1))
     t = _col(r, "t")
@@ -125,13 +125,14 @@ def fig_energy(r: "Result") -> "Figure":
     return fig
 
 
-def fig_friction(r: "Result") -> "Figure":
+def fig_friction(r: Result) -> Figure:
     """Friction moments M_f1 (Ω), M_f2 (P) against time."""
-    return _against_time(r, tuple((f"M_f{k + 1}", f"M_f{k + 1} (joint {_sym(n)})") for k, (n, _) in enumerate(_free(r))),
+    return _against_time(r, tuple((f"M_f{k + 1}", f"M_f{k + 1} (joint {_sym(n)})")
+                                  for k, (n, _) in enumerate(_free(r))),
                          "friction moment [N·m]", "Friction moments")
 
 
-def fig_reactions(r: "Result") -> "Figure":
+def fig_reactions(r: Result) -> Figure:
     """Reaction magnitudes at Ω and P: radial |R⊥| and axial F·e."""
     free = _free(r)
     fig, axes = plt.subplots(len(free), 1, sharex=True, figsize=(7.0, 1.2 + 2.15 * len(free)), squeeze=False)
@@ -148,13 +149,13 @@ def fig_reactions(r: "Result") -> "Figure":
     return fig
 
 
-def fig_stick_slip(r: "Result") -> "Figure":
+def fig_stick_slip(r: Result) -> Figure:
     """Stick/slip timeline per joint: bars where each mode holds."""
     fig, ax = plt.subplots(figsize=(7.0, 2.6))
     t = _col(r, "t")
     colors = {"stick": "tab:red", "slip+": "tab:blue", "slip-": "tab:cyan"}
     free = _free(r)
-    for row, (col, name) in enumerate((f"mode{k + 1}", _sym(n)) for k, (n, _) in enumerate(free)):
+    for row, (col, _name) in enumerate((f"mode{k + 1}", _sym(n)) for k, (n, _) in enumerate(free)):
         modes = r.table[col].cast(str).to_list()
         start = 0
         for i in range(1, len(modes) + 1):
@@ -172,21 +173,21 @@ def fig_stick_slip(r: "Result") -> "Figure":
     return fig
 
 
-FIGURES = {
+FIGURES: dict[str, Callable[[Result], Figure]] = {
     "fig5_drive": fig_drive,
     "fig6_angles": fig_angles,
     "fig7_oxy": fig_oxy,
     "fig8_oxz": fig_oxz,
     "fig9_energy": fig_energy,
 }
-FRICTION_FIGURES = {
+FRICTION_FIGURES: dict[str, Callable[[Result], Figure]] = {
     "friction_moments": fig_friction,
     "reactions": fig_reactions,
     "stick_slip": fig_stick_slip,
 }
 
 
-def save_figures(r: "Result", out: Path, names: list[str] | None = None) -> list[Path]:
+def save_figures(r: Result, out: Path, names: list[str] | None = None) -> list[Path]:
     """Draw the figures (all by default; friction ones only with friction) as PNG into
     ``out``; returns the paths. Names: fig5_drive, fig6_angles, fig7_oxy, fig8_oxz,
     fig9_energy, reactions, chain_3d (3-D view at chosen instants), friction_moments,
@@ -215,7 +216,7 @@ def save_figures(r: "Result", out: Path, names: list[str] | None = None) -> list
     return paths
 
 
-def _plot(self: "Result", out: str | Path, **kwargs: "Any") -> list[Path]:
+def _plot(self: Result, out: str | Path, **kwargs: Any) -> list[Path]:
     """Draw the standard figures into the folder ``out``; returns the files written."""
     return save_figures(self, Path(out), **kwargs)
 

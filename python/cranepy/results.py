@@ -8,7 +8,8 @@ The columns of any scenario's table, with units and descriptions, come from the 
 
 =========================================  ===============================================
 ``t``                                      time [s], on the regular grid ``output_step``
-``theta1, theta2``                         joint angles θ₁ (Ω, about y of the lifting plane), θ₂ (P, about x of body I) [rad]
+``theta1, theta2``                         joint angles θ₁ (Ω, about y of the lifting plane),
+                                           θ₂ (P, about x of body I) [rad]
 ``dtheta1, dtheta2``                       angular velocities [rad/s]
 ``ddtheta1, ddtheta2``                     angular accelerations [rad/s²]
 ``phi, dphi``                              slewing angle φ [rad] and rate [rad/s]
@@ -42,7 +43,7 @@ import numpy as np
 import polars as pl
 
 from . import _engine
-from .exceptions import IntegrationError, InternalError
+from .exceptions import IntegrationError, InternalError, Interrupted
 from .scenario import Scenario
 
 MODES = ("stick", "slip+", "slip-")
@@ -91,7 +92,6 @@ class Result:
     def _write_parquet(self, frame: pl.DataFrame, path: Path) -> None:
         from . import tomlio
         from ._engine import __version__
-
         from ._io import write_atomic
 
         metadata = {"cranepy_version": __version__, "cranepy_scenario": tomlio.dumps(self.scenario)}
@@ -194,7 +194,7 @@ def simulate(scenario: Scenario, progress: bool | None = None) -> Result:
         raw = _engine.simulate(scenario.to_engine_json(), callback)
         if bar is not None:
             bar.update(scenario.t_end - bar.n)
-    except IntegrationError as e:
+    except (IntegrationError, Interrupted) as e:
         if e.partial_data is not None:
             e.partial = _to_result(scenario, e.partial_data)
         raise

@@ -10,11 +10,11 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
-from typing import TYPE_CHECKING, Any, Callable, Union
+from typing import TYPE_CHECKING, Any, TypeAlias, cast
 
 from .exceptions import ScenarioError
 
@@ -32,7 +32,8 @@ class Trapezoid:
     ramp: float
 
     def to_engine(self, path: str) -> dict[str, Any]:
-        return {"kind": "trapezoid", **{k: _num(getattr(self, k), f"{path}.{k}") for k in ("start", "end", "peak", "ramp")}}
+        return {"kind": "trapezoid",
+                **{k: _num(getattr(self, k), f"{path}.{k}") for k in ("start", "end", "peak", "ramp")}}
 
 
 @dataclass(frozen=True)
@@ -68,7 +69,7 @@ class Tabulated:
                 "values": [_num(v, f"{path}.values[{i}]") for i, v in enumerate(self.values)]}
 
 
-Profile = Union[Trapezoid, Constant, Tabulated]
+Profile: TypeAlias = Trapezoid | Constant | Tabulated
 
 
 @dataclass(frozen=True)
@@ -165,7 +166,7 @@ class Joint:
     axis: str | tuple[float, float, float] = "y"
     coordinate: str | None = None
     offset: tuple[float, float, float] | None = None
-    drive: "Profile | None" = None
+    drive: Profile | None = None
     angle0: float = 0.0
     static: float | None = None
     kinetic: float | None = None
@@ -185,13 +186,13 @@ class Joint:
         """Whether friction data is given (static, kinetic, journal_radius, ring_outer_radius)."""
         return any(getattr(self, k) is not None for k in FRICTION_FIELDS[:4])
 
-    def friction(self) -> "Friction | None":
+    def friction(self) -> Friction | None:
         """The joint's friction data, or None."""
         if not self.has_friction:
             return None
         return Friction(**{k: getattr(self, k) for k in FRICTION_FIELDS})
 
-    def with_friction(self, friction: "Friction") -> "Joint":
+    def with_friction(self, friction: Friction) -> Joint:
         """This joint with ``friction``'s data."""
         return dataclasses.replace(self, **{k: getattr(friction, k) for k in FRICTION_FIELDS})
 
@@ -379,7 +380,7 @@ class Scenario:
             elif f.default is not dataclasses.MISSING:
                 v = f.default
             else:
-                v = f.default_factory()  # type: ignore[misc]
+                v = cast("Callable[[], Any]", f.default_factory)()
             object.__setattr__(self, f.name, v)
         self._normalize(given_joints=("joints" in values) if _joints_given is None else _joints_given,
                         aliases={k: values[k] for k in ALIASES if k in values})
@@ -457,7 +458,7 @@ class Scenario:
         return tuple(str(j.coordinate) for j in self.joints.values() if j.is_free)
 
     @classmethod
-    def paper(cls, **changes: Any) -> "Scenario":
+    def paper(cls, **changes: Any) -> Scenario:
         """The paper's exemplary computation (MODEL.md §8): slewing φ̇ 0 → 0.25 rad/s from 3 s
         (1 s ramps, back to 0 at 7 s), rotator Φ̇ 0 → 0.5 rad/s from 7 s (0.5 s ramps, back to 0
         at 10 s), 30 s, friction of Table II."""
@@ -467,10 +468,10 @@ class Scenario:
 
     if TYPE_CHECKING:  # defined by cranepy.tomlio, the file format, which sits above this module
         @classmethod
-        def from_toml(cls, path: "str | Path") -> "Scenario":
+        def from_toml(cls, path: str | Path) -> Scenario:
             """Read a scenario file (TOML, format in :mod:`cranepy.tomlio`)."""
 
-        def to_toml(self, path: "str | Path") -> None:
+        def to_toml(self, path: str | Path) -> None:
             """Write this scenario as a TOML file; :meth:`from_toml` reads back an equal scenario."""
 
     def drive_end(self) -> float:
@@ -485,7 +486,7 @@ class Scenario:
         drives = [j.drive for j in self.joints.values() if j.drive is not None]
         return max(end(p) for p in (self.slew, self.boom_radius, self.boom_height, *drives))
 
-    def replace(self, **changes: Any) -> "Scenario":
+    def replace(self, **changes: Any) -> Scenario:
         """A copy with ``changes`` applied (field names, or the crane's names ``rotation``,
         ``Phi0``, ``joint_p``, ``joint_q``, as keyword arguments). ``joints`` given as a mapping of
         :class:`Friction` values changes the friction of those joints only."""

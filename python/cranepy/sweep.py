@@ -19,7 +19,7 @@ import itertools
 import re
 import sys
 from collections.abc import Iterable, Mapping, Sequence
-from typing import Any
+from typing import Any, cast
 
 import polars as pl
 
@@ -50,8 +50,8 @@ def _tokens(path: str) -> list[str | int]:
     while pos < len(path):
         m = _TOKEN.match(path, pos)
         if not m or (pos == 0 and path.startswith(".")):
-            raise ParameterPathError(f"bad parameter path {path!r}: use names, dots and [index], e.g. 'bodies[2].density'",
-                                field=path)
+            raise ParameterPathError(f"bad parameter path {path!r}: use names, dots and [index], "
+                                     "e.g. 'bodies[2].density'", field=path)
         out.append(int(m.group(1)) if m.group(1) is not None else m.group(2))
         pos = m.end()
     return out
@@ -185,9 +185,10 @@ def sweep(
             cols.setdefault(k, [])
     for k in cols:
         cols[k] = [row.get(k) for row in param_rows]
+    done = cast("list[dict[str, Any]]", prepared)  # every entry is filled by now
     for m in keep:
-        cols[m] = [None if "summary" not in r else r["summary"].get(m) for r in prepared]  # type: ignore[union-attr]
-    cols["error"] = [r.get("error") for r in prepared]  # type: ignore[union-attr]
+        cols[m] = [None if "summary" not in r else r["summary"].get(m) for r in done]
+    cols["error"] = [r.get("error") for r in done]
     frame = pl.DataFrame(cols, schema_overrides={m: pl.Float64 for m in keep} | {"error": pl.String},
                          strict=False)
     if not tables:

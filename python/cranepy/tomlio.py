@@ -39,9 +39,10 @@ from typing import Any
 from .exceptions import ScenarioError
 from .scenario import ALIASES, CRANE_JOINTS, Body, Constant, Joint, Scenario, Tabulated, Trapezoid
 
-_PROFILE_KEYS = {"trapezoid": ("start", "end", "peak", "ramp"), "constant": ("value",), "tabulated": ("times", "values")}
-_SCALARS = ("t_end", "output_step", "rtol", "atol", "max_step", "min_step", "event_tolerance", "max_rows", "max_steps", "error_estimate", "friction",
-            "phi0", "Phi0", "boom_radius", "boom_height", "joint_p", "joint_q")
+_PROFILE_KEYS = {"trapezoid": ("start", "end", "peak", "ramp"), "constant": ("value",),
+                 "tabulated": ("times", "values")}
+_SCALARS = ("t_end", "output_step", "rtol", "atol", "max_step", "min_step", "event_tolerance", "max_rows", "max_steps",
+            "error_estimate", "friction", "phi0", "Phi0", "boom_radius", "boom_height", "joint_p", "joint_q")
 
 
 def _fmt(v: Any) -> str:
@@ -214,7 +215,7 @@ def loads(text: str, source: str = "<string>") -> Scenario:
             if not isinstance(table, dict):
                 raise fail(f"joints.{name}", "a table of joint data expected")
             check_keys(table, joint_keys, f"joints.{name}")
-            values = {k: (tuple(v) if isinstance(v, list) else v) for k, v in table.items()}
+            values: dict[str, Any] = {k: (tuple(v) if isinstance(v, list) else v) for k, v in table.items()}
             if "drive" in values:
                 values["drive"] = profile(values["drive"], f"joints.{name}.drive")
             try:

@@ -18,17 +18,21 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, cast
 
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib import animation  # noqa: E402
-from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib import animation
+from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-from ._style import STYLE  # noqa: E402
+from ._style import STYLE
 
 if TYPE_CHECKING:
+    from matplotlib.artist import Artist
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
+    from mpl_toolkits.mplot3d.axes3d import Axes3D
+    from PIL.Image import Image as PILImage
 
     from .results import Result
     from .scenario import Body
@@ -40,7 +44,7 @@ BODY_NAMES = ("link", "gripper", "log")
 BODY_COLORS = ("tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:olive")
 
 
-def _body_name(result: "Result", i: int) -> str:
+def _body_name(result: Result, i: int) -> str:
     return BODY_NAMES[i] if len(result.scenario.bodies) == len(BODY_NAMES) else f"body {i + 1}"
 
 
@@ -72,7 +76,7 @@ MAX_ANIMATION_SECONDS = 15.0
 # geometry
 
 
-def _body_dims(body: "Body") -> tuple[float, float, float]:
+def _body_dims(body: Body) -> tuple[float, float, float]:
     """Box dimensions (a, b, c) [m] of ``body``: its dims, or a thin box THIN_WIDTH × THIN_WIDTH
     × length for a body given by mass properties."""
     if body.dims is not None:
@@ -89,7 +93,7 @@ def _local_corners(dims: tuple[float, float, float]) -> np.ndarray:
     return _CORNER_SIGNS * np.array([a / 2, b / 2, -c])
 
 
-def chain_frames(result: "Result", rows: np.ndarray | slice) -> tuple[np.ndarray, np.ndarray]:
+def chain_frames(result: Result, rows: np.ndarray | slice) -> tuple[np.ndarray, np.ndarray]:
     """Body frames at the table rows ``rows``, from the engine's kinematics: origins
     (n, bodies, 3) [m] (the joints' points) and rotations (n, bodies, 3, 3) (columns: the body's
     axes in the global frame), indexed [row, body, ...]."""
@@ -105,7 +109,7 @@ def chain_frames(result: "Result", rows: np.ndarray | slice) -> tuple[np.ndarray
     return origins.reshape(len(t), nb, 3), rotations.reshape(len(t), nb, 3, 3)
 
 
-def _boxes_at(result: "Result", rows: np.ndarray | slice) -> np.ndarray:
+def _boxes_at(result: Result, rows: np.ndarray | slice) -> np.ndarray:
     """World corners (n, bodies, 8, 3) [m] of the boxes at the table rows ``rows``."""
     origins, rots = chain_frames(result, rows)
     local = np.stack([_local_corners(_body_dims(b)) for b in result.scenario.bodies])  # (bodies, 8, 3)
@@ -113,7 +117,7 @@ def _boxes_at(result: "Result", rows: np.ndarray | slice) -> np.ndarray:
     return origins[:, :, None, :] + np.einsum("nbij,bkj->nbki", rots, local)
 
 
-def nearest_row(result: "Result", t: float) -> int:
+def nearest_row(result: Result, t: float) -> int:
     """Index of the output row whose time is nearest ``t`` [s]. Raises ValueError for a time
     outside the run (by more than one output step)."""
     times = result.table["t"].to_numpy()
@@ -124,7 +128,7 @@ def nearest_row(result: "Result", t: float) -> int:
     return int(np.argmin(np.abs(times - t)))
 
 
-def chain_boxes(result: "Result", t: float) -> list[np.ndarray]:
+def chain_boxes(result: Result, t: float) -> list[np.ndarray]:
     """The boxes of link, gripper and log at the output row nearest time ``t`` [s].
 
     Returns three arrays of shape (8, 3): the world-frame corners [m] of each body's box, in the
@@ -144,7 +148,7 @@ def chain_boxes(result: "Result", t: float) -> list[np.ndarray]:
 # figures
 
 
-def _default_times(result: "Result") -> tuple[float, ...]:
+def _default_times(result: Result) -> tuple[float, ...]:
     """The start, the middle of the slew and of the rotation (if they are trapezoids within the
     run; else thirds of the run), and the end [s]."""
     from .scenario import Trapezoid
@@ -158,7 +162,7 @@ def _default_times(result: "Result") -> tuple[float, ...]:
     return tuple(sorted({t0, *mids, t1}))
 
 
-def _limits(result: "Result", pad: float = 0.15) -> tuple[np.ndarray, np.ndarray]:
+def _limits(result: Result, pad: float = 0.15) -> tuple[np.ndarray, np.ndarray]:
     """Axis limits (lo, hi) [m], each (3,), holding every box corner and the boom tip over the
     whole run (on a subsample of at most ~600 rows), padded by ``pad`` m."""
     n = result.table.height
@@ -169,7 +173,7 @@ def _limits(result: "Result", pad: float = 0.15) -> tuple[np.ndarray, np.ndarray
     return pts.min(0) - pad, pts.max(0) + pad
 
 
-def _view_azimuth(result: "Result", rows: np.ndarray) -> float:
+def _view_azimuth(result: Result, rows: np.ndarray) -> float:
     """A view azimuth [deg] from which the log is seen side-on as much as possible at the rows
     ``rows``: the one (in 5° steps, nearest −60°, matplotlib's default, among equals) that
     maximizes the smallest angle between the line of sight and the log's horizontal long axis."""
@@ -186,7 +190,7 @@ def _view_azimuth(result: "Result", rows: np.ndarray) -> float:
     return float(np.rad2deg(cands[best[np.argmin(dist)]]))
 
 
-def _setup_axes(ax, lo: np.ndarray, hi: np.ndarray, azim: float = -60.0, zoom: float = 1.0) -> None:
+def _setup_axes(ax: Axes3D, lo: np.ndarray, hi: np.ndarray, azim: float = -60.0, zoom: float = 1.0) -> None:
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
     ax.set_zlim(lo[2], hi[2])
@@ -204,18 +208,18 @@ def _faces(corners: np.ndarray) -> list[np.ndarray]:
     return [corners[list(f)] for f in BOX_FACES]
 
 
-def _base_point(result: "Result") -> str:
+def _base_point(result: Result) -> str:
     """Column prefix of the first joint's point (the boom tip Ω for the crane)."""
     name = next(iter(result.scenario.joints))
     return name[:1].upper() + name[1:]
 
 
-def _traces(result: "Result") -> dict[str, np.ndarray]:
+def _traces(result: Result) -> dict[str, np.ndarray]:
     return {k: np.stack([result.table[f"{k}_{a}"].to_numpy() for a in "xyz"], -1)
             for k in (_base_point(result), *(f"C{i + 1}" for i in range(len(result.scenario.bodies))))}
 
 
-def fig_chain_3d(result: "Result", times: Sequence[float] | None = None) -> "Figure":
+def fig_chain_3d(result: Result, times: Sequence[float] | None = None) -> Figure:
     """The chain in 3-D at the instants ``times`` [s] (default: the start, the middle of the
     slew, the middle of the rotation, the end), over the traces of C₁, C₂, C₃ (solid) and of the
     boom tip Ω (dotted) for the whole run.
@@ -296,7 +300,7 @@ class _Animator:
     legend, title) is rendered once; each frame restores it and draws only the boxes, the
     traces, the boom tip and the time label (several times faster than redrawing the figure)."""
 
-    def __init__(self, result: "Result", rows: np.ndarray, fps: float, dpi: int) -> None:
+    def __init__(self, result: Result, rows: np.ndarray, fps: float, dpi: int) -> None:
         tcol = result.table["t"].to_numpy()
         self.rows, self.times = rows, tcol
         self.boxes = _boxes_at(result, rows)
@@ -319,8 +323,8 @@ class _Animator:
                                     linewidths=0.6, alpha=0.45)
             ax.add_collection3d(poly)
             self.polys.append(poly)
-        handles = [plt.Rectangle((0, 0), 1, 1, facecolor=_body_color(i), edgecolor="0.15", alpha=0.6)
-                   for i in range(nb)]
+        handles: list[Artist] = [plt.Rectangle((0, 0), 1, 1, facecolor=_body_color(i), edgecolor="0.15", alpha=0.6)
+                                 for i in range(nb)]
         labels = [f"{_body_name(result, i)}, trace of {_sub(i)}" for i in range(nb)]
         handles.append(plt.Line2D([], [], ls=":", marker="o", ms=5, color=OMEGA_COLOR))
         labels.append("boom tip Ω")
@@ -333,13 +337,14 @@ class _Animator:
         for a in self._dynamic:
             a.set_animated(True)
         fig.canvas.draw()
-        self._background = fig.canvas.copy_from_bbox(fig.bbox)
+        # Blitting reads and restores the pixels of an Agg canvas (that of every raster backend).
+        self._background = cast("FigureCanvasAgg", fig.canvas).copy_from_bbox(fig.bbox)
 
     def render(self, k: int) -> np.ndarray:
         """Draw frame k (output row ``rows[k]``) into the canvas; returns its RGBA pixels
         (height, width, 4), a view of the canvas buffer."""
         row = self.rows[k]
-        ax, canvas = self.ax, self.fig.canvas
+        ax, canvas = self.ax, cast("FigureCanvasAgg", self.fig.canvas)
         for i in range(len(self.polys)):
             self.polys[i].set_verts(_faces(self.boxes[k, i]))
             p = self.traces[f"C{i + 1}"][: row + 1]
@@ -367,25 +372,26 @@ class _GifWriter(animation.PillowWriter):
     redrawing the figure, and maps it to one palette for the whole GIF (built from a few
     frames): quicker than a palette per frame, and smaller files."""
 
-    palette: "object | None" = None
+    palette: PILImage | None = None
 
-    def grab_frame(self, **savefig_kwargs):  # noqa: D102
+    def grab_frame(self, **savefig_kwargs: Any) -> None:
         from PIL import Image
 
-        im = Image.fromarray(np.asarray(self.fig.canvas.buffer_rgba())[..., :3])
+        im = Image.fromarray(np.asarray(cast("FigureCanvasAgg", self.fig.canvas).buffer_rgba())[..., :3])
         if self.palette is not None:
             im = im.quantize(palette=self.palette, dither=Image.Dither.NONE)
-        self._frames.append(im)
+        self._frames.append(im)  # type: ignore[attr-defined]  # PillowWriter's frame list (private)
 
 
 class _Mp4Writer(animation.FFMpegWriter):
     """FFMpegWriter that pipes the (blitted) canvas to ffmpeg without redrawing the figure."""
 
-    def grab_frame(self, **savefig_kwargs):  # noqa: D102
-        self._proc.stdin.write(np.ascontiguousarray(self.fig.canvas.buffer_rgba()).tobytes())
+    def grab_frame(self, **savefig_kwargs: Any) -> None:
+        pixels = np.ascontiguousarray(cast("FigureCanvasAgg", self.fig.canvas).buffer_rgba())
+        self._proc.stdin.write(pixels.tobytes())  # type: ignore[attr-defined]  # MovieWriter's ffmpeg pipe (private)
 
 
-def _palette(anim: _Animator) -> "object":
+def _palette(anim: _Animator) -> PILImage:
     """A 256-colour palette from the first, middle and last frames."""
     from PIL import Image
 
@@ -394,7 +400,7 @@ def _palette(anim: _Animator) -> "object":
     return Image.fromarray(np.vstack(strips)).quantize(colors=256, method=Image.Quantize.MEDIANCUT)
 
 
-def animate(result: "Result", path: str | Path, fps: int = 20, duration: float | None = None,
+def animate(result: Result, path: str | Path, fps: int = 20, duration: float | None = None,
             every: int | None = None, dpi: int = 90) -> Path:
     """Animate the run and save it to ``path``: GIF (matplotlib's PillowWriter) or, for a path
     ending in ``.mp4``, MP4 (FFMpegWriter; ffmpeg must be installed, RuntimeError otherwise).
@@ -435,7 +441,7 @@ def animate(result: "Result", path: str | Path, fps: int = 20, duration: float |
     return path
 
 
-def save_frames(result: "Result", out: str | Path, times: Sequence[float], fps: int = 20,
+def save_frames(result: Result, out: str | Path, times: Sequence[float], fps: int = 20,
                 duration: float | None = None, dpi: int = 90) -> list[Path]:
     """Single frames of :func:`animate` (the same figure, limits and title) at the instants
     ``times`` [s], as PNG files ``frame_<t>.png`` in the folder ``out``; returns the paths.

@@ -111,6 +111,12 @@ pub enum SimError {
         /// Number of events at that instant.
         count: usize,
     },
+    /// The caller stopped the run (Ctrl-C, a cancelled sweep).
+    #[error("run interrupted at t = {time} s")]
+    Interrupted {
+        /// Time reached [s].
+        time: f64,
+    },
     /// The step counter limit was reached.
     #[error("step limit of {limit} steps reached at t = {time} s")]
     StepLimit {

@@ -158,14 +158,14 @@ fn modes(mass: &DMatrix<f64>, stiffness: &DMatrix<f64>) -> Option<Vec<ModeInfo>>
             .map(|i| {
                 let omega = eig.eigenvalues[i].max(0.0).sqrt();
                 let v = l_inv.transpose() * eig.eigenvectors.column(i);
-                let big = v.iter().copied().fold(0.0_f64, |m, x| {
-                    if x.abs() > m.abs() {
-                        x
-                    } else {
-                        m
-                    }
-                });
-                let shape = v.iter().map(|x| if big != 0.0 { x / big } else { *x }).collect();
+                let big = v
+                    .iter()
+                    .copied()
+                    .fold(0.0_f64, |m, x| if x.abs() > m.abs() { x } else { m });
+                let shape = v
+                    .iter()
+                    .map(|x| if big != 0.0 { x / big } else { *x })
+                    .collect();
                 ModeInfo {
                     omega,
                     frequency: omega / (2.0 * std::f64::consts::PI),
@@ -192,8 +192,16 @@ mod tests {
     fn paper_crane_periods_and_capacities() {
         let chain = Chain::crane(CraneSpec::paper(true)).unwrap();
         let info = chain_info(&chain, 0.0, &[0.0, 0.0]).unwrap();
-        assert!((info.modes[0].period - 3.10157).abs() < 5e-6, "{:?}", info.modes);
-        assert!((info.modes[1].period - 2.19765).abs() < 5e-6, "{:?}", info.modes);
+        assert!(
+            (info.modes[0].period - 3.10157).abs() < 5e-6,
+            "{:?}",
+            info.modes
+        );
+        assert!(
+            (info.modes[1].period - 2.19765).abs() < 5e-6,
+            "{:?}",
+            info.modes
+        );
         let g = crate::model::GRAVITY;
         let below: Vec<f64> = vec![115.5 + 103.95 + 648.0, 103.95 + 648.0];
         for (c, (w, (mu, r1))) in info

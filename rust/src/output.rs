@@ -94,6 +94,15 @@ pub fn point_name(joint: &str) -> String {
 
 const AXES: [&str; 3] = ["x", "y", "z"];
 
+/// A per-free-joint column family: name prefix, unit, what it is, and its quantity for the
+/// k-th free joint.
+type FreeColumnKind = (
+    &'static str,
+    &'static str,
+    &'static str,
+    fn(usize) -> Quantity,
+);
+
 impl Columns {
     /// The columns for `chain`: `t`; per free joint θ, θ̇, θ̈; `phi, dphi` for a boom-tip base;
     /// per driven joint its angle and rate; per joint its point; per body its centre;
@@ -116,10 +125,15 @@ impl Columns {
             .enumerate()
             .filter(|(_, j)| j.is_free())
             .collect();
-        let kinds: [(&str, &'static str, &str, fn(usize) -> Quantity); 3] = [
+        let kinds: [FreeColumnKind; 3] = [
             ("", "rad", "angle", Quantity::Angle),
             ("d", "rad/s", "angular velocity", Quantity::Rate),
-            ("dd", "rad/s²", "angular acceleration", Quantity::Acceleration),
+            (
+                "dd",
+                "rad/s²",
+                "angular acceleration",
+                Quantity::Acceleration,
+            ),
         ];
         for (prefix, unit, what, q) in kinds {
             for (k, (_, j)) in free.iter().enumerate() {

@@ -129,16 +129,30 @@ pub fn simulate(
     qd0: &[f64],
     settings: &Settings,
 ) -> Result<Output, Failure> {
-    simulate_with_progress(chain, q0, qd0, settings, &mut |_| {})
+    simulate_with_progress(chain, q0, qd0, settings, &mut |_| Control::Continue)
 }
 
-/// [`simulate`], calling `progress(t)` about every 0.1 s of wall time with the simulated time.
+/// What the caller of a run answers when [`simulate_with_progress`] reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Control {
+    /// Go on.
+    Continue,
+    /// Stop now: the run ends with [`SimError::Interrupted`] and its results so far.
+    Stop,
+}
+
+/// How often a run reports to its caller [s of wall time]: short enough that Ctrl-C stops a
+/// run at once, long enough to cost nothing (the clock is read every 64 steps).
+const REPORT_INTERVAL: f64 = 0.05;
+
+/// [`simulate`], calling `progress(t)` with the simulated time about every 0.05 s of wall
+/// time; a run whose caller answers [`Control::Stop`] ends there (Ctrl-C, a cancelled sweep).
 pub fn simulate_with_progress(
     chain: &Chain,
     q0: &[f64],
     qd0: &[f64],
     settings: &Settings,
-    progress: &mut dyn FnMut(f64),
+    progress: &mut dyn FnMut(f64) -> Control,
 ) -> Result<Output, Failure> {
     let mut last_report = std::time::Instant::now();
     check_settings(settings).map_err(SimError::from)?;
@@ -199,19 +213,25 @@ pub fn simulate_with_progress(
             last_t = it.t;
             last_y.copy_from_slice(&it.y[..2 * dof]);
             let reason = it.step(&mut sys, t_stop)?;
-            if it.stats.steps % 256 == 0 && last_report.elapsed().as_secs_f64() > 0.1 {
-                progress(it.t);
+            if it.stats.steps % 64 == 0 && last_report.elapsed().as_secs_f64() > REPORT_INTERVAL {
+                if progress(it.t) == Control::Stop {
+                    return Err(SimError::Interrupted { time: it.t });
+                }
                 last_report = std::time::Instant::now();
             }
             sample_step(&mut sampler, &mut sys, &it.last, &mut buf)?;
-            let at_breakpoint = matches!(reason, crate::integrate::StopReason::StopTime)
-                && next_stop < stops.len();
+            let at_breakpoint =
+                matches!(reason, crate::integrate::StopReason::StopTime) && next_stop < stops.len();
             if at_breakpoint {
                 next_stop += 1;
                 breakpoints_hit += 1;
             }
-            let changed =
-                sys.handle_stop(reason, at_breakpoint, &mut it, settings.max_events_at_instant)?;
+            let changed = sys.handle_stop(
+                reason,
+                at_breakpoint,
+                &mut it,
+                settings.max_events_at_instant,
+            )?;
             let t = it.t;
             if !changed.is_empty() {
                 if t == instant {

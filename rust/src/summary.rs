@@ -50,7 +50,13 @@ pub fn metrics(chain: &Chain) -> Vec<Metric> {
     let name = |q: Quantity| {
         columns
             .index(q)
-            .map(|i| columns.iter().nth(i).map_or("", |c| c.name.as_str()).to_string())
+            .map(|i| {
+                columns
+                    .iter()
+                    .nth(i)
+                    .map_or("", |c| c.name.as_str())
+                    .to_string()
+            })
             .unwrap_or_default()
     };
     let m = |name: String, unit, description: String| Metric {
@@ -66,7 +72,11 @@ pub fn metrics(chain: &Chain) -> Vec<Metric> {
     )];
     for k in 0..dof {
         let c = name(Quantity::Angle(k));
-        out.push(m(format!("peak_{c}"), "rad", format!("max |{c}| over the run")));
+        out.push(m(
+            format!("peak_{c}"),
+            "rad",
+            format!("max |{c}| over the run"),
+        ));
     }
     for k in 0..dof {
         let c = name(Quantity::Angle(k));

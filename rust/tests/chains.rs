@@ -129,7 +129,9 @@ fn four_body_chain_conserves_energy_and_balances_the_drives_work() {
     let work_scale = max_abs(w.iter().copied());
     let balance = max_abs((0..e.len()).map(|i| e[i] - e[0] - w[i]));
     // Free motion from 5 s: E constant, against the largest kinetic energy there and |E|.
-    let free: Vec<usize> = (0..t.len()).filter(|&i| t[i] >= slew.1.max(rotator.1)).collect();
+    let free: Vec<usize> = (0..t.len())
+        .filter(|&i| t[i] >= slew.1.max(rotator.1))
+        .collect();
     let e_free = e[free[0]];
     let drift = max_abs(free.iter().map(|&i| e[i] - e_free));
     let kinetic = max_abs(free.iter().map(|&i| ek[i]));
@@ -144,20 +146,29 @@ fn four_body_chain_conserves_energy_and_balances_the_drives_work() {
         drift / e_free.abs(),
         e_free.abs()
     );
-    assert!(work_scale > 100.0, "the drive must do work ({work_scale} J)");
+    assert!(
+        work_scale > 100.0,
+        "the drive must do work ({work_scale} J)"
+    );
     assert!(kinetic > 10.0, "the chain must swing ({kinetic} J)");
     assert!(balance < 1e-8 * work_scale, "balance off by {balance} J");
     assert!(drift < 1e-9 * kinetic, "energy drift {drift} J");
     assert!(drift < 1e-9 * e_free.abs());
-    assert!(w_change <= 1e-12 * work_scale, "the resting drive does no work");
+    assert!(
+        w_change <= 1e-12 * work_scale,
+        "the resting drive does no work"
+    );
     // The driven coordinates follow their inputs.
     let (phi, big_phi) = (col(&out, "phi"), col(&out, "Phi"));
     for i in 0..t.len() {
         let phi_exact = 0.2 + trapezoid_integral(t[i], slew.0, slew.1, slew.2, slew.3);
-        let big_phi_exact =
-            trapezoid_integral(t[i], rotator.0, rotator.1, rotator.2, rotator.3);
+        let big_phi_exact = trapezoid_integral(t[i], rotator.0, rotator.1, rotator.2, rotator.3);
         assert!((phi[i] - phi_exact).abs() < 1e-12, "phi at {}", t[i]);
-        assert!((big_phi[i] - big_phi_exact).abs() < 1e-12, "Phi at {}", t[i]);
+        assert!(
+            (big_phi[i] - big_phi_exact).abs() < 1e-12,
+            "Phi at {}",
+            t[i]
+        );
     }
 }
 
@@ -283,8 +294,7 @@ fn planar_rods_periods_match_hand_derived_matrices_and_a_simulation() {
     let m_theta = t_mat.transpose() * &m_psi * &t_mat;
     let k_theta = t_mat.transpose() * &k_psi * &t_mat;
     // The closed form of K in joint angles (see above).
-    let first_moment =
-        |k: usize| -> f64 { (k..n).map(|j| m * l * ((j - k) as f64 + 0.5)).sum() };
+    let first_moment = |k: usize| -> f64 { (k..n).map(|j| m * l * ((j - k) as f64 + 0.5)).sum() };
     for a in 0..n {
         for b in 0..n {
             let s = g * first_moment(a.max(b));
@@ -402,7 +412,8 @@ fn driven_link_joint_follows_its_input_and_balances_its_work() {
     let balance = max_abs((0..e.len()).map(|i| e[i] - e[0] - w[i]));
     let (theta2, dtheta2) = (col(&out, "theta2"), col(&out, "dtheta2"));
     let angle_err = max_abs(
-        (0..t.len()).map(|i| theta2[i] - theta2_0 - trapezoid_integral(t[i], start, end, peak, ramp)),
+        (0..t.len())
+            .map(|i| theta2[i] - theta2_0 - trapezoid_integral(t[i], start, end, peak, ramp)),
     );
     let rate_err =
         max_abs((0..t.len()).map(|i| dtheta2[i] - trapezoid_value(t[i], start, end, peak, ramp)));
@@ -414,7 +425,10 @@ fn driven_link_joint_follows_its_input_and_balances_its_work() {
         balance / work_scale,
         balance / energy_scale
     );
-    assert!(work_scale > 100.0, "the drive must do work ({work_scale} J)");
+    assert!(
+        work_scale > 100.0,
+        "the drive must do work ({work_scale} J)"
+    );
     assert!(balance < 1e-8 * work_scale, "balance off by {balance} J");
     assert!(angle_err < 1e-12 && rate_err < 1e-12);
     assert!(

@@ -147,9 +147,16 @@ fn viscous_damping_gives_the_damped_oscillators_log_decrement() {
     );
     assert!(worst_ratio < 1e-4, "peak ratio off by {worst_ratio:e}");
     assert!((decrement / exact - 1.0).abs() < 1e-4);
-    assert!(worst_spacing < 1e-5, "peak spacing off by {worst_spacing:e}");
+    assert!(
+        worst_spacing < 1e-5,
+        "peak spacing off by {worst_spacing:e}"
+    );
     // The damper only takes energy out, and all of it is its work.
-    let (e, w, pw) = (col(&out, "E"), col(&out, "W_damping"), col(&out, "P_damping"));
+    let (e, w, pw) = (
+        col(&out, "E"),
+        col(&out, "W_damping"),
+        col(&out, "P_damping"),
+    );
     let dtheta = col(&out, "dtheta1");
     let scale = e.iter().map(|x| x.abs()).fold(0.0, f64::max);
     for i in 0..e.len() {
@@ -305,7 +312,10 @@ fn energy_balance_holds_with_sources_and_reactions_see_the_body_force() {
     for (name, value) in expect {
         let got = col(&out, name)[0];
         println!("{name}(0) = {got} N, expected {value} N");
-        assert!((got - value).abs() < 1e-9 * w_all, "{name}: {got} vs {value}");
+        assert!(
+            (got - value).abs() < 1e-9 * w_all,
+            "{name}: {got} vs {value}"
+        );
     }
     // Against the same run without the sources: the reaction at Ω differs.
     let plain = simulate(&paper_crane(), &[0.0, 0.0], &[0.0, 0.0], &s).unwrap();
@@ -316,7 +326,10 @@ fn energy_balance_holds_with_sources_and_reactions_see_the_body_force() {
         .map(|(x, y)| (x - y).abs())
         .fold(0.0, f64::max);
     println!("max |ΔF_Omega_radial| against the run without sources: {diff:.2} N");
-    assert!(diff > 10.0, "the push must change the reaction at Ω ({diff} N)");
+    assert!(
+        diff > 10.0,
+        "the push must change the reaction at Ω ({diff} N)"
+    );
     assert!((a[0] - b[0]).abs() > 1e-3, "row 0 must differ");
 }
 
@@ -338,7 +351,12 @@ fn a_chain_without_sources_is_unchanged() {
     let b = simulate(&chain.clone(), &[0.0, 0.0], &[0.0, 0.0], &s).unwrap();
     assert_eq!(a.table.names, b.table.names);
     assert_eq!(a.table.rows(), b.table.rows());
-    for (name, (x, y)) in a.table.names.iter().zip(a.table.columns().zip(b.table.columns())) {
+    for (name, (x, y)) in a
+        .table
+        .names
+        .iter()
+        .zip(a.table.columns().zip(b.table.columns()))
+    {
         assert!(
             x.iter().zip(y).all(|(u, v)| u.to_bits() == v.to_bits()),
             "column {name} differs"

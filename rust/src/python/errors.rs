@@ -39,6 +39,7 @@ pub fn sim_error(
         }
         SimError::EventStorm { time, .. } => ("IntegrationError", *time, "event_storm"),
         SimError::StepLimit { time, .. } => ("IntegrationError", *time, "step_limit"),
+        SimError::Interrupted { time } => ("Interrupted", *time, "interrupted"),
     };
     let mut message = e.to_string();
     let state_dict = PyDict::new(py);
@@ -99,4 +100,11 @@ pub fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
         .map(|s| s.to_string())
         .or_else(|| payload.downcast_ref::<String>().cloned())
         .unwrap_or_else(|| "unknown panic".into())
+}
+
+/// `cranepy.exceptions.Interrupted` (a `KeyboardInterrupt`) without partial results.
+pub fn interrupted(py: Python<'_>, what: &str) -> PyErr {
+    match raise(py, "Interrupted", what, |_| Ok(())) {
+        Ok(err) | Err(err) => err,
+    }
 }

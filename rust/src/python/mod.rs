@@ -8,7 +8,7 @@ use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use rayon::prelude::*;
 
@@ -16,7 +16,7 @@ use crate::dynamics::Dynamics;
 use crate::model::Chain;
 use crate::output::Columns;
 use crate::scenario::ScenarioData;
-use crate::simulate::{simulate_with_progress, Output};
+use crate::simulate::{simulate_with_progress, Control, Output};
 use crate::summary::{metrics, summarize, Summary};
 
 fn prepare(py: Python<'_>, scenario_json: &str) -> PyResult<crate::scenario::Prepared> {
@@ -109,8 +109,10 @@ fn output_dict<'py>(py: Python<'py>, chain: &Chain, out: Output) -> PyResult<Bou
 /// NumPy array, column i at `data[i·capacity : i·capacity + rows]`), `capacity`, `rows`,
 /// `columns` ((name, unit, description) of each), `events`, `stats`, `summary`.
 /// Raises `cranepy.exceptions.ScenarioError` for bad input, `IntegrationError` (with the
-/// partial results as `partial_data`) for a run that fails. `progress`, if given, is called
-/// with the simulated time about every 0.1 s of wall time (errors in it are ignored).
+/// partial results as `partial_data`) for a run that fails. Every 0.05 s of wall time the run
+/// looks for signals (Ctrl-C stops it: `cranepy.exceptions.Interrupted`, a
+/// `KeyboardInterrupt` with the partial results) and calls `progress`, if given, with the
+/// simulated time; an exception raised by `progress` stops the run and is raised again.
 #[pyfunction]
 #[pyo3(signature = (scenario_json, progress=None))]
 fn simulate<'py>(
@@ -119,13 +121,23 @@ fn simulate<'py>(
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let p = prepare(py, scenario_json)?;
+    // The exception that stopped the run: a signal (Ctrl-C) or one raised by `progress`.
+    let mut stopped_by: Option<PyErr> = None;
     let result = py.detach(|| {
         let mut report = |t: f64| {
-            if let Some(cb) = &progress {
-                Python::attach(|py| {
-                    let _ = cb.call1(py, (t,));
+            Python::attach(|py| {
+                let outcome = py.check_signals().and_then(|()| match &progress {
+                    Some(cb) => cb.call1(py, (t,)).map(|_| ()),
+                    None => Ok(()),
                 });
-            }
+                match outcome {
+                    Ok(()) => Control::Continue,
+                    Err(e) => {
+                        stopped_by = Some(e);
+                        Control::Stop
+                    }
+                }
+            })
         };
         std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
             simulate_with_progress(&p.chain, &p.q0, &p.qd0, &p.settings, &mut report)
@@ -139,6 +151,18 @@ fn simulate<'py>(
             let d = output_dict(py, &p.chain, out)?;
             d.set_item("summary", summary_dict(py, &p.chain, &summary)?)?;
             Ok(d)
+        }
+        Err(fail) if matches!(fail.error, crate::error::SimError::Interrupted { .. }) => {
+            let partial = output_dict(py, &p.chain, fail.partial)?;
+            match stopped_by {
+                Some(e) if !e.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(py) => Err(e),
+                _ => Err(errors::sim_error(
+                    py,
+                    &fail.error,
+                    Some(partial.into_any()),
+                    None,
+                )),
+            }
         }
         Err(fail) => {
             let names: Vec<String> = p
@@ -185,7 +209,7 @@ enum SweepItem {
     },
 }
 
-fn sweep_one(json: &str, keep: bool) -> SweepItem {
+fn sweep_one(json: &str, keep: bool, cancel: &AtomicBool) -> SweepItem {
     let prepared = ScenarioData::from_json(json).and_then(|s| s.prepare());
     let p = match prepared {
         Ok(p) => p,
@@ -198,7 +222,13 @@ fn sweep_one(json: &str, keep: bool) -> SweepItem {
         }
     };
     let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        crate::simulate::simulate(&p.chain, &p.q0, &p.qd0, &p.settings)
+        simulate_with_progress(&p.chain, &p.q0, &p.qd0, &p.settings, &mut |_| {
+            if cancel.load(Ordering::Relaxed) {
+                Control::Stop
+            } else {
+                Control::Continue
+            }
+        })
     }));
     let run = match run {
         Ok(r) => r,
@@ -265,6 +295,10 @@ fn sweep<'py>(
         .build()
         .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
     let done = AtomicUsize::new(0);
+    // Set when Ctrl-C (or an exception of `progress`) stops the sweep: workers finish the
+    // step they are in and take no more scenarios.
+    let cancel = AtomicBool::new(false);
+    let mut stopped_by: Option<PyErr> = None;
     let items: Vec<SweepItem> = py.detach(|| {
         std::thread::scope(|scope| {
             let handle = scope.spawn(|| {
@@ -272,7 +306,14 @@ fn sweep<'py>(
                     scenario_jsons
                         .par_iter()
                         .map(|j| {
-                            let r = sweep_one(j, tables);
+                            if cancel.load(Ordering::Relaxed) {
+                                return SweepItem::Failed {
+                                    kind: "Interrupted",
+                                    message: "interrupted".into(),
+                                    time: None,
+                                };
+                            }
+                            let r = sweep_one(j, tables, &cancel);
                             done.fetch_add(1, Ordering::Relaxed);
                             r
                         })
@@ -280,17 +321,34 @@ fn sweep<'py>(
                 })
             });
             while !handle.is_finished() {
-                std::thread::sleep(std::time::Duration::from_millis(50));
-                if let Some(cb) = &progress {
-                    let n = done.load(Ordering::Relaxed);
-                    Python::attach(|py| {
-                        let _ = cb.call1(py, (n,));
-                    });
+                std::thread::sleep(std::time::Duration::from_millis(20));
+                if stopped_by.is_some() {
+                    continue;
+                }
+                let n = done.load(Ordering::Relaxed);
+                let outcome = Python::attach(|py| {
+                    py.check_signals().and_then(|()| match &progress {
+                        Some(cb) => cb.call1(py, (n,)).map(|_| ()),
+                        None => Ok(()),
+                    })
+                });
+                if let Err(e) = outcome {
+                    stopped_by = Some(e);
+                    cancel.store(true, Ordering::Relaxed);
                 }
             }
             handle.join().unwrap_or_default()
         })
     });
+    if let Some(e) = stopped_by {
+        return Err(
+            if e.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(py) {
+                errors::interrupted(py, "sweep interrupted")
+            } else {
+                e
+            },
+        );
+    }
     if items.len() != scenario_jsons.len() {
         return Err(pyo3::exceptions::PyRuntimeError::new_err(
             "a sweep worker stopped unexpectedly",
@@ -440,6 +498,9 @@ fn info<'py>(py: Python<'py>, scenario_json: &str) -> PyResult<Bound<'py, PyDict
     Ok(d)
 }
 
+/// The flat origins and rotations of [`frames`] (reshaped on the Python side).
+type OriginsAndRotations<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
+
 /// Frames of every body at output rows: the joints' points (origins) [m], shape (rows, n, 3),
 /// and the bodies' orientations (columns: body axes in the global frame), shape
 /// (rows, n, 3, 3), from the engine's kinematics at times `t` [s] and free angles `q`
@@ -450,7 +511,7 @@ fn frames<'py>(
     scenario_json: &str,
     t: Vec<f64>,
     q: Vec<Vec<f64>>,
-) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+) -> PyResult<OriginsAndRotations<'py>> {
     let p = prepare(py, scenario_json)?;
     let (dof, n) = (p.chain.dof(), p.chain.bodies.len());
     if q.len() != t.len() || q.iter().any(|r| r.len() != dof) {

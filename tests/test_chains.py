@@ -13,7 +13,6 @@
    whose first joint is driven): the driven angle is angle0 + ∫drive, the power balance holds.
 5. Bad input names its field.
 
-Cases where the package falls short are strict xfails (they fail once fixed): see BUGS.
 """
 
 from __future__ import annotations
@@ -65,7 +64,7 @@ def four_body(friction: bool = True, rotation=ROTATION, angle0: float = 0.0, **c
 
 
 def same(a: Scenario, b: Scenario) -> bool:
-    """Equal scenarios, joints in the same order (Scenario == alone ignores the order: BUGS)."""
+    """Equal scenarios, joints in the same order (Scenario == compares the order too; checked twice)."""
     return a == b and list(a.joints.items()) == list(b.joints.items())
 
 
@@ -611,22 +610,10 @@ def test_initial_key_that_is_not_a_free_coordinate(key):
 
 
 # --------------------------------------------------------------------------------------------
-# Where the package falls short (strict xfails: they fail once fixed; reported with the file)
+# Names and order: found by these tests, fixed in the package
 # --------------------------------------------------------------------------------------------
 
-BUGS = {
-    "name_collision": "names that make an output column twice (a coordinate 'phi', 't', 'E' or 'dtheta2' "
-                      "beside theta2; joints 'r' and 'R', both R_x) pass validation and simulate fails in "
-                      "polars with DuplicateError instead of a ScenarioError naming the joint",
-    "toml_crane_names": "a three-body chain whose joints carry the crane's names (omega, P, Q) is read back "
-                        "from TOML as changes to the crane's joints: omitted friction comes back as Table II, "
-                        "P driven / Q free fails (Q keeps its Constant drive), and the file's order is lost",
-    "order_equality": "Scenario == ignores the order of joints (MappingProxyType compares as dict), though "
-                      "the order is the chain",
-}
 
-
-@pytest.mark.xfail(reason=BUGS["name_collision"], strict=True)
 @pytest.mark.parametrize("names, coords, joint", [
     (("omega", "R", "Q", "P"), ("theta1", "phi", "Phi", "theta3"), "R"),
     (("omega", "R", "Q", "P"), ("theta1", "theta2", "Phi", "t"), "P"),
@@ -645,7 +632,7 @@ def test_names_that_collide_in_the_table_are_scenario_errors(names, coords, join
         cranepy.simulate(sc)
 
 
-@pytest.mark.xfail(reason=BUGS["toml_crane_names"], strict=True)
+
 @pytest.mark.parametrize("case", ["frictionless", "p_driven", "order"])
 def test_toml_round_trip_of_three_body_chains_with_the_crane_names(case, tmp_path):
     if case == "frictionless":
@@ -662,7 +649,7 @@ def test_toml_round_trip_of_three_body_chains_with_the_crane_names(case, tmp_pat
     assert same(back, sc)
 
 
-@pytest.mark.xfail(reason=BUGS["order_equality"], strict=True)
+
 def test_scenarios_with_joints_in_another_order_differ():
     a = four_body()
     b = four_body(joints={k: a.joints[k] for k in ("omega", "Q", "R", "P")})

@@ -426,6 +426,15 @@ class Scenario:
         if not isinstance(self.friction, bool):
             raise ScenarioError(f"friction: True or False expected, got {self.friction!r}", field="friction")
 
+    def __eq__(self, other: object) -> bool:
+        # The order of the joints is the chain: compare it too (mappings compare as sets of items).
+        if not isinstance(other, Scenario):
+            return NotImplemented
+        return all(getattr(self, f.name) == getattr(other, f.name) for f in dataclasses.fields(self)) \
+            and list(self.joints) == list(other.joints)
+
+    __hash__ = None  # type: ignore[assignment]  # mutable-looking fields (mappings): unhashable, as before
+
     @property
     def rotation(self) -> Profile:
         """Φ̇(t) [rad/s] of the crane's rotator Q (``joints["Q"].drive``)."""

@@ -16,9 +16,10 @@ Layout (``examples/paper.toml`` is the paper's computation)::
                                  # ring_outer_radius, stick_band, ring, friction_circle
     [joints.Q.drive]             # a driven joint's rate θ̇(t) [rad/s], a profile table
 
-Tables ``[joints.<name>]`` named like the crane's joints (omega, P, Q), with the crane's three
-bodies, change those joints (a joint or key left out keeps its default: Table II); tables with
-other names define the whole chain, one joint per body, in file order. The crane's names
+A table ``[joints.<name>]`` with an ``axis`` is a whole joint (keys left out take the defaults
+of :class:`~cranepy.Joint`); one without changes the crane's joint of that name (omega, P, Q;
+a key left out keeps the crane's value, Table II). Whole joints alone are the chain, one per
+body, in file order (``to_toml`` writes them so). The crane's names
 ``rotation`` (a table), ``Phi0``, ``joint_p``, ``joint_q`` stand for ``joints.Q.drive``,
 ``joints.Q.angle0``, ``joints.P.offset``, ``joints.Q.offset``.
 
@@ -152,7 +153,9 @@ def loads(text: str, source: str = "<string>") -> Scenario:
     def fail(field: str, message: str, value: Any = None) -> ScenarioError:
         line = where.line(field)
         loc = f"{source}:{line}" if line else source
-        return ScenarioError(f"{loc}: {field}: {message}", field=field, value=value)
+        # The engine's and the Scenario's messages start with the field already.
+        text = message if message.startswith(f"{field}") else f"{field}: {message}"
+        return ScenarioError(f"{loc}: {text}", field=field, value=value)
 
     def check_keys(table: dict[str, Any], allowed: tuple[str, ...], prefix: str) -> None:
         for k in table:
@@ -205,21 +208,24 @@ def loads(text: str, source: str = "<string>") -> Scenario:
         tables = data["joints"]
         if not isinstance(tables, dict):
             raise fail("joints", "a table of joint tables expected ([joints.<name>])")
-        n_bodies = len(changes.get("bodies", Scenario().bodies))
-        # Tables named like the crane's joints, with the crane's three bodies, change those
-        # joints (a joint or a key left out keeps its default); any other names define the chain.
-        crane = set(tables) <= set(CRANE_JOINTS) and n_bodies == len(CRANE_JOINTS)
+        # A table with an `axis` is a whole joint; one without changes the crane's joint of its
+        # name (a key left out keeps its default, Table II). Whole joints alone are the chain,
+        # in file order; with any change of the crane's joints, the chain is the crane's.
+        whole = all(isinstance(t, dict) and "axis" in t for t in tables.values())
         joint_keys = tuple(f.name for f in dataclasses.fields(Joint))
-        joints = dict(CRANE_JOINTS) if crane else {}
+        joints: dict[str, Joint] = {} if whole else dict(CRANE_JOINTS)
         for name, table in tables.items():
             if not isinstance(table, dict):
                 raise fail(f"joints.{name}", "a table of joint data expected")
             check_keys(table, joint_keys, f"joints.{name}")
+            if "axis" not in table and name not in joints:
+                raise fail(f"joints.{name}", f"a new joint needs its axis (the crane's joints are "
+                                             f"{', '.join(CRANE_JOINTS)}; a chain of its own gives every joint's axis)")
             values: dict[str, Any] = {k: (tuple(v) if isinstance(v, list) else v) for k, v in table.items()}
             if "drive" in values:
                 values["drive"] = profile(values["drive"], f"joints.{name}.drive")
             try:
-                joints[name] = dataclasses.replace(joints[name], **values) if name in joints else Joint(**values)
+                joints[name] = Joint(**values) if "axis" in table else dataclasses.replace(joints[name], **values)
             except ScenarioError as e:
                 raise fail(e.field or f"joints.{name}", str(e), e.value) from None
         changes["joints"] = joints

@@ -311,6 +311,50 @@ impl Columns {
         self.0.iter().map(|c| c.name.clone()).collect()
     }
 
+    /// Every column name once: joint and coordinate names that would make one twice (a
+    /// coordinate `phi`, joints `r` and `R`, a coordinate `dtheta2` beside a `theta2`) are
+    /// refused, naming the joint whose names do it.
+    pub fn check_unique(&self, chain: &Chain) -> Result<(), crate::error::ModelError> {
+        let free = chain.free_joints();
+        let owner = |q: Quantity| -> Option<usize> {
+            match q {
+                Quantity::Angle(k)
+                | Quantity::Rate(k)
+                | Quantity::Acceleration(k)
+                | Quantity::FrictionMoment(k)
+                | Quantity::RadialForce(k)
+                | Quantity::AxialForce(k)
+                | Quantity::Mode(k) => Some(free[k]),
+                Quantity::DrivenAngle(i) | Quantity::DrivenRate(i) | Quantity::Point(i, _) => {
+                    Some(i)
+                }
+                _ => None,
+            }
+        };
+        for (i, c) in self.0.iter().enumerate() {
+            if let Some(other) = self.0[..i].iter().find(|o| o.name == c.name) {
+                // The joint whose coordinate is the name, else the later one.
+                let named =
+                    |q: Quantity| matches!(q, Quantity::Angle(_) | Quantity::DrivenAngle(_));
+                let joint = if named(other.quantity) && !named(c.quantity) {
+                    owner(other.quantity)
+                } else {
+                    owner(c.quantity).or(owner(other.quantity))
+                }
+                .unwrap_or(0);
+                return Err(crate::error::ModelError::structure(
+                    format!("joints.{}", chain.joints[joint].name),
+                    format!(
+                        "its names make the output column {:?} twice ({}; {}): \
+                         choose other joint or coordinate names",
+                        c.name, other.description, c.description
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// Position of the column holding `q`.
     pub fn index(&self, q: Quantity) -> Option<usize> {
         self.0.iter().position(|c| c.quantity == q)

@@ -14,7 +14,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
-from typing import TYPE_CHECKING, Any, TypeAlias, cast
+from typing import TYPE_CHECKING, Any, ClassVar, TypeAlias, cast
 
 from .exceptions import ScenarioError
 
@@ -26,10 +26,16 @@ class Trapezoid:
     ``end`` [s]. Requires ``0 < ramp <= (end - start)/2``. Breakpoints: start, start+ramp,
     end-ramp, end."""
 
+    kind: ClassVar[str] = "trapezoid"
     start: float
     end: float
     peak: float
     ramp: float
+
+    @property
+    def last_change(self) -> float:
+        """Time [s] after which the profile is constant."""
+        return float(self.end)
 
     def to_engine(self, path: str) -> dict[str, Any]:
         return {"kind": "trapezoid",
@@ -40,7 +46,13 @@ class Trapezoid:
 class Constant:
     """A constant value."""
 
+    kind: ClassVar[str] = "constant"
     value: float
+
+    @property
+    def last_change(self) -> float:
+        """Time [s] after which the profile is constant."""
+        return 0.0
 
     def to_engine(self, path: str) -> dict[str, Any]:
         return {"kind": "constant", "value": _num(self.value, f"{path}.value")}
@@ -52,8 +64,14 @@ class Tabulated:
     (Fritsch–Carlson PCHIP, C¹, no overshoot) with zero end slopes, held constant outside the
     table. Every table time is a breakpoint."""
 
+    kind: ClassVar[str] = "tabulated"
     times: tuple[float, ...]
     values: tuple[float, ...]
+
+    @property
+    def last_change(self) -> float:
+        """Time [s] after which the profile is constant."""
+        return float(self.times[-1]) if self.times else 0.0
 
     def __post_init__(self) -> None:
         # Numbers become floats; anything else is kept and reported with its field path when
@@ -70,6 +88,10 @@ class Tabulated:
 
 
 Profile: TypeAlias = Trapezoid | Constant | Tabulated
+#: Every kind of profile by its ``kind`` (TOML ``kind = "..."``): a new kind is a class above
+#: and an entry here (and its engine side in ``rust/src/drive.rs``).
+PROFILES: Mapping[str, type[Profile]] = MappingProxyType({c.kind: c for c in (Trapezoid, Constant, Tabulated)})
+PROFILE_TYPES: tuple[type[Profile], ...] = tuple(PROFILES.values())
 
 
 @dataclass(frozen=True)
@@ -214,7 +236,7 @@ class Joint:
             out["offset"], out["offset_field"] = _vec(self.offset, field, 3), field
         if self.drive is not None:
             field = paths(f"{path}.drive")
-            if not isinstance(self.drive, (Trapezoid, Constant, Tabulated)):
+            if not isinstance(self.drive, PROFILE_TYPES):
                 raise ScenarioError(f"{field}: a Trapezoid, Constant or Tabulated profile expected", field=field)
             out["drive"], out["drive_field"] = self.drive.to_engine(field), field
             field = paths(f"{path}.angle0")
@@ -421,7 +443,7 @@ class Scenario:
                                 "(a driven joint's angle at t = 0 is its angle0)", field="initial")
         full = {k: _num(initial.get(k, 0.0), f"initial.{k}") for k in keys}
         object.__setattr__(self, "initial", MappingProxyType(full))
-        if not isinstance(self.slew, (Trapezoid, Constant, Tabulated)):
+        if not isinstance(self.slew, PROFILE_TYPES):
             raise ScenarioError("slew: a Trapezoid, Constant or Tabulated profile expected", field="slew")
         if not isinstance(self.friction, bool):
             raise ScenarioError(f"friction: True or False expected, got {self.friction!r}", field="friction")
@@ -485,15 +507,9 @@ class Scenario:
 
     def drive_end(self) -> float:
         """Time [s] after which every drive input is constant (0 if none moves)."""
-        def end(p: Any) -> float:
-            if isinstance(p, Trapezoid):
-                return float(p.end)
-            if isinstance(p, Tabulated):
-                return float(p.times[-1])
-            return 0.0
-
         drives = [j.drive for j in self.joints.values() if j.drive is not None]
-        return max(end(p) for p in (self.slew, self.boom_radius, self.boom_height, *drives))
+        return max((p.last_change for p in (self.slew, self.boom_radius, self.boom_height, *drives)
+                    if isinstance(p, PROFILE_TYPES)), default=0.0)
 
     def replace(self, **changes: Any) -> Scenario:
         """A copy with ``changes`` applied (field names, or the crane's names ``rotation``,
@@ -508,7 +524,7 @@ class Scenario:
     def to_engine(self) -> dict[str, Any]:
         """The scenario as the engine reads it (plain data)."""
         def position(value: Any, name: str) -> Any:
-            if isinstance(value, (Trapezoid, Constant, Tabulated)):
+            if isinstance(value, PROFILE_TYPES):
                 return value.to_engine(name)
             return _num(value, name)
 

@@ -38,10 +38,9 @@ from pathlib import Path
 from typing import Any
 
 from .exceptions import ScenarioError
-from .scenario import ALIASES, CRANE_JOINTS, Body, Constant, Joint, Scenario, Tabulated, Trapezoid
+from .scenario import ALIASES, CRANE_JOINTS, PROFILE_TYPES, PROFILES, Body, Joint, Profile, Scenario
 
-_PROFILE_KEYS = {"trapezoid": ("start", "end", "peak", "ramp"), "constant": ("value",),
-                 "tabulated": ("times", "values")}
+_PROFILE_KEYS = {kind: tuple(f.name for f in dataclasses.fields(cls)) for kind, cls in PROFILES.items()}
 _SCALARS = ("t_end", "output_step", "rtol", "atol", "max_step", "min_step", "event_tolerance", "max_rows", "max_steps",
             "error_estimate", "friction", "phi0", "Phi0", "boom_radius", "boom_height", "joint_p", "joint_q")
 
@@ -64,9 +63,8 @@ def _fmt(v: Any) -> str:
     raise TypeError(f"cannot write {v!r} to TOML")
 
 
-def _profile_table(p: Trapezoid | Constant | Tabulated) -> dict[str, Any]:
-    kind = {Trapezoid: "trapezoid", Constant: "constant", Tabulated: "tabulated"}[type(p)]
-    return {"kind": kind, **{k: getattr(p, k) for k in _PROFILE_KEYS[kind]}}
+def _profile_table(p: Profile) -> dict[str, Any]:
+    return {"kind": p.kind, **{k: getattr(p, k) for k in _PROFILE_KEYS[p.kind]}}
 
 
 def dumps(sc: Scenario) -> str:
@@ -80,12 +78,12 @@ def dumps(sc: Scenario) -> str:
     lines.append(f"error_estimate = {_fmt(sc.error_estimate)}")
     for name in ("boom_radius", "boom_height"):
         v = getattr(sc, name)
-        if not isinstance(v, (Trapezoid, Constant, Tabulated)):
+        if not isinstance(v, PROFILE_TYPES):
             lines.append(f"{name} = {_fmt(v)}")
     tables: list[tuple[str, dict[str, Any]]] = []
     for name in ("boom_radius", "boom_height"):
         v = getattr(sc, name)
-        if isinstance(v, (Trapezoid, Constant, Tabulated)):
+        if isinstance(v, PROFILE_TYPES):
             tables.append((f"[{name}]", _profile_table(v)))
     tables.append(("[slew]", _profile_table(sc.slew)))
     tables.append(("[initial]", dict(sc.initial)))
@@ -175,7 +173,7 @@ def loads(text: str, source: str = "<string>") -> Scenario:
         missing = [k for k in keys if k not in v]
         if missing:
             raise fail(field, f"a {kind} profile needs {', '.join(keys)}; missing {', '.join(missing)}")
-        cls = {"trapezoid": Trapezoid, "constant": Constant, "tabulated": Tabulated}[kind]
+        cls = PROFILES[kind]
         try:
             return cls(**{k: v[k] for k in keys})
         except ScenarioError as e:

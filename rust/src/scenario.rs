@@ -374,19 +374,16 @@ impl ScenarioData {
                 ),
             ));
         }
-        let value = |key: &str| -> Result<f64, ModelError> {
-            finite(
-                format!("initial.{key}"),
-                self.initial.get(key).map_or(0.0, |x| x.0),
-            )
-        };
-        let mut q0 = Vec::with_capacity(free.len());
-        let mut qd0 = Vec::with_capacity(free.len());
-        for &i in &free {
-            let c = &chain.joints[i].coordinate;
-            q0.push(value(c)?);
-            qd0.push(value(&format!("d{c}"))?);
-        }
+        let value = |key: &str| self.initial.get(key).map_or(0.0, |x| x.0);
+        let q0: Vec<f64> = free
+            .iter()
+            .map(|&i| value(&chain.joints[i].coordinate))
+            .collect();
+        let qd0: Vec<f64> = free
+            .iter()
+            .map(|&i| value(&format!("d{}", chain.joints[i].coordinate)))
+            .collect();
+        crate::simulate::check_initial(&chain, &q0, &qd0)?;
         let mut step = StepSettings {
             rtol: self.rtol.0,
             atol: self.atol.0,

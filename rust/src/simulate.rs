@@ -117,6 +117,33 @@ pub fn check_settings(s: &Settings) -> Result<(), crate::error::ModelError> {
     Ok(())
 }
 
+/// Check the initial state of the free joints: one angle [rad] and one rate [rad/s] each,
+/// finite (named `initial.<coordinate>`, `initial.d<coordinate>` in errors).
+pub fn check_initial(
+    chain: &Chain,
+    q0: &[f64],
+    qd0: &[f64],
+) -> Result<(), crate::error::ModelError> {
+    let dof = chain.dof();
+    if q0.len() != dof || qd0.len() != dof {
+        return Err(crate::error::ModelError::structure(
+            "initial",
+            format!(
+                "{dof} angles and {dof} rates expected, got {} and {}",
+                q0.len(),
+                qd0.len()
+            ),
+        ));
+    }
+    let free = chain.free_joints();
+    for (k, (&a, &b)) in q0.iter().zip(qd0).enumerate() {
+        let name = &chain.joints[free[k]].coordinate;
+        crate::error::finite(format!("initial.{name}"), a)?;
+        crate::error::finite(format!("initial.d{name}"), b)?;
+    }
+    Ok(())
+}
+
 /// Number of output rows the settings produce.
 pub fn row_count(s: &Settings) -> usize {
     (s.t_end / s.output_step * (1.0 + 1e-12)).floor() as usize + 1
@@ -157,24 +184,9 @@ pub fn simulate_with_progress(
     let mut last_report = std::time::Instant::now();
     check_settings(settings).map_err(SimError::from)?;
     chain.validate().map_err(SimError::from)?;
+    check_initial(chain, q0, qd0).map_err(SimError::from)?;
     let dof = chain.dof();
-    if q0.len() != dof || qd0.len() != dof {
-        return Err(SimError::from(crate::error::ModelError::structure(
-            "initial",
-            format!(
-                "{dof} angles and {dof} rates expected, got {} and {}",
-                q0.len(),
-                qd0.len()
-            ),
-        ))
-        .into());
-    }
     let free = chain.free_joints();
-    for (k, (&a, &b)) in q0.iter().zip(qd0).enumerate() {
-        let name = &chain.joints[free[k]].coordinate;
-        crate::error::finite(format!("initial.{name}"), a).map_err(SimError::from)?;
-        crate::error::finite(format!("initial.d{name}"), b).map_err(SimError::from)?;
-    }
     let mut sys = Hybrid::new(chain, qd0, settings.friction_loop);
     let mut sampler = Sampler::new(chain, row_count(settings), settings.output_step);
     let mut events: Vec<Event> = Vec::new();

@@ -13,7 +13,7 @@ from .exceptions import CraneError
 if TYPE_CHECKING:
     from .scenario import Scenario
 
-PRESETS = {"paper": "the paper's exemplary computation (MODEL.md §8)"}
+PRESETS = {"paper": "the paper's exemplary computation (docs/model.md §10)"}
 SCENARIO_HELP = f"a preset ({', '.join(PRESETS)}) or a scenario file (.toml)"
 
 

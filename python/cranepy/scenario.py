@@ -21,7 +21,7 @@ from .exceptions import ScenarioError
 
 @dataclass(frozen=True)
 class Trapezoid:
-    """Velocity trapezoid with linear ramps (MODEL.md §8): 0 before ``start`` [s], rising
+    """Velocity trapezoid with linear ramps (docs/model.md §10): 0 before ``start`` [s], rising
     linearly over ``ramp`` [s] to ``peak`` (rad/s or m/s), held, falling linearly to 0 at
     ``end`` [s]. Requires ``0 < ramp <= (end - start)/2``. Breakpoints: start, start+ramp,
     end-ramp, end."""
@@ -99,7 +99,7 @@ class Body:
     """A rigid body hanging along its own −z axis from the joint that carries it.
 
     Either a homogeneous cuboid, ``Body(dims=(x, y, z), density=...)`` [m, kg/m³] (centre in
-    the middle, the next joint at the far end, MODEL.md §2), or mass properties,
+    the middle, the next joint at the far end, docs/model.md §2), or mass properties,
     ``Body(mass=..., centre=(x, y, z), inertia=((..),(..),(..)), length=...)``: mass [kg],
     centre of mass in the body frame [m], inertia tensor about the centre in the body frame
     [kg·m²], and the distance [m] along −z at which the next joint sits (default −2·centre_z).
@@ -135,7 +135,7 @@ class Body:
 
 @dataclass(frozen=True)
 class Friction:
-    """Coulomb friction of a revolute joint (MODEL.md §5–6, paper Table II).
+    """Coulomb friction of a revolute joint (docs/model.md §6–7, paper Table II).
 
     ``static`` μ_S and ``kinetic`` μ_K [-] (0 ≤ μ_K ≤ μ_S); ``journal_radius`` r₁ [m], the
     journal's radius and the inner radius of the retaining ring; ``ring_outer_radius`` r₂ > r₁
@@ -170,7 +170,7 @@ _AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
 @dataclass(frozen=True)
 class Joint:
     """A revolute joint: the one that carries the body of the same position in
-    :attr:`Scenario.bodies` (MODEL.md §1–2, §5–6).
+    :attr:`Scenario.bodies` (docs/model.md §1–2, §6–7).
 
     - ``axis``: the rotation axis in the parent's frame (the boom tip's lifting-plane frame for
       the first joint, else the previous body's frame): ``"x"``, ``"y"``, ``"z"`` or a vector.
@@ -262,7 +262,7 @@ PAPER_JOINTS: Mapping[str, Friction] = MappingProxyType({
     "P": Friction(static=0.3, kinetic=0.2, journal_radius=0.04, ring_outer_radius=0.05, stick_band=1e-6),
 })
 
-#: The crane's chain (MODEL.md §1): Ω free about y of the lifting plane, P free about x of
+#: The crane's chain (docs/model.md §1): Ω free about y of the lifting plane, P free about x of
 #: body I, Q driven about z of body II (the rotator), with the friction of Table II.
 CRANE_JOINTS: Mapping[str, Joint] = MappingProxyType({
     "omega": _joint_of(PAPER_JOINTS["omega"], "y", "theta1"),
@@ -338,7 +338,7 @@ def _resolve_joints(given: Any, base: Mapping[str, Joint]) -> dict[str, Joint]:
 
 @dataclass(frozen=True, init=False)
 class Scenario:
-    """One run of a chain of bodies hanging from a crane's boom tip (MODEL.md). Defaults: the
+    """One run of a chain of bodies hanging from a crane's boom tip (docs/model.md). Defaults: the
     paper's crane (Tables I–III) at rest, without a working cycle; :meth:`paper` adds the
     working cycle.
 
@@ -490,7 +490,7 @@ class Scenario:
 
     @classmethod
     def paper(cls, **changes: Any) -> Scenario:
-        """The paper's exemplary computation (MODEL.md §8): slewing φ̇ 0 → 0.25 rad/s from 3 s
+        """The paper's exemplary computation (docs/model.md §10): slewing φ̇ 0 → 0.25 rad/s from 3 s
         (1 s ramps, back to 0 at 7 s), rotator Φ̇ 0 → 0.5 rad/s from 7 s (0.5 s ramps, back to 0
         at 10 s), 30 s, friction of Table II."""
         base = cls(slew=Trapezoid(start=3.0, end=7.0, peak=0.25, ramp=1.0),

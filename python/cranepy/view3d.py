@@ -134,7 +134,7 @@ def chain_boxes(result: Result, t: float) -> list[np.ndarray]:
     Returns three arrays of shape (8, 3): the world-frame corners [m] of each body's box, in the
     order of ``BOX_FACES`` (0–3 the face away from the joint, z = −c in the body frame; 4–7 the
     face at the joint, z = 0). Body i's frame has its origin at its joint (Ω, P, Q) and the
-    orientation R₁ = Rz(φ)Ry(θ₁), R₂ = R₁Rx(θ₂), R₃ = R₂Rz(Φ) (MODEL.md §2); the box spans
+    orientation R₁ = Rz(φ)Ry(θ₁), R₂ = R₁Rx(θ₂), R₃ = R₂Rz(Φ) (docs/model.md §2); the box spans
     x ∈ [−a/2, a/2], y ∈ [−b/2, b/2], z ∈ [−c, 0] for dims (a, b, c). A body given by mass
     properties is drawn as a thin 0.1 × 0.1 × ``length`` box. With the default joints the mean
     of a cuboid's corners is its centre of mass (``C1_*``, ``C2_*``, ``C3_*``) and the mean of

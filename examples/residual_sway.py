@@ -69,7 +69,7 @@ def main(argv: list[str] | None = None) -> Path:
             ax.axvline(k * t_other, color="orange", ls=":", lw=1.0,
                        label=f"k·T₁, T₁ = {t_other:.3f} s (swing about Ω)" if k == 1 else None)
         ax.set_xlabel("slew ramp time [s]")
-        ax.set_ylabel("slew peak velocity φ̇ [rad/s]")
+        ax.set_ylabel(r"slew peak velocity $\dot\varphi$ [rad/s]")
         ax.set_title("Residual sway of the log after a slew (frictionless)")
         ax.legend(loc="upper right", fontsize=8, framealpha=0.8, frameon=True)
         path = out / "residual_sway.png"

@@ -3,6 +3,7 @@ table of results, every Python block and every `cranepy ...` command line."""
 
 import re
 import shlex
+import sys
 import tomllib
 from pathlib import Path
 
@@ -88,3 +89,42 @@ def test_readme_toml_block_is_a_valid_scenario(tmp_path):
     path.write_text(text)
     sc = cranepy.Scenario.from_toml(path)
     assert sc.slew == cranepy.Trapezoid(start=3.0, end=7.0, peak=0.25, ramp=1.0)
+
+
+def test_readme_run_figures_are_what_the_run_gives(paper):
+    steps = f"{paper.stats['steps']:,}".replace(",", " ")
+    assert f"({steps} steps, {paper.events.height} events)" in README
+
+
+def test_readme_command_line_quick_start_runs_line_by_line_after_make_run(tmp_path):
+    """The shell block, in order, in a folder laid out like a clone after `make run` (out/paper
+    exists, .venv holds the package): every line succeeds, as a reader would type them."""
+    import shutil
+    import subprocess
+
+    block = next(b for b in _blocks("sh") if "cranepy run paper" in b)
+    shutil.copytree(ROOT / "examples", tmp_path / "examples")
+    venv = Path(sys.prefix)
+    (tmp_path / ".venv").symlink_to(venv)
+    (tmp_path / "out" / "paper").mkdir(parents=True)
+    (tmp_path / "out" / "paper" / "table.parquet").write_bytes(b"")  # what `make run` left
+    script = "set -e\n" + block
+    r = subprocess.run(["bash", "-c", script], cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, (r.stdout[-2000:], r.stderr[-2000:])
+    assert (tmp_path / "out" / "figures" / "animation.gif").exists()
+
+
+def test_readme_dask_snippet_runs_as_a_script(tmp_path):
+    import subprocess
+
+    block = next(b for b in _blocks("python") if "LocalCluster" in b)
+    script = tmp_path / "sweep_on_dask.py"
+    script.write_text(block)
+    r = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert "residual_theta2" in r.stdout and "shape: (3," in r.stdout, r.stdout
+
+
+def test_sweep_metrics_as_the_readme_writes_them():
+    assert cranepy.sweep.METRICS == tuple(cranepy.metrics(cranepy.Scenario())["name"])
+    assert "cranepy.sweep.METRICS" in README

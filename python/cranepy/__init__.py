@@ -15,10 +15,14 @@ Coulomb friction and exact stick–slip, driven by the crane's working cycle (th
 from . import plot as _plot  # noqa: F401
 from . import tomlio as _tomlio  # noqa: F401
 from ._engine import __version__
-from .exceptions import CraneError, IntegrationError, InternalError, ScenarioError
+from .exceptions import CraneError, IntegrationError, InternalError, Interrupted, ScenarioError
 from .results import Result, columns, info, metrics, simulate
 from .scenario import Body, Constant, Friction, Joint, Scenario, Tabulated, Trapezoid
-from .sweep import sweep
+from .sweep import METRICS, sweep
+
+# The function `cranepy.sweep` stands where the module would: it carries the module's METRICS
+# (the README writes `cranepy.sweep.METRICS`); the module is `cranepy.sweep` in sys.modules.
+sweep.METRICS = METRICS  # type: ignore[attr-defined]
 
 __all__ = [
     "Body",
@@ -27,6 +31,7 @@ __all__ = [
     "Friction",
     "IntegrationError",
     "InternalError",
+    "Interrupted",
     "Joint",
     "Result",
     "Scenario",

@@ -37,16 +37,23 @@ def _write_atomic(frame: Any, path: Path, fmt: str) -> None:
 def _cmd_run(args: argparse.Namespace) -> int:
     from .results import simulate
 
+    from .plot import figure_files
+
     out = Path(args.out)
     table_path = out / f"table.{args.format}"
     events_path = out / f"events.{args.format}"
     scenario_path = out / "scenario.toml"
-    if not args.force:
-        existing = [p for p in (table_path, events_path, scenario_path) if p.exists()]
-        if existing:
-            print(f"cranepy: {existing[0]} exists; use --force to overwrite", file=sys.stderr)
-            return 2
     sc = load_scenario(args.scenario)
+    # Everything the run needs and everything it will write is checked before it starts.
+    if args.animate:
+        _check_animation(args.animate)
+    files = [table_path, events_path, scenario_path]
+    if not args.no_plots:
+        files += figure_files(sc, out)
+    if args.animate:
+        files.append(out / f"animation.{args.animate}")
+    if not args.force and (code := _refuse_existing(files)):
+        return code
     t0 = time.perf_counter()
     r = simulate(sc)
     elapsed = time.perf_counter() - t0
@@ -95,18 +102,39 @@ def _cmd_plot(args: argparse.Namespace) -> int:
         raise CraneError(f"{src}: no scenario.toml and no scenario in the table's metadata")
     frame = read(table)
     r = Result(scenario=sc, table=frame, events=events)
+    from .plot import figure_files
+
     out = Path(args.out)
-    if not args.force and out.exists():
-        existing = sorted(out.glob("*.png")) + sorted(out.glob("animation.*"))
-        if existing:
-            print(f"cranepy: {existing[0]} exists; use --force to overwrite", file=sys.stderr)
-            return 2
+    if args.animate:
+        _check_animation(args.animate)
+    files = figure_files(sc, out) + ([out / f"animation.{args.animate}"] if args.animate else [])
+    if not args.force and (code := _refuse_existing(files)):
+        return code
     written = r.plot(out)
     if args.animate:
         written.append(_animate(r, Path(args.out), args.animate))
     for p in written:
         print(f"  wrote {p}")
     return 0
+
+
+def _refuse_existing(files: list[Path]) -> int:
+    """2 (with a message) if any of ``files`` exists: nothing is overwritten without --force."""
+    existing = [p for p in files if p.exists()]
+    if existing:
+        more = f" (and {len(existing) - 1} more)" if len(existing) > 1 else ""
+        print(f"cranepy: {existing[0]} exists{more}; use --force to overwrite", file=sys.stderr)
+        return 2
+    return 0
+
+
+def _check_animation(fmt: str) -> None:
+    """Refuse an animation that cannot be written (MP4 without ffmpeg) before any work."""
+    from matplotlib import animation
+
+    if fmt == "mp4" and not animation.writers.is_available("ffmpeg"):
+        raise CraneError("--animate mp4 needs ffmpeg, which is not installed (or not on PATH); "
+                         "install ffmpeg, or use --animate gif")
 
 
 def _animate(r: Any, out: Path, fmt: str) -> Path:
@@ -159,7 +187,10 @@ def _cmd_validate(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from ._engine import __version__
+
     parser = argparse.ArgumentParser(prog="cranepy", description="Dynamics of a forest crane's load carrying system.")
+    parser.add_argument("--version", action="version", version=f"cranepy {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="simulate a scenario, write its table and figures",
                          description="Simulate a scenario; write table and events (Parquet or CSV), the scenario "
@@ -187,7 +218,10 @@ def main(argv: list[str] | None = None) -> int:
                          description="Check every field of a scenario; exit status 1 with the error if invalid.")
     val.add_argument("scenario", help=SCENARIO_HELP)
     val.set_defaults(func=_cmd_validate)
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as e:  # --help, --version, a usage error: a code, as from every command
+        return e.code if isinstance(e.code, int) else 0
     try:
         return int(args.func(args))
     except CraneError as e:

@@ -10,6 +10,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from . import results as _results
+from ._io import write_atomic
 from ._style import STYLE
 
 if TYPE_CHECKING:
@@ -19,6 +20,7 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
     from .results import Result
+    from .scenario import Scenario
 
 #: The crane's symbols for its coordinates and joints (other chains are labelled by their names).
 SYMBOLS = {"theta1": "θ₁", "theta2": "θ₂", "theta3": "θ₃", "theta4": "θ₄", "Phi": "Φ", "omega": "Ω"}
@@ -45,8 +47,8 @@ def _points(r: Result) -> list[tuple[str, str]]:
             *((f"C{i + 1}", f"C{''.join(subs[int(d)] for d in str(i + 1))} ({names[i]})") for i in range(nb))]
 
 
-def _has_friction(r: Result) -> bool:
-    return r.scenario.friction and any(j.has_friction for j in r.scenario.joints.values() if j.is_free)
+def _has_friction(sc: Scenario) -> bool:
+    return sc.friction and any(j.has_friction for j in sc.joints.values() if j.is_free)
 
 
 def _col(r: Result, name: str) -> np.ndarray:
@@ -68,9 +70,11 @@ def _against_time(r: Result, series: tuple[tuple[str, str], ...], ylabel: str, t
 
 def fig_drive(r: Result) -> Figure:
     """Fig. 5: the kinematic forcing, φ̇ and Φ̇ against time."""
-    driven = [(f"d{j.coordinate}", "Φ̇ (rotator)" if j.coordinate == "Phi" else f"d{j.coordinate}/dt (joint {n})")
+    # Mathtext: a combining dot does not render over a capital Φ (it would name the angle).
+    driven = [(f"d{j.coordinate}", r"$\dot\Phi$ (rotator)" if j.coordinate == "Phi"
+               else f"d{j.coordinate}/dt (joint {n})")
               for n, j in r.scenario.joints.items() if not j.is_free]
-    return _against_time(r, (("dphi", "φ̇ (slewing)"), *driven),
+    return _against_time(r, (("dphi", r"$\dot\varphi$ (slewing)"), *driven),
                          "angular velocity [rad/s]", "Kinematic forcing (paper Fig. 5)")
 
 
@@ -100,8 +104,26 @@ def fig_oxy(r: Result) -> Figure:
 
 
 def fig_oxz(r: Result) -> Figure:
-    """Fig. 8: OXZ projection of the trajectories."""
-    return _projection(r, "z", "OXZ projection of the trajectories (paper Fig. 8)")
+    """Fig. 8: OXZ projection of the trajectories at equal scale (top), and below it the
+    heights Z − Z(0) against X, magnified: the vertical motion is centimetres, which equal
+    scale cannot show."""
+    fig, (ax, ax2) = plt.subplots(2, 1, figsize=(6.5, 7.5), height_ratios=(3, 2))
+    for key, label in _points(r):
+        x, z = _col(r, f"{key}_x"), _col(r, f"{key}_z")
+        ax.plot(x, z, label=label)
+        ax.plot(x[:1], z[:1], "o", color=ax.lines[-1].get_color(), ms=4)
+        ax2.plot(x, 100.0 * (z - z[0]), label=label)
+        ax2.plot(x[:1], [0.0], "o", color=ax2.lines[-1].get_color(), ms=4)
+    ax.set_xlabel("X [m]")
+    ax.set_ylabel("Z [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_title("OXZ projection of the trajectories (paper Fig. 8)")
+    ax.legend(fontsize=8)
+    ax2.set_xlabel("X [m]")
+    ax2.set_ylabel("Z − Z(0) [cm]")
+    ax2.set_title("the same, heights relative to the start, magnified", fontsize=9)
+    fig.tight_layout()
+    return fig
 
 
 def fig_energy(r: Result) -> Figure:
@@ -129,7 +151,8 @@ def fig_friction(r: Result) -> Figure:
     """Friction moments M_f1 (Ω), M_f2 (P) against time."""
     return _against_time(r, tuple((f"M_f{k + 1}", f"M_f{k + 1} (joint {_sym(n)})")
                                   for k, (n, _) in enumerate(_free(r))),
-                         "friction moment [N·m]", "Friction moments")
+                         "friction moment M_f [N·m]",
+                         "Friction moments (slipping: −M_T·sgn θ̇; stuck: the moment friction holds)")
 
 
 def fig_reactions(r: Result) -> Figure:
@@ -192,14 +215,8 @@ def save_figures(r: Result, out: Path, names: list[str] | None = None) -> list[P
     ``out``; returns the paths. Names: fig5_drive, fig6_angles, fig7_oxy, fig8_oxz,
     fig9_energy, reactions, chain_3d (3-D view at chosen instants), friction_moments,
     stick_slip."""
-    from .view3d import fig_chain_3d
-
     out.mkdir(parents=True, exist_ok=True)
-    figures = dict(FIGURES)
-    figures["reactions"] = fig_reactions
-    figures["chain_3d"] = fig_chain_3d
-    if _has_friction(r):
-        figures.update(FRICTION_FIGURES)
+    figures = _figures(r.scenario)
     if names is not None:
         unknown = set(names) - set(figures)
         if unknown:
@@ -209,11 +226,27 @@ def save_figures(r: Result, out: Path, names: list[str] | None = None) -> list[P
     with plt.rc_context(STYLE):
         for name, make in figures.items():
             fig = make(r)
-            path = out / f"{name}.png"
-            fig.savefig(path)
+            path = write_atomic(out / f"{name}.png", lambda tmp, fig=fig: fig.savefig(tmp, format="png"))
             plt.close(fig)
             paths.append(path)
     return paths
+
+
+def _figures(sc: Scenario) -> dict[str, Callable[[Result], Figure]]:
+    from .view3d import fig_chain_3d
+
+    figures: dict[str, Callable[[Result], Figure]] = dict(FIGURES)
+    figures["reactions"] = fig_reactions
+    figures["chain_3d"] = fig_chain_3d
+    if _has_friction(sc):
+        figures.update(FRICTION_FIGURES)
+    return figures
+
+
+def figure_files(sc: Scenario, out: Path) -> list[Path]:
+    """The files :func:`save_figures` writes for a run of ``sc`` into ``out`` (to check before
+    a run that none would be overwritten)."""
+    return [out / f"{name}.png" for name in _figures(sc)]
 
 
 def _plot(self: Result, out: str | Path, **kwargs: Any) -> list[Path]:

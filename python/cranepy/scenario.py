@@ -425,7 +425,8 @@ class Scenario:
                 joints[name] = dataclasses.replace(j, coordinate=f"theta{i + 1}")
         if len(joints) != len(bodies):
             where = "joints" if given_joints else "bodies"
-            raise ScenarioError(f"{where}: one joint per body expected: {len(bodies)} bodies, {len(joints)} joints "
+            raise ScenarioError(f"{where}: one joint per body expected: {_count(len(bodies), 'body', 'bodies')}, "
+                                f"{_count(len(joints), 'joint', 'joints')} "
                                 f"({', '.join(joints)}); the crane's joints are omega, P, Q", field=where)
         object.__setattr__(self, "joints", MappingProxyType(joints))
         if not isinstance(self.initial, Mapping):
@@ -573,6 +574,10 @@ def _num(x: Any, path: str) -> float:
             pass
         raise ScenarioError(f"{path} = {x!r}: a number expected", field=path, value=x)
     return float(x)
+
+
+def _count(n: int, one: str, many: str) -> str:
+    return f"{n} {one if n == 1 else many}"
 
 
 def _bad(path: str, value: Any, allowed: str) -> Any:

@@ -246,8 +246,13 @@ def _dispatch_dask(jsons: list[str], workers: int | None, tables: bool, client: 
     chunks = [jsons[i:i + chunk_size] for i in range(0, len(jsons), chunk_size)]
     # Positional: `workers=` is a keyword of client.map itself (where to run).
     futures = client.map(_run_chunk, chunks, [workers] * len(chunks), [tables] * len(chunks), pure=False)
-    if bar is not None:
-        for fut in as_completed(futures):
-            bar.update(len(chunks[futures.index(fut)]))
-    parts = client.gather(futures)
+    try:
+        if bar is not None:
+            for fut in as_completed(futures):
+                bar.update(len(chunks[futures.index(fut)]))
+        parts = client.gather(futures)
+    except KeyboardInterrupt:
+        # Ctrl-C: the cluster drops the chunks still queued (a chunk being run finishes).
+        client.cancel(futures)
+        raise
     return [r for part in parts for r in part]

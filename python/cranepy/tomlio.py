@@ -122,6 +122,7 @@ class _Lines:
                 counts[name] = counts.get(name, -1) + 1
                 table = f"{name}[{counts[name]}]"
                 self.where.setdefault(table, n)
+                self.where.setdefault(name, n)
             elif m := re.match(r"^\[\s*([\w.]+)\s*\]", s):
                 table = m.group(1)
                 self.where.setdefault(table, n)

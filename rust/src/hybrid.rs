@@ -157,7 +157,8 @@ impl<'a> Hybrid<'a> {
     }
 
     /// Initial modes: the frictional joints at rest in `y` get consistent modes, each
-    /// recorded as an [`EventKind::Initial`] change (from the mode it would have slipping).
+    /// recorded as an [`EventKind::Initial`] change from and to the mode chosen (the joint had
+    /// no mode before).
     pub fn start(&mut self, y: &mut [f64]) -> Result<Vec<Change>, SimError> {
         let d = self.dof;
         let rest: Vec<usize> = (0..d)
@@ -173,7 +174,7 @@ impl<'a> Hybrid<'a> {
             .map(|&k| Change {
                 joint: k,
                 kind: EventKind::Initial,
-                from: self.modes[k],
+                from: new[k],
                 to: new[k],
             })
             .collect();

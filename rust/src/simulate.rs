@@ -104,7 +104,12 @@ pub fn check_settings(s: &Settings) -> Result<(), crate::error::ModelError> {
         return Err(crate::error::ModelError::invalid(
             "output_step",
             s.output_step,
-            format!("large enough that t_end/output_step stays below the row limit of {} rows (t_end = {} s)", s.max_rows, s.t_end),
+            format!(
+                "large enough that t_end/output_step stays below the row limit of {} rows \
+                 (max_rows): t_end = {} s makes {rows:.3e} rows; lengthen output_step, shorten \
+                 t_end or raise max_rows",
+                s.max_rows, s.t_end
+            ),
         ));
     }
     if s.step.min_step > s.step.max_step {

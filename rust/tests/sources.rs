@@ -264,11 +264,44 @@ fn crane_with_sources() -> Chain {
 fn energy_balance_holds_with_sources_and_reactions_see_the_body_force() {
     let chain = crane_with_sources();
     let push = crane_push();
+    // t = 0: everything at rest, both joints stuck; the reactions carry the push (a short run
+    // first, so that a reaction pass blind to the force fails here, not in the long run).
+    let short = Settings {
+        t_end: 0.05,
+        ..Settings::default()
+    };
+    let start = simulate(&chain, &[0.0, 0.0], &[0.0, 0.0], &short).unwrap();
+    for mode in ["mode1", "mode2"] {
+        assert_eq!(col(&start, mode)[0], 0.0, "{mode} starts stuck");
+    }
+    let mass: Vec<f64> = chain.bodies.iter().map(|b| b.mass).collect();
+    let (w_all, w_p) = (
+        mass.iter().sum::<f64>() * GRAVITY,
+        (mass[1] + mass[2]) * GRAVITY,
+    );
+    let f = push.force(0.0);
+    let expect = [
+        ("F_Omega_radial", (f.x * f.x + w_all * w_all).sqrt()),
+        ("F_Omega_axial", -f.y),
+        ("F_P_radial", (f.y * f.y + w_p * w_p).sqrt()),
+        ("F_P_axial", -f.x),
+    ];
+    for (name, value) in expect {
+        let got = col(&start, name)[0];
+        println!("{name}(0) = {got} N, expected {value} N");
+        assert!(
+            (got - value).abs() < 1e-9 * w_all,
+            "{name}: {got} vs {value}"
+        );
+    }
     let s = Settings {
         t_end: 20.0,
+        // About 20 000 steps are needed: a run that goes wrong fails instead of crawling on.
+        max_steps: 200_000,
         ..Settings::default()
     };
     let out = simulate(&chain, &[0.0, 0.0], &[0.0, 0.0], &s).unwrap();
+    println!("{:?}, {} events", out.stats, out.events.len());
     let e = col(&out, "E");
     let (wd, wf) = (col(&out, "W_drive"), col(&out, "W_friction"));
     let (wdamp, wpush) = (col(&out, "W_damping"), col(&out, "W_push"));
@@ -293,30 +326,6 @@ fn energy_balance_holds_with_sources_and_reactions_see_the_body_force() {
     assert!(wdamp[last] < -1.0 && wpush[last].abs() > 1.0 && wf[last] < -1.0);
     assert!(col(&out, "P_damping").iter().all(|&p| p <= 0.0));
     assert!(wdamp.windows(2).all(|w| w[1] <= w[0]));
-    // Row 0: everything at rest, both joints stuck; the reactions carry the push.
-    for mode in ["mode1", "mode2"] {
-        assert_eq!(col(&out, mode)[0], 0.0, "{mode} starts stuck");
-    }
-    let mass: Vec<f64> = chain.bodies.iter().map(|b| b.mass).collect();
-    let (w_all, w_p) = (
-        mass.iter().sum::<f64>() * GRAVITY,
-        (mass[1] + mass[2]) * GRAVITY,
-    );
-    let f = push.force(0.0);
-    let expect = [
-        ("F_Omega_radial", (f.x * f.x + w_all * w_all).sqrt()),
-        ("F_Omega_axial", -f.y),
-        ("F_P_radial", (f.y * f.y + w_p * w_p).sqrt()),
-        ("F_P_axial", -f.x),
-    ];
-    for (name, value) in expect {
-        let got = col(&out, name)[0];
-        println!("{name}(0) = {got} N, expected {value} N");
-        assert!(
-            (got - value).abs() < 1e-9 * w_all,
-            "{name}: {got} vs {value}"
-        );
-    }
     // Against the same run without the sources: the reaction at Ω differs.
     let plain = simulate(&paper_crane(), &[0.0, 0.0], &[0.0, 0.0], &s).unwrap();
     let (a, b) = (col(&out, "F_Omega_radial"), col(&plain, "F_Omega_radial"));

@@ -1,0 +1,117 @@
+"""Ctrl-C: a real SIGINT sent to a subprocess stops a run, a sweep and the command line at
+once, as a KeyboardInterrupt (the CLI: exit code 130, one line, no traceback), never a panic,
+with the partial result attached to a run and no output file left half-written."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+
+pytestmark = pytest.mark.skipif(os.name != "posix", reason="SIGINT to a subprocess")
+
+#: A run far longer than any test: 1e5 s at the paper's 1 ms step (minutes of work).
+LONG = "cranepy.Scenario.paper(t_end=1e5, output_step=100.0)"
+#: How long after SIGINT the process must be gone [s] (it checks every 0.05 s of wall time;
+#: the rest is the interpreter's exit on a shared machine).
+PROMPT = 5.0
+
+
+def _start(code: str, *args: str) -> subprocess.Popen[str]:
+    """Run ``code`` in a fresh interpreter with Python's own SIGINT handler (a shell that
+    starts a job in the background may leave SIGINT ignored), and wait for it to say 'ready'."""
+    prelude = "import signal; signal.signal(signal.SIGINT, signal.default_int_handler)\n"
+    p = subprocess.Popen([sys.executable, "-c", prelude + textwrap.dedent(code), *args],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert p.stdout is not None
+    line = p.stdout.readline().strip()
+    assert line == "ready", (line, p.stderr.read() if p.stderr else "")
+    return p
+
+
+def _interrupt(p: subprocess.Popen[str], after: float = 1.0) -> tuple[float, str, str]:
+    """SIGINT ``after`` seconds from now; (seconds until the process ended, stdout, stderr)."""
+    time.sleep(after)
+    assert p.poll() is None, "the process ended before it was interrupted"
+    sent = time.monotonic()
+    p.send_signal(signal.SIGINT)
+    out, err = p.communicate(timeout=60)
+    return time.monotonic() - sent, out, err
+
+
+def test_sigint_stops_simulate_with_the_partial_result():
+    p = _start(f"""
+        import cranepy
+        sc = {LONG}
+        print("ready", flush=True)
+        try:
+            cranepy.simulate(sc, progress=False)
+        except KeyboardInterrupt as e:
+            r = e.partial
+            print("interrupted", type(e).__name__, r.table.height, r.table["t"][-1], e.time, flush=True)
+    """)
+    took, out, err = _interrupt(p)
+    assert p.returncode == 0, err
+    assert took < PROMPT, f"took {took:.2f} s to stop"
+    assert "Panic" not in err and "panicked" not in err, err
+    words = out.split()
+    assert words[:2] == ["interrupted", "Interrupted"], out
+    rows, last_t, time_reached = int(words[2]), float(words[3]), float(words[4])
+    assert rows >= 1 and 0.0 <= last_t <= time_reached < 1e5
+
+
+def test_sigint_with_a_progress_bar_is_not_swallowed():
+    """The progress callback sees the interrupt first when the bar is on: it stops the run too."""
+    p = _start(f"""
+        import cranepy
+        sc = {LONG}
+        print("ready", flush=True)
+        try:
+            cranepy.simulate(sc, progress=True)
+            print("completed", flush=True)
+        except KeyboardInterrupt as e:
+            print("interrupted", type(e).__name__, flush=True)
+    """)
+    took, out, err = _interrupt(p, after=1.5)
+    assert "interrupted" in out and "completed" not in out, (out, err)
+    assert took < PROMPT and "anic" not in err
+
+
+def test_sigint_stops_a_sweep():
+    p = _start(f"""
+        import cranepy
+        base = {LONG}
+        print("ready", flush=True)
+        try:
+            cranepy.sweep(base, grid={{"slew.peak": [0.1, 0.2, 0.3, 0.4]}}, workers=2, progress=False)
+            print("completed", flush=True)
+        except KeyboardInterrupt as e:
+            print("interrupted", type(e).__name__, flush=True)
+    """)
+    took, out, err = _interrupt(p)
+    assert out.split() == ["interrupted", "Interrupted"], (out, err)
+    assert took < PROMPT, f"took {took:.2f} s to stop"
+
+
+def test_sigint_stops_the_command_line_without_a_traceback(tmp_path: Path):
+    long = tmp_path / "long.toml"
+    subprocess.run([sys.executable, "-c", f"import cranepy; {LONG}.to_toml({str(long)!r})"], check=True)
+    out = tmp_path / "out"
+    p = _start("""
+        import sys
+        from cranepy.cli import main
+        print("ready", flush=True)
+        sys.exit(main(sys.argv[1:]))
+    """, "run", str(long), "--out", str(out))
+    took, stdout, err = _interrupt(p)
+    assert p.returncode == 130, (stdout, err)
+    assert err.strip() == "cranepy: interrupted", err
+    assert took < PROMPT
+    # Nothing written, nothing half-written.
+    assert not out.exists() or not any(out.iterdir()), list(out.iterdir())

@@ -35,9 +35,8 @@ def _write_atomic(frame: Any, path: Path, fmt: str) -> None:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from .results import simulate
-
     from .plot import figure_files
+    from .results import simulate
 
     out = Path(args.out)
     table_path = out / f"table.{args.format}"

@@ -226,7 +226,11 @@ def save_figures(r: Result, out: Path, names: list[str] | None = None) -> list[P
     with plt.rc_context(STYLE):
         for name, make in figures.items():
             fig = make(r)
-            path = write_atomic(out / f"{name}.png", lambda tmp, fig=fig: fig.savefig(tmp, format="png"))
+
+            def save(tmp: Path, fig: Figure = fig) -> None:
+                fig.savefig(tmp, format="png")
+
+            path = write_atomic(out / f"{name}.png", save)
             plt.close(fig)
             paths.append(path)
     return paths

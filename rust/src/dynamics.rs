@@ -26,7 +26,7 @@
 use nalgebra::{DMatrix, DVector, Vector3};
 
 use crate::error::SimError;
-use crate::friction::Mode;
+use crate::friction::{Level, Mode};
 use crate::kinematics::Kinematics;
 use crate::model::Chain;
 
@@ -75,6 +75,16 @@ pub struct Solution {
     pub p_friction: f64,
     /// Power of each source of the chain [W] ([`crate::sources`]).
     pub p_sources: Vec<f64>,
+    /// The brakes' share of `p_friction` [W] (≤ 0; 0 without brakes).
+    pub p_brake: f64,
+    /// The brake moment acting in each free joint [N·m] (magnitude: M_bS or M_bK while
+    /// slipping, what it holds of τ*, at most M_bS, while stuck; 0 without a brake).
+    pub brake: Vec<f64>,
+    /// The sources' own parts: per source, its moment on each free joint [N·m] and its force
+    /// on each body [N] (empty for a chain without sources).
+    pub source_joint: Vec<Vec<f64>>,
+    /// See `source_joint`.
+    pub source_body: Vec<Vec<Vector3<f64>>>,
     /// Iterations of the friction loop.
     pub iterations: usize,
 }
@@ -127,6 +137,8 @@ pub struct Dynamics {
     scratch: Scratch,
     /// Whether any joint carries friction (else the force Jacobian is not needed).
     has_friction: bool,
+    /// Whether any joint carries a link brake (its power is integrated apart).
+    pub has_brake: bool,
     /// Whether the evaluation serves an output row: [`Dynamics::solve`] then computes the
     /// joint loads even when nothing in the motion needs them. True by default; the
     /// integrator's RHS turns it off.
@@ -188,6 +200,7 @@ impl Dynamics {
             factor: vec![0.0; dof * dof],
             rhs: vec![0.0; dof],
             has_friction: chain.joints.iter().any(|j| j.friction.is_some()),
+            has_brake: chain.has_brake(),
             outputs_wanted: true,
             free_cleared: false,
             applied: if chain.sources.is_empty() {
@@ -216,6 +229,10 @@ impl Dynamics {
                 p_drive: 0.0,
                 p_friction: 0.0,
                 p_sources: vec![0.0; chain.sources.len()],
+                p_brake: 0.0,
+                brake: vec![0.0; dof],
+                source_joint: vec![vec![0.0; dof]; chain.sources.len()],
+                source_body: vec![vec![Vector3::zeros(); n]; chain.sources.len()],
                 iterations: 0,
             },
         }
@@ -313,6 +330,8 @@ impl Dynamics {
                 ap.body[j] += f;
             }
             self.sol.p_sources[s] = power;
+            self.sol.source_joint[s].copy_from_slice(&ap.one_joint);
+            self.sol.source_body[s].copy_from_slice(&ap.one_body);
         }
         // Q_k = τ_k + Σ_j F_j · ∂C_j/∂q_k, with ∂C_j/∂q_k = Jv_jk (zero beyond reach[j]).
         ap.generalized.copy_from_slice(&ap.joint);
@@ -466,7 +485,7 @@ impl Dynamics {
                 sol.static_capacity[k] = match &joint.friction {
                     Some(fr) => {
                         let load = &sol.loads[self.free[k]];
-                        fr.capacity(fr.static_friction, load.radial(), load.axial())
+                        fr.capacity_at(Level::Static, load.radial(), load.axial())
                     }
                     None => 0.0,
                 };
@@ -487,13 +506,14 @@ impl Dynamics {
                 let Mode::Slip { dir, in_band } = modes[k] else {
                     unreachable!("moving joints slip")
                 };
-                let mu = if in_band {
-                    fr.static_friction
+                let level = if in_band {
+                    Level::Static
                 } else {
-                    fr.kinetic_friction
+                    Level::Kinetic
                 };
+                let mu = fr.mu_at(level);
                 let load = &sol.loads[i];
-                let phi = -dir.sign() * fr.capacity(mu, load.radial(), load.axial());
+                let phi = -dir.sign() * fr.capacity_at(level, load.radial(), load.axial());
                 resid[r] = sol.tau[k] - phi;
                 change = change.max(resid[r].abs());
                 scale = scale.max(phi.abs());
@@ -544,6 +564,31 @@ impl Dynamics {
         }
         sol.p_drive = p_drive;
         sol.p_friction = (0..dof).map(|k| sol.tau[k] * kin.rate[self.free[k]]).sum();
+        if self.has_brake {
+            // The brakes' share of P_friction: −M_b·|θ̇| on each slipping joint (MODEL.md §9).
+            sol.p_brake = 0.0;
+            for k in 0..dof {
+                if let (Some(fr), Mode::Slip { in_band, .. }) =
+                    (&chain.joints[self.free[k]].friction, modes[k])
+                {
+                    let level = if in_band {
+                        Level::Static
+                    } else {
+                        Level::Kinetic
+                    };
+                    sol.brake[k] = fr.brake_at(level);
+                    sol.p_brake -= sol.brake[k] * kin.rate[self.free[k]].abs();
+                } else if modes[k] == Mode::Stick {
+                    // Stuck: the brake holds what it can of the moment friction holds.
+                    let held = chain.joints[self.free[k]]
+                        .friction
+                        .map_or(0.0, |fr| fr.brake_static);
+                    sol.brake[k] = held.min(sol.tau[k].abs());
+                } else {
+                    sol.brake[k] = 0.0;
+                }
+            }
+        }
         Ok(())
     }
 
@@ -604,6 +649,10 @@ fn empty_solution() -> Solution {
         p_drive: 0.0,
         p_friction: 0.0,
         p_sources: vec![],
+        p_brake: 0.0,
+        brake: vec![],
+        source_joint: vec![],
+        source_body: vec![],
         iterations: 0,
     }
 }

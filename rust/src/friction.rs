@@ -22,6 +22,22 @@ pub struct JointFriction {
     /// Split the radial reaction by the friction circle, |N| = |R⊥|/√(1+μ²) (eq. 8). When
     /// false, |N| = |R⊥| as some commercial codes do. Default true.
     pub friction_circle: bool,
+    /// Static moment of a link brake M_bS [N·m] (MODEL.md §9): a preloaded friction brake
+    /// whose moment does not depend on the load, added to the capacity wherever μ_S applies.
+    /// Default 0 (no brake).
+    pub brake_static: f64,
+    /// Kinetic moment of the brake M_bK [N·m], `0 ≤ M_bK ≤ M_bS`, added wherever μ_K applies.
+    pub brake_kinetic: f64,
+}
+
+/// Which level of friction acts (paper Fig. 2): static (stuck, or inside the stick band) or
+/// kinetic (slipping outside it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Level {
+    /// μ_S and M_bS.
+    Static,
+    /// μ_K and M_bK.
+    Kinetic,
 }
 
 impl JointFriction {
@@ -34,6 +50,8 @@ impl JointFriction {
         stick_band: 1e-6,
         ring: true,
         friction_circle: true,
+        brake_static: 0.0,
+        brake_kinetic: 0.0,
     };
     /// Table II, joint P.
     pub const PAPER_P: JointFriction = JointFriction {
@@ -44,6 +62,8 @@ impl JointFriction {
         stick_band: 1e-6,
         ring: true,
         friction_circle: true,
+        brake_static: 0.0,
+        brake_kinetic: 0.0,
     };
 
     /// Check the data; `joint` names it in errors (`joints.omega`).
@@ -81,6 +101,25 @@ impl JointFriction {
                 format!("≤ the static coefficient ({})", self.static_friction),
             ));
         }
+        for (name, v) in [
+            ("brake_static", self.brake_static),
+            ("brake_kinetic", self.brake_kinetic),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(ModelError::invalid(f(name), v, "a finite number ≥ 0 N·m"));
+            }
+        }
+        if self.brake_kinetic > self.brake_static {
+            return Err(ModelError::invalid(
+                f("brake_kinetic"),
+                self.brake_kinetic,
+                format!("≤ brake_static ({} N·m)", self.brake_static),
+            ));
+        }
+        if self.static_friction == 0.0 && self.kinetic_friction == 0.0 {
+            // A brake alone: the bearing's radii do not enter (no load-dependent friction).
+            return self.check_band(joint);
+        }
         if self.journal_radius <= 0.0 {
             return Err(ModelError::invalid(
                 f("journal_radius"),
@@ -95,9 +134,13 @@ impl JointFriction {
                 format!("> journal_radius ({} m)", self.journal_radius),
             ));
         }
+        self.check_band(joint)
+    }
+
+    fn check_band(&self, joint: &str) -> Result<(), ModelError> {
         if self.stick_band <= 0.0 {
             return Err(ModelError::invalid(
-                f("stick_band"),
+                format!("{joint}.stick_band"),
                 self.stick_band,
                 "> 0 rad/s",
             ));
@@ -105,9 +148,39 @@ impl JointFriction {
         Ok(())
     }
 
+    /// The capacity at a friction level: `M_T(μ) + M_b` with μ, M_b both static or both
+    /// kinetic (MODEL.md §5, §9) [N·m].
+    pub fn capacity_at(&self, level: Level, radial: f64, axial: f64) -> f64 {
+        let (mu, brake) = match level {
+            Level::Static => (self.static_friction, self.brake_static),
+            Level::Kinetic => (self.kinetic_friction, self.brake_kinetic),
+        };
+        self.capacity(mu, radial, axial) + brake
+    }
+
+    /// The brake's moment at a friction level [N·m].
+    pub fn brake_at(&self, level: Level) -> f64 {
+        match level {
+            Level::Static => self.brake_static,
+            Level::Kinetic => self.brake_kinetic,
+        }
+    }
+
+    /// The coefficient at a friction level.
+    pub fn mu_at(&self, level: Level) -> f64 {
+        match level {
+            Level::Static => self.static_friction,
+            Level::Kinetic => self.kinetic_friction,
+        }
+    }
+
     /// The friction capacity `M_T = M_T1 + M_T2` [N·m] for coefficient μ, from the magnitudes
     /// of the radial reaction |R⊥| and the axial force |F_ax| [N].
     pub fn capacity(&self, mu: f64, radial: f64, axial: f64) -> f64 {
+        if mu == 0.0 {
+            // No load-dependent friction (a brake-only joint may have no bearing radii).
+            return 0.0;
+        }
         // Eq. 8: T ⊥ N, |T| = μ|N|, R⊥ = T + N  ⇒  |N| = |R⊥|/√(1+μ²).
         let normal = if self.friction_circle {
             radial / (1.0 + mu * mu).sqrt()
@@ -135,6 +208,10 @@ impl JointFriction {
         force: &nalgebra::Vector3<f64>,
         axis: &nalgebra::Vector3<f64>,
     ) -> nalgebra::Vector3<f64> {
+        if mu == 0.0 {
+            // The brake does not depend on the load; no load-dependent friction.
+            return nalgebra::Vector3::zeros();
+        }
         let axial = force.dot(axis);
         let radial = force - axis * axial;
         let norm = radial.norm();

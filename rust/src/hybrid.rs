@@ -142,9 +142,20 @@ impl<'a> Hybrid<'a> {
         }
     }
 
-    /// Dimension of the continuous state: q, q̇, W_drive, W_friction and one work per source.
+    /// Dimension of the continuous state: q, q̇, W_drive, W_friction, W_brake (with link
+    /// brakes only) and one work per source.
     pub fn state_len(chain: &Chain) -> usize {
-        2 * chain.dof() + 2 + chain.sources.len()
+        Hybrid::source_work(chain, chain.sources.len())
+    }
+
+    /// Index of W_brake in the state (with link brakes only).
+    pub fn brake_work(chain: &Chain) -> usize {
+        2 * chain.dof() + 2
+    }
+
+    /// Index of source s's work in the state.
+    pub fn source_work(chain: &Chain, s: usize) -> usize {
+        2 * chain.dof() + 2 + usize::from(chain.has_brake()) + s
     }
 
     /// The dynamics solved at (t, y) with the current modes.
@@ -489,7 +500,12 @@ impl System for Hybrid<'_> {
         dy[d..2 * d].copy_from_slice(&sol.qdd);
         dy[2 * d] = sol.p_drive;
         dy[2 * d + 1] = sol.p_friction;
-        dy[2 * d + 2..].copy_from_slice(&sol.p_sources);
+        let mut rest = 2 * d + 2;
+        if self.dynamics.has_brake {
+            dy[rest] = sol.p_brake;
+            rest += 1;
+        }
+        dy[rest..].copy_from_slice(&sol.p_sources);
         for k in 0..d {
             if self.modes[k] == Mode::Stick {
                 dy[k] = 0.0;

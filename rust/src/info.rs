@@ -113,7 +113,11 @@ pub fn chain_info(chain: &Chain, t: f64, q0: &[f64]) -> Result<ChainInfo, SimErr
                 let load = &sol.loads[i];
                 CapacityInfo {
                     joint: j.name.clone(),
-                    static_capacity: f.capacity(f.static_friction, load.radial(), load.axial()),
+                    static_capacity: f.capacity_at(
+                        crate::friction::Level::Static,
+                        load.radial(),
+                        load.axial(),
+                    ),
                     radial: load.radial(),
                     axial: load.axial(),
                 }

@@ -32,7 +32,8 @@
 //!
 //! Layers: [`model`] (what the system is), [`drive`] (control inputs), [`kinematics`] and
 //! [`dynamics`] (equations of motion, reactions, energy), [`sources`] (named generalized
-//! forces beyond gravity, inertia, drive and friction), [`friction`] (joint moments),
+//! forces beyond gravity, inertia, drive and friction; [`passive`]: damping and air drag),
+//! [`friction`] (joint moments and link brakes),
 //! [`hybrid`] (stick/slip modes, their events and decisions), [`integrate`] (RK4, step
 //! control, dense output, events), [`simulate`] (the loop that ties them together),
 //! [`output`] (the output columns as data, the table), [`summary`] (key figures of a run),
@@ -51,6 +52,7 @@ pub mod integrate;
 pub mod kinematics;
 pub mod model;
 pub mod output;
+pub mod passive;
 pub mod scenario;
 pub mod simulate;
 pub mod sources;

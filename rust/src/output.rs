@@ -64,6 +64,16 @@ pub enum Quantity {
     SourcePower(usize),
     /// Work of source s [J].
     SourceWork(usize),
+    /// Brake moment acting in free joint k [N·m].
+    BrakeMoment(usize),
+    /// The brakes' share of the friction power [W].
+    BrakePower,
+    /// The brakes' share of the friction work [J].
+    BrakeWork,
+    /// Source s's moment on free joint k [N·m].
+    SourceJointMoment(usize, usize),
+    /// Coordinate `axis` of source s's force on body i [N].
+    SourceBodyForce(usize, usize, usize),
 }
 
 /// One output column.
@@ -274,6 +284,52 @@ impl Columns {
             "work of joint friction, integrated with the motion (≤ 0)".into(),
             Quantity::FrictionWork,
         );
+        if chain.has_brake() {
+            for (k, (_, j)) in free.iter().enumerate() {
+                add(
+                    format!("M_b{}", k + 1),
+                    "N·m",
+                    format!("link brake moment in joint {} (part of M_f{}; while stuck: what the brake holds, at most M_bS)", j.name, k + 1),
+                    Quantity::BrakeMoment(k),
+                );
+            }
+            add(
+                "P_brake".into(),
+                "W",
+                "power of the link brakes (part of P_friction, ≤ 0)".into(),
+                Quantity::BrakePower,
+            );
+            add(
+                "W_brake".into(),
+                "J",
+                "work of the link brakes (part of W_friction, ≤ 0)".into(),
+                Quantity::BrakeWork,
+            );
+        }
+        for (s, source) in chain.sources.iter().enumerate() {
+            if let Some(c) = source.joint_columns() {
+                for (k, (_, j)) in free.iter().enumerate() {
+                    add(
+                        format!("{}{}", c.prefix, k + 1),
+                        c.unit,
+                        format!("{} in joint {}", c.description, j.name),
+                        Quantity::SourceJointMoment(s, k),
+                    );
+                }
+            }
+            if let Some(c) = source.body_columns() {
+                for i in 0..chain.bodies.len() {
+                    for (a, axis) in AXES.iter().enumerate() {
+                        add(
+                            format!("{}{}_{axis}", c.prefix, i + 1),
+                            c.unit,
+                            format!("{axis} of the {} on body {}", c.description, i + 1),
+                            Quantity::SourceBodyForce(s, i, a),
+                        );
+                    }
+                }
+            }
+        }
         for (s, source) in chain.sources.iter().enumerate() {
             add(
                 format!("P_{}", source.name()),
@@ -521,7 +577,12 @@ impl Sampler {
                 Quantity::FrictionPower => sol.p_friction,
                 Quantity::FrictionWork => s.y[2 * d + 1],
                 Quantity::SourcePower(i) => sol.p_sources[i],
-                Quantity::SourceWork(i) => s.y[2 * d + 2 + i],
+                Quantity::SourceWork(i) => s.y[crate::hybrid::Hybrid::source_work(chain, i)],
+                Quantity::BrakeMoment(k) => sol.brake[k],
+                Quantity::BrakePower => sol.p_brake,
+                Quantity::BrakeWork => s.y[crate::hybrid::Hybrid::brake_work(chain)],
+                Quantity::SourceJointMoment(i, k) => sol.source_joint[i][k],
+                Quantity::SourceBodyForce(i, b, a) => sol.source_body[i][b][a],
             });
         }
         self.table.push_row(&self.row);

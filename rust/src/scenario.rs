@@ -17,6 +17,7 @@ use crate::error::{finite, ModelError};
 use crate::friction::JointFriction;
 use crate::integrate::{ErrorEstimate, EventLocator, StepSettings};
 use crate::model::{Base, Body, Chain, Joint};
+use crate::passive::{AirDrag, ViscousDamping};
 use crate::simulate::{check_settings, Settings};
 
 /// A number that may arrive as a string for the non-finite values.
@@ -85,6 +86,9 @@ pub enum BodyData {
         inertia: [[Num; 3]; 3],
         /// [m]
         length: Num,
+        /// Face areas normal to x, y, z [m²], for air drag.
+        #[serde(default)]
+        areas: Option<[Num; 3]>,
     },
 }
 
@@ -109,6 +113,12 @@ pub struct FrictionData {
     /// Use the friction circle.
     #[serde(default = "yes")]
     pub friction_circle: bool,
+    /// M_bS [N·m]
+    #[serde(default)]
+    pub brake_static: Option<Num>,
+    /// M_bK [N·m]
+    #[serde(default)]
+    pub brake_kinetic: Option<Num>,
 }
 
 fn yes() -> bool {
@@ -144,9 +154,58 @@ pub struct JointData {
     /// Field path of `angle0` in errors (default `initial.<coordinate>`).
     #[serde(default)]
     pub angle0_field: Option<String>,
-    /// Coulomb friction (free joints only); `None`: frictionless.
+    /// Coulomb friction and link brake (free joints only); `None`: frictionless.
     #[serde(default)]
     pub friction: Option<FrictionData>,
+    /// Viscous damping c [N·m·s/rad] (free joints only; default 0).
+    #[serde(default)]
+    pub damping: Option<Num>,
+}
+
+impl WindData {
+    /// The air-drag source for `chain`'s bodies.
+    fn build(&self, chain: &Chain) -> Result<AirDrag, ModelError> {
+        let component = |name: &str, v: &Option<PositionData>| -> Result<Profile, ModelError> {
+            let field = format!("wind.{name}");
+            match v {
+                None => Ok(Profile::Constant(0.0)),
+                Some(PositionData::Number(x)) => Profile::constant(&field, x.0),
+                Some(PositionData::Profile(p)) => p.build(&field),
+            }
+        };
+        AirDrag::new(
+            [
+                component("x", &self.x)?,
+                component("y", &self.y)?,
+                component("z", &self.z)?,
+            ],
+            self.air_density.map_or(AirDrag::AIR_DENSITY, |x| x.0),
+            self.drag_coefficient
+                .map_or(AirDrag::DRAG_COEFFICIENT, |x| x.0),
+            chain.bodies.iter().map(|b| b.face_areas).collect(),
+        )
+    }
+}
+
+/// Wind and air drag (MODEL.md §9).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WindData {
+    /// Wind velocity along X [m/s]: a number or a profile.
+    #[serde(default)]
+    pub x: Option<PositionData>,
+    /// Along Y [m/s].
+    #[serde(default)]
+    pub y: Option<PositionData>,
+    /// Along Z [m/s].
+    #[serde(default)]
+    pub z: Option<PositionData>,
+    /// ρ_a [kg/m³] (default 1.225).
+    #[serde(default)]
+    pub air_density: Option<Num>,
+    /// C_d [-] (default 1.0).
+    #[serde(default)]
+    pub drag_coefficient: Option<Num>,
 }
 
 /// A scenario (the fields of the Python `Scenario`, resolved into a chain).
@@ -172,6 +231,9 @@ pub struct ScenarioData {
     pub initial: std::collections::BTreeMap<String, Num>,
     /// Whether joint friction acts.
     pub friction: bool,
+    /// Wind and air drag; `None`: no aerodynamics.
+    #[serde(default)]
+    pub wind: Option<WindData>,
     /// [s]
     pub t_end: Num,
     /// [s]
@@ -240,6 +302,8 @@ fn friction(f: &FrictionData) -> JointFriction {
         stick_band: f.stick_band.0,
         ring: f.ring,
         friction_circle: f.friction_circle,
+        brake_static: f.brake_static.map_or(0.0, |x| x.0),
+        brake_kinetic: f.brake_kinetic.map_or(0.0, |x| x.0),
     }
 }
 
@@ -263,6 +327,7 @@ impl ScenarioData {
                     centre,
                     inertia,
                     length,
+                    areas,
                 } => {
                     let mut m = Matrix3::zeros();
                     for r in 0..3 {
@@ -270,13 +335,17 @@ impl ScenarioData {
                             m[(r, c)] = inertia[r][c].0;
                         }
                     }
-                    Body::from_mass(
+                    let body = Body::from_mass(
                         &field,
                         mass.0,
                         vec3(&format!("{field}.centre"), centre)?,
                         m,
                         length.0,
-                    )?
+                    )?;
+                    match areas {
+                        Some(a) => body.with_face_areas(&field, [a[0].0, a[1].0, a[2].0])?,
+                        None => body,
+                    }
                 }
             });
         }
@@ -348,7 +417,17 @@ impl ScenarioData {
             }
             joints.push(joint);
         }
-        let chain = Chain::new(
+        let damping: Vec<(String, f64)> = self
+            .joints
+            .iter()
+            .map(|j| {
+                (
+                    format!("joints.{}.damping", j.name),
+                    j.damping.map_or(0.0, |x| x.0),
+                )
+            })
+            .collect();
+        let mut chain = Chain::new(
             Base::BoomTip {
                 slew,
                 radius,
@@ -357,6 +436,12 @@ impl ScenarioData {
             joints,
             bodies,
         )?;
+        if let Some(source) = ViscousDamping::new(&chain, &damping)? {
+            chain.sources.push(source);
+        }
+        if let Some(w) = &self.wind {
+            chain.sources.push(w.build(&chain)?);
+        }
         let free = chain.free_joints();
         let known: Vec<String> = free
             .iter()

@@ -47,10 +47,37 @@ pub struct Contribution<'a> {
     pub body: &'a mut [Vector3<f64>],
 }
 
+/// Columns a source adds to the output besides its power and work: `<prefix><k>` per free
+/// joint (its moments), or `<prefix><i>_x, _y, _z` per body (its forces).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SourceColumns {
+    /// Start of the column names (`M_d` → `M_d1`, `F_aero` → `F_aero1_x`).
+    pub prefix: &'static str,
+    /// SI unit.
+    pub unit: &'static str,
+    /// What the columns hold.
+    pub description: &'static str,
+}
+
 /// A named source of generalized force (see the module docs).
 pub trait Source: Debug + Send + Sync {
     /// Name: the source's columns are `P_<name>` [W] and `W_<name>` [J].
     fn name(&self) -> &str;
+
+    /// Columns of its moment on each free joint, if it has them.
+    fn joint_columns(&self) -> Option<SourceColumns> {
+        None
+    }
+
+    /// Columns of its force on each body, if it has them.
+    fn body_columns(&self) -> Option<SourceColumns> {
+        None
+    }
+
+    /// Instants where its forces change abruptly in time (landed on like drive breakpoints).
+    fn breakpoints(&self) -> Vec<f64> {
+        Vec::new()
+    }
 
     /// The source's moments and forces at time t [s] for the kinematics of the current state
     /// (positions, velocities, orientations of every body); `free` holds the joint index of

@@ -248,6 +248,8 @@ fn coulomb_pendulum() {
             stick_band: 1e-6,
             ring: true,
             friction_circle: true,
+            brake_static: 0.0,
+            brake_kinetic: 0.0,
         },
     };
     let (m, l, j) = (p.m, p.l, p.j());
@@ -828,16 +830,11 @@ fn paper_scenario_with_friction() {
     let t = col(&out, "t");
     let (mode1, mode2) = (col(&out, "mode1"), col(&out, "mode2"));
     let (dth1, dth2) = (col(&out, "dtheta1"), col(&out, "dtheta2"));
-    // Both joints stick at t = 0 (Initial → Stick), and the first row shows it.
+    // Both joints stick at t = 0 (an Initial event from and to the mode it decides: the
+    // joint had no mode before), and the first row shows it.
     assert_eq!(
-        (ev[0].from, ev[0].to),
-        (
-            Mode::Slip {
-                dir: Direction::Forward,
-                in_band: true
-            },
-            Mode::Stick
-        )
+        (ev[0].kind, ev[0].from, ev[0].to),
+        (EventKind::Initial, Mode::Stick, Mode::Stick)
     );
     assert_eq!(ev[1].to, Mode::Stick);
     assert_eq!((mode1[0], mode2[0]), (0.0, 0.0));

@@ -78,6 +78,8 @@ fn build(c: &ChainCase) -> Chain {
                 stick_band: eps,
                 ring: true,
                 friction_circle: true,
+                brake_static: 0.0,
+                brake_kinetic: 0.0,
             });
             j
         })

@@ -15,6 +15,10 @@ pub struct Body {
     pub inertia: Matrix3<f64>,
     /// The body's length along −z: where the next joint sits by default [m].
     pub length: f64,
+    /// Areas of the faces normal to the body's x, y, z axes [m²], for air drag (MODEL.md §9):
+    /// a cuboid's `(b·c, a·c, a·b)`; `None` for a body given by mass properties without them
+    /// (it feels no drag).
+    pub face_areas: Option<Vector3<f64>>,
 }
 
 impl Body {
@@ -35,6 +39,7 @@ impl Body {
             com: Vector3::new(0.0, 0.0, -0.5 * c),
             inertia,
             length: c,
+            face_areas: Some(Vector3::new(b * c, a * c, a * b)),
         })
     }
 
@@ -85,7 +90,26 @@ impl Body {
             com,
             inertia,
             length,
+            face_areas: None,
         })
+    }
+}
+
+impl Body {
+    /// This body with the areas of its faces normal to x, y, z [m²] (for air drag), checked
+    /// finite and ≥ 0 (`<field>.areas[i]` in errors).
+    pub fn with_face_areas(mut self, field: &str, areas: [f64; 3]) -> Result<Self, ModelError> {
+        for (i, a) in areas.iter().enumerate() {
+            if !(a.is_finite() && *a >= 0.0) {
+                return Err(ModelError::invalid(
+                    format!("{field}.areas[{i}]"),
+                    *a,
+                    "a finite area ≥ 0 m²",
+                ));
+            }
+        }
+        self.face_areas = Some(Vector3::from(areas));
+        Ok(self)
     }
 }
 

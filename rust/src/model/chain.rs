@@ -426,6 +426,14 @@ impl Chain {
         Chain::new(Base::fixed(), joints, vec![rod; n])
     }
 
+    /// Whether any joint carries a link brake (MODEL.md §9).
+    pub fn has_brake(&self) -> bool {
+        self.joints
+            .iter()
+            .filter_map(|j| j.friction.as_ref())
+            .any(|f| f.brake_static > 0.0)
+    }
+
     /// Number of free joints (degrees of freedom).
     pub fn dof(&self) -> usize {
         self.joints.iter().filter(|j| j.is_free()).count()
@@ -452,6 +460,7 @@ impl Chain {
                 JointKind::Free => None,
             }))
             .flat_map(|i| i.breakpoints())
+            .chain(self.sources.iter().flat_map(|s| s.breakpoints()))
             .filter(|&t| t > t0 && t < t1)
             .collect();
         b.sort_by(f64::total_cmp);

@@ -17,7 +17,7 @@ from . import tomlio as _tomlio  # noqa: F401
 from ._engine import __version__
 from .exceptions import CraneError, IntegrationError, InternalError, Interrupted, ScenarioError
 from .results import Result, columns, info, metrics, simulate
-from .scenario import Body, Constant, Friction, Joint, Scenario, Tabulated, Trapezoid
+from .scenario import Body, Constant, Friction, Joint, Scenario, Tabulated, Trapezoid, Wind
 from .sweep import METRICS, sweep
 
 # The function `cranepy.sweep` stands where the module would: it carries the module's METRICS
@@ -38,6 +38,7 @@ __all__ = [
     "ScenarioError",
     "Tabulated",
     "Trapezoid",
+    "Wind",
     "__version__",
     "columns",
     "info",

@@ -102,7 +102,10 @@ class Body:
     the middle, the next joint at the far end, docs/model.md §2), or mass properties,
     ``Body(mass=..., centre=(x, y, z), inertia=((..),(..),(..)), length=...)``: mass [kg],
     centre of mass in the body frame [m], inertia tensor about the centre in the body frame
-    [kg·m²], and the distance [m] along −z at which the next joint sits (default −2·centre_z).
+    [kg·m²], and the distance [m] along −z at which the next joint sits (default −2·centre_z);
+    optionally ``areas``, the areas [m²] of the faces normal to its x, y, z axes, for air drag
+    (a cuboid's follow from its dims; a body given by mass properties without them feels no
+    drag).
     """
 
     dims: tuple[float, float, float] | None = None
@@ -111,12 +114,13 @@ class Body:
     centre: tuple[float, float, float] | None = None
     inertia: tuple[tuple[float, float, float], ...] | None = None
     length: float | None = None
+    areas: tuple[float, float, float] | None = None
 
     def to_engine(self, path: str) -> dict[str, Any]:
         if self.dims is not None or self.density is not None:
             if self.dims is None or self.density is None:
                 raise ScenarioError(f"{path}: a cuboid needs both dims and density", field=path)
-            extra = [n for n in ("mass", "centre", "inertia", "length") if getattr(self, n) is not None]
+            extra = [n for n in ("mass", "centre", "inertia", "length", "areas") if getattr(self, n) is not None]
             if extra:
                 raise ScenarioError(f"{path}: give dims and density (a cuboid), or mass, centre, inertia and length, "
                                     f"not both (a cuboid's {', '.join(extra)} follow from its dims)", field=path)
@@ -129,8 +133,11 @@ class Body:
             raise ScenarioError(f"{path}.inertia: a 3×3 matrix expected", field=f"{path}.inertia")
         inertia = [_vec(r, f"{path}.inertia[{i}]", 3) for i, r in enumerate(rows)]
         length = self.length if self.length is not None else -2.0 * centre[2]
-        return {"mass": _num(self.mass, f"{path}.mass"), "centre": centre, "inertia": inertia,
-                "length": _num(length, f"{path}.length")}
+        out = {"mass": _num(self.mass, f"{path}.mass"), "centre": centre, "inertia": inertia,
+               "length": _num(length, f"{path}.length")}
+        if self.areas is not None:
+            out["areas"] = _vec(self.areas, f"{path}.areas", 3)
+        return out
 
 
 @dataclass(frozen=True)
@@ -183,6 +190,11 @@ class Joint:
     - Friction (free joints only), as :class:`Friction`: ``static`` μ_S, ``kinetic`` μ_K,
       ``journal_radius`` r₁ [m], ``ring_outer_radius`` r₂ [m], ``stick_band`` ε [rad/s],
       ``ring``, ``friction_circle``. A frictionless joint leaves the first four out (None).
+    - Passive elements (free joints only, docs/model.md §11): ``damping`` c [N·m·s/rad], a
+      viscous moment −c·θ̇; a link brake, ``brake_static`` M_bS and ``brake_kinetic`` M_bK
+      [N·m] (0 ≤ M_bK ≤ M_bS), a load-independent friction moment added to the capacity with
+      the static/kinetic choice of μ (a joint may have a brake and no ``static``/``kinetic``:
+      the capacity is then the brake alone). All 0 by default.
     """
 
     axis: str | tuple[float, float, float] = "y"
@@ -197,6 +209,9 @@ class Joint:
     stick_band: float = 1e-6
     ring: bool = True
     friction_circle: bool = True
+    damping: float = 0.0
+    brake_static: float = 0.0
+    brake_kinetic: float = 0.0
 
     @property
     def is_free(self) -> bool:
@@ -207,6 +222,11 @@ class Joint:
     def has_friction(self) -> bool:
         """Whether friction data is given (static, kinetic, journal_radius, ring_outer_radius)."""
         return any(getattr(self, k) is not None for k in FRICTION_FIELDS[:4])
+
+    @property
+    def has_brake(self) -> bool:
+        """Whether a link brake is given (brake_static or brake_kinetic not 0)."""
+        return self.brake_static != 0 or self.brake_kinetic != 0
 
     def friction(self) -> Friction | None:
         """The joint's friction data, or None."""
@@ -241,6 +261,7 @@ class Joint:
             out["drive"], out["drive_field"] = self.drive.to_engine(field), field
             field = paths(f"{path}.angle0")
             out["angle0"], out["angle0_field"] = _num(self.angle0, field), field
+        out["damping"] = _num(self.damping, f"{path}.damping")
         friction = self.friction()
         if friction is not None:
             missing = [k for k in FRICTION_FIELDS[:4] if getattr(self, k) is None]
@@ -249,7 +270,45 @@ class Joint:
                                     f"missing {', '.join(missing)} (a frictionless joint gives none of them)",
                                     field=path)
             out["friction"] = friction.to_engine(path)
+        elif self.has_brake:
+            # A brake alone: no load-dependent friction, the bearing's radii do not enter.
+            out["friction"] = {"static": 0.0, "kinetic": 0.0, "journal_radius": 0.0, "ring_outer_radius": 0.0,
+                               "stick_band": _num(self.stick_band, f"{path}.stick_band")}
+        if "friction" in out:
+            for k in ("brake_static", "brake_kinetic"):
+                out["friction"][k] = _num(getattr(self, k), f"{path}.{k}")
         return out
+
+
+@dataclass(frozen=True)
+class Wind:
+    """Wind and air drag (docs/model.md §11): the wind velocity in the global frame, each
+    component ``x``, ``y``, ``z`` [m/s] a number or a profile of time (a gust as a
+    :class:`Trapezoid`, a measured record as :class:`Tabulated`); ``air_density`` ρ_a [kg/m³]
+    (default 1.225, sea level at 15 °C) and ``drag_coefficient`` C_d [-] (default 1.0, a bluff
+    box). Each body feels ``F = ½·ρ_a·C_d·A(u)·|v_rel|·v_rel`` at its centre, v_rel the wind
+    relative to the centre and A(u) the box's area projected along it; still air (all 0) damps
+    the swing."""
+
+    x: float | Profile = 0.0
+    y: float | Profile = 0.0
+    z: float | Profile = 0.0
+    air_density: float = 1.225
+    drag_coefficient: float = 1.0
+
+    def to_engine(self, path: str) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        for k in ("x", "y", "z"):
+            v = getattr(self, k)
+            out[k] = v.to_engine(f"{path}.{k}") if isinstance(v, PROFILE_TYPES) else _num(v, f"{path}.{k}")
+        for k in ("air_density", "drag_coefficient"):
+            out[k] = _num(getattr(self, k), f"{path}.{k}")
+        return out
+
+    @property
+    def last_change(self) -> float:
+        """Time [s] after which the wind is steady."""
+        return max((v.last_change for v in (self.x, self.y, self.z) if isinstance(v, PROFILE_TYPES)), default=0.0)
 
 
 def _joint_of(friction: Friction, axis: str, coordinate: str) -> Joint:
@@ -356,6 +415,7 @@ class Scenario:
     - ``slew``: φ̇(t) [rad/s], a profile; ``phi0``: φ(0) [rad].
     - ``initial``: the free joints' angles ``<coordinate>`` [rad] and rates ``d<coordinate>``
       [rad/s] at t = 0 (the crane's ``theta1``, ``theta2``, ``dtheta1``, ``dtheta2``); missing: 0.
+    - ``wind``: :class:`Wind`, wind and air drag on the bodies; None (default): no aerodynamics.
     - The crane's names for its joints' fields, as keywords here and in :meth:`replace`,
       properties, TOML keys and sweep paths: ``rotation`` Φ̇(t) [rad/s] (``joints.Q.drive``),
       ``Phi0`` Φ(0) [rad] (``joints.Q.angle0``), ``joint_p``, ``joint_q``: positions of P in
@@ -379,6 +439,7 @@ class Scenario:
     phi0: float = 0.0
     initial: Mapping[str, float] = field(default_factory=lambda: MappingProxyType({}))
     friction: bool = True
+    wind: Wind | None = None
     t_end: float = 30.0
     output_step: float = 0.01
     rtol: float = 1e-9
@@ -446,6 +507,8 @@ class Scenario:
         object.__setattr__(self, "initial", MappingProxyType(full))
         if not isinstance(self.slew, PROFILE_TYPES):
             raise ScenarioError("slew: a Trapezoid, Constant or Tabulated profile expected", field="slew")
+        if self.wind is not None and not isinstance(self.wind, Wind):
+            raise ScenarioError(f"wind: a cranepy.Wind or None expected, got {type(self.wind).__name__}", field="wind")
         if not isinstance(self.friction, bool):
             raise ScenarioError(f"friction: True or False expected, got {self.friction!r}", field="friction")
 
@@ -537,6 +600,7 @@ class Scenario:
             "slew": self.slew.to_engine("slew"),
             "phi0": _num(self.phi0, "phi0"),
             "initial": {k: _num(v, f"initial.{k}") for k, v in self.initial.items()},
+            "wind": None if self.wind is None else self.wind.to_engine("wind"),
             "friction": self.friction,
             "t_end": _num(self.t_end, "t_end"),
             "output_step": _num(self.output_step, "output_step"),

@@ -38,7 +38,7 @@ from pathlib import Path
 from typing import Any
 
 from .exceptions import ScenarioError
-from .scenario import ALIASES, CRANE_JOINTS, PROFILE_TYPES, PROFILES, Body, Joint, Profile, Scenario
+from .scenario import ALIASES, CRANE_JOINTS, PROFILE_TYPES, PROFILES, Body, Joint, Profile, Scenario, Wind
 
 _PROFILE_KEYS = {kind: tuple(f.name for f in dataclasses.fields(cls)) for kind, cls in PROFILES.items()}
 _SCALARS = ("t_end", "output_step", "rtol", "atol", "max_step", "min_step", "event_tolerance", "max_rows", "max_steps",
@@ -90,6 +90,14 @@ def dumps(sc: Scenario) -> str:
     for b in sc.bodies:
         tables.append(("[[bodies]]", {f.name: getattr(b, f.name) for f in dataclasses.fields(b)
                                       if getattr(b, f.name) is not None}))
+    if sc.wind is not None:
+        w = sc.wind
+        tables.append(("[wind]", {k: getattr(w, k) for k in ("x", "y", "z", "air_density", "drag_coefficient")
+                                  if not isinstance(getattr(w, k), PROFILE_TYPES)}))
+        for k in ("x", "y", "z"):
+            v = getattr(w, k)
+            if isinstance(v, PROFILE_TYPES):
+                tables.append((f"[wind.{k}]", _profile_table(v)))
     for name, j in sc.joints.items():
         items = {f.name: getattr(j, f.name) for f in dataclasses.fields(j)
                  if f.name != "drive" and getattr(j, f.name) is not None}
@@ -194,6 +202,13 @@ def loads(text: str, source: str = "<string>") -> Scenario:
             changes[name] = profile(data[name], name)
     if "initial" in data:
         changes["initial"] = data["initial"]
+    if "wind" in data:
+        w = data["wind"]
+        if not isinstance(w, dict):
+            raise fail("wind", "a table expected ([wind] with x, y, z, air_density, drag_coefficient)")
+        wind_keys = tuple(f.name for f in dataclasses.fields(Wind))
+        check_keys(w, wind_keys, "wind")
+        changes["wind"] = Wind(**{k: profile(v, f"wind.{k}") for k, v in w.items()})
     if "bodies" in data:
         bodies = []
         body_keys = tuple(f.name for f in dataclasses.fields(Body))

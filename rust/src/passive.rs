@@ -56,6 +56,10 @@ impl Source for ViscousDamping {
         "damping"
     }
 
+    fn dissipative(&self) -> bool {
+        true
+    }
+
     fn joint_columns(&self) -> Option<SourceColumns> {
         Some(SourceColumns {
             prefix: "M_d",

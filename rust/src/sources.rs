@@ -74,6 +74,12 @@ pub trait Source: Debug + Send + Sync {
         None
     }
 
+    /// Whether it only takes energy out (damping): its summary metric is then the energy it
+    /// dissipated, `energy_<name>` = −W, else its work `work_<name>` = W.
+    fn dissipative(&self) -> bool {
+        false
+    }
+
     /// Instants where its forces change abruptly in time (landed on like drive breakpoints).
     fn breakpoints(&self) -> Vec<f64> {
         Vec::new()

@@ -31,6 +31,12 @@ pub struct Summary {
     pub max_axial: Vec<f64>,
     /// Largest |friction moment| per free joint [N·m].
     pub max_friction_moment: Vec<f64>,
+    /// With link brakes: the energy they dissipated, −W_brake(t_end) [J], and the largest
+    /// brake moment used per free joint [N·m].
+    pub brake: Option<(f64, Vec<f64>)>,
+    /// Per source: its work at t_end, W_s(t_end) [J] (reported as the energy it dissipated,
+    /// −W_s, for a dissipative source such as damping).
+    pub source_work: Vec<f64>,
 }
 
 /// One summary metric: name, unit, description.
@@ -104,6 +110,38 @@ pub fn metrics(chain: &Chain) -> Vec<Metric> {
         let f = name(Quantity::FrictionMoment(k));
         out.push(m(format!("max_abs_{f}"), "N·m", format!("largest |{f}|")));
     }
+    if chain.has_brake() {
+        out.push(m(
+            "energy_brake".into(),
+            "J",
+            "energy dissipated by the link brakes, −W_brake(t_end) (part of energy_dissipated)"
+                .into(),
+        ));
+        for k in 0..dof {
+            let b = name(Quantity::BrakeMoment(k));
+            out.push(m(
+                format!("max_{b}"),
+                "N·m",
+                format!("largest brake moment used, {b}"),
+            ));
+        }
+    }
+    for source in chain.sources.iter() {
+        let n = source.name();
+        out.push(if source.dissipative() {
+            m(
+                format!("energy_{n}"),
+                "J",
+                format!("energy dissipated by {n}, −W_{n}(t_end)"),
+            )
+        } else {
+            m(
+                format!("work_{n}"),
+                "J",
+                format!("work of {n} on the chain, W_{n}(t_end)"),
+            )
+        });
+    }
     out
 }
 
@@ -123,6 +161,11 @@ impl Summary {
         out.extend(some(&self.max_radial));
         out.extend(some(&self.max_axial));
         out.extend(some(&self.max_friction_moment));
+        if let Some((energy, moments)) = &self.brake {
+            out.push(Some(*energy));
+            out.extend(some(moments));
+        }
+        out.extend(some(&self.source_work));
         out
     }
 }
@@ -139,7 +182,7 @@ pub fn summarize(chain: &Chain, out: &Output) -> Summary {
     };
     let t = col(Quantity::Time);
     let drive_end = chain
-        .breakpoints(0.0, f64::INFINITY)
+        .drive_breakpoints(0.0, f64::INFINITY)
         .last()
         .copied()
         .unwrap_or(0.0);
@@ -153,6 +196,8 @@ pub fn summarize(chain: &Chain, out: &Output) -> Summary {
         max_radial: vec![],
         max_axial: vec![],
         max_friction_moment: vec![],
+        brake: None,
+        source_work: vec![],
     };
     for k in 0..chain.dof() {
         let theta = col(Quantity::Angle(k));
@@ -177,6 +222,26 @@ pub fn summarize(chain: &Chain, out: &Output) -> Summary {
         s.max_friction_moment
             .push(max_abs(col(Quantity::FrictionMoment(k))));
     }
+    if chain.has_brake() {
+        let energy = -col(Quantity::BrakeWork).last().copied().unwrap_or(0.0);
+        let moments = (0..chain.dof())
+            .map(|k| max_abs(col(Quantity::BrakeMoment(k))))
+            .collect();
+        s.brake = Some((energy, moments));
+    }
+    s.source_work = chain
+        .sources
+        .iter()
+        .enumerate()
+        .map(|(i, source)| {
+            let w = col(Quantity::SourceWork(i)).last().copied().unwrap_or(0.0);
+            if source.dissipative() {
+                -w
+            } else {
+                w
+            }
+        })
+        .collect();
     let free = chain.free_joints();
     let frictional: Vec<usize> = (0..free.len())
         .filter(|&k| chain.joints[free[k]].friction.is_some())

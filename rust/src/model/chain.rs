@@ -449,8 +449,23 @@ impl Chain {
             .collect()
     }
 
-    /// All breakpoints of all inputs in `[t0, t1]`, sorted, without duplicates.
+    /// All breakpoints in `(t0, t1)` of the drives and of the sources (a gust of wind), sorted,
+    /// without duplicates: the instants the integrator lands on.
     pub fn breakpoints(&self, t0: f64, t1: f64) -> Vec<f64> {
+        let mut b = self.drive_breakpoints(t0, t1);
+        b.extend(
+            self.sources
+                .iter()
+                .flat_map(|s| s.breakpoints())
+                .filter(|&t| t > t0 && t < t1),
+        );
+        b.sort_by(f64::total_cmp);
+        b.dedup();
+        b
+    }
+
+    /// The breakpoints in `(t0, t1)` of the drives alone (base and driven joints), sorted.
+    pub fn drive_breakpoints(&self, t0: f64, t1: f64) -> Vec<f64> {
         let mut b: Vec<f64> = self
             .base
             .inputs()
@@ -460,7 +475,6 @@ impl Chain {
                 JointKind::Free => None,
             }))
             .flat_map(|i| i.breakpoints())
-            .chain(self.sources.iter().flat_map(|s| s.breakpoints()))
             .filter(|&t| t > t0 && t < t1)
             .collect();
         b.sort_by(f64::total_cmp);

@@ -18,11 +18,10 @@ from ._engine import __version__
 from .exceptions import CraneError, IntegrationError, InternalError, Interrupted, ScenarioError
 from .results import Result, columns, info, metrics, simulate
 from .scenario import Body, Constant, Friction, Joint, Scenario, Tabulated, Trapezoid, Wind
-from .sweep import METRICS, sweep
+from .sweep import sweep
 
 # The function `cranepy.sweep` stands where the module would: it carries the module's METRICS
-# (the README writes `cranepy.sweep.METRICS`); the module is `cranepy.sweep` in sys.modules.
-sweep.METRICS = METRICS  # type: ignore[attr-defined]
+# (the README writes `cranepy.sweep.METRICS`; set in cranepy.sweep, typed by SweepFunction).
 
 __all__ = [
     "Body",

@@ -215,13 +215,8 @@ def save_figures(r: Result, out: Path, names: list[str] | None = None) -> list[P
     ``out``; returns the paths. Names: fig5_drive, fig6_angles, fig7_oxy, fig8_oxz,
     fig9_energy, reactions, chain_3d (3-D view at chosen instants), friction_moments,
     stick_slip."""
+    figures = _chosen(r, names)
     out.mkdir(parents=True, exist_ok=True)
-    figures = _figures(r.scenario)
-    if names is not None:
-        unknown = set(names) - set(figures)
-        if unknown:
-            raise ValueError(f"unknown figures {sorted(unknown)}; available: {sorted(figures)}")
-        figures = {k: figures[k] for k in names}
     paths = []
     with plt.rc_context(STYLE):
         for name, make in figures.items():
@@ -234,6 +229,23 @@ def save_figures(r: Result, out: Path, names: list[str] | None = None) -> list[P
             plt.close(fig)
             paths.append(path)
     return paths
+
+
+def _chosen(r: Result, names: list[str] | None) -> dict[str, Callable[[Result], Figure]]:
+    figures = _figures(r.scenario)
+    if names is not None:
+        unknown = set(names) - set(figures)
+        if unknown:
+            raise ValueError(f"unknown figures {sorted(unknown)}; available: {sorted(figures)}")
+        figures = {k: figures[k] for k in names}
+    return figures
+
+
+def make_figures(r: Result, names: list[str] | None = None) -> dict[str, Figure]:
+    """The figures of :func:`save_figures` as matplotlib figures, by name, without writing
+    files (for a notebook: they display themselves)."""
+    with plt.rc_context(STYLE):
+        return {name: make(r) for name, make in _chosen(r, names).items()}
 
 
 def _figures(sc: Scenario) -> dict[str, Callable[[Result], Figure]]:
@@ -253,9 +265,13 @@ def figure_files(sc: Scenario, out: Path) -> list[Path]:
     return [out / f"{name}.png" for name in _figures(sc)]
 
 
-def _plot(self: Result, out: str | Path, **kwargs: Any) -> list[Path]:
-    """Draw the standard figures into the folder ``out``; returns the files written."""
-    return save_figures(self, Path(out), **kwargs)
+def _plot(self: Result, out: str | Path | None = None, names: list[str] | None = None) -> Any:
+    """Draw the standard figures: into the folder ``out`` as PNG files (returns their paths),
+    or, without a folder, as matplotlib figures by name (returns a dict; in a notebook they
+    display themselves). ``names``: which of them (default all; see :func:`save_figures`)."""
+    if out is None:
+        return make_figures(self, names)
+    return save_figures(self, Path(out), names)
 
 
 # Figures sit above results (the module tree has no cycle): they give Result its plot method.

@@ -98,9 +98,57 @@ class Result:
         write_atomic(path, lambda tmp: frame.write_parquet(tmp, metadata=metadata))
 
     if TYPE_CHECKING:  # defined by cranepy.plot, which sits above this module
-        def plot(self, out: str | Path, **kwargs: Any) -> list[Path]:
-            """Draw the standard figures into the folder ``out``; returns the files written."""
+        def plot(self, out: str | Path | None = None, names: list[str] | None = None) -> Any:
+            """Draw the standard figures: into the folder ``out`` (returns the files written)
+            or, without a folder, as matplotlib figures by name (returns a dict)."""
             ...
+
+    def _repr_html_(self) -> str:
+        """The run at a glance in a notebook: what ran, how it ended, key figures, events and a
+        small figure of the free joints' angles."""
+        t = self.table["t"]
+        sc = self.scenario
+        rows = [("rows", f"{self.table.height} (t = {t[0]:g} … {t[-1]:g} s, every {sc.output_step:g} s)"),
+                ("stopped", "at t_end (completed)"),
+                ("work", ", ".join(f"{k} {v}" for k, v in self.stats.items())),
+                ("events", f"{self.events.height}" + (
+                    f" ({', '.join(f'{n} {k}' for k, n in self.events['kind'].value_counts().iter_rows())})"
+                    if self.events.height else ""))]
+        summary = [(k, "—" if v is None else f"{v:.6g}") for k, v in self.summary_data.items()]
+        return (f"<div><b>cranepy.Result</b>: {len(sc.bodies)} bodies, joints {', '.join(sc.joints)}"
+                + _html_table(rows) + "<details><summary>summary (SI units)</summary>" + _html_table(summary)
+                + "</details>" + _angles_png(self) + "</div>")
+
+
+def _html_table(rows: list[tuple[str, str]]) -> str:
+    import html
+
+    body = "".join(f"<tr><th style='text-align:left'>{html.escape(k)}</th><td style='text-align:left'>"
+                   f"{html.escape(v)}</td></tr>" for k, v in rows)
+    return f"<table>{body}</table>"
+
+
+def _angles_png(r: Result) -> str:
+    """The free joints' angles against time as a small inline PNG (no pyplot state touched)."""
+    import base64
+    import io
+
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(5.0, 1.8), dpi=80)
+    ax = fig.add_subplot()
+    t = r.table["t"].to_numpy()
+    for c in r.scenario.coordinates:
+        ax.plot(t, r.table[c].to_numpy(), label=c, lw=1.0)
+    ax.set_xlabel("t [s]", fontsize=8)
+    ax.set_ylabel("angle [rad]", fontsize=8)
+    ax.tick_params(labelsize=7)
+    if r.scenario.coordinates:
+        ax.legend(fontsize=7, frameon=False)
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    return f"<img src='data:image/png;base64,{base64.b64encode(buf.getvalue()).decode()}'/>"
 
 
 def columns(scenario: Scenario) -> pl.DataFrame:

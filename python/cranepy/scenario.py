@@ -547,6 +547,31 @@ class Scenario:
             raise AttributeError(f"{alias}: this chain has no joint {name!r} (joints: {', '.join(self.joints)})")
         return getattr(self.joints[name], attr)
 
+    def _repr_markdown_(self) -> str:
+        """The scenario at a glance in a notebook: bodies, joints, inputs, settings."""
+        def prof(p: Any) -> str:
+            return repr(p) if isinstance(p, PROFILE_TYPES) else f"{p!r}"
+
+        lines = [f"**cranepy.Scenario**: {len(self.bodies)} bodies, t_end = {self.t_end:g} s, output every "
+                 f"{self.output_step:g} s, friction {'on' if self.friction else 'off'}", "",
+                 "| body | given by | |", "|---|---|---|"]
+        for i, b in enumerate(self.bodies):
+            given = (f"cuboid {b.dims} m, {b.density} kg/m³" if b.dims is not None
+                     else f"mass {b.mass} kg, centre {b.centre} m")
+            lines.append(f"| {i} | {given} | |")
+        lines += ["", "| joint | coordinate | axis | kind | friction, brake, damping |", "|---|---|---|---|---|"]
+        for n, j in self.joints.items():
+            kind = "free" if j.is_free else f"driven, rate {prof(j.drive)}"
+            fr = (f"μ_S {j.static}, μ_K {j.kinetic}" if j.has_friction else "—") + (
+                f"; brake {j.brake_static}/{j.brake_kinetic} N·m" if j.has_brake else "") + (
+                f"; c {j.damping} N·m·s/rad" if j.damping else "")
+            lines.append(f"| {n} | {j.coordinate} | {j.axis} | {kind} | {fr} |")
+        lines += ["", f"boom tip ρ = {prof(self.boom_radius)} m, h = {prof(self.boom_height)} m; slew φ̇ = "
+                  f"{prof(self.slew)} rad/s; wind {self.wind!r}", "",
+                  f"initial {dict(self.initial)}; rtol {self.rtol:g}, atol {self.atol:g}, "
+                  f"max_step {self.max_step:g} s"]
+        return "\n".join(lines)
+
     @property
     def coordinates(self) -> tuple[str, ...]:
         """Names of the free joints' angles, in chain order (the crane's ``theta1``, ``theta2``)."""

@@ -19,7 +19,7 @@ import itertools
 import re
 import sys
 from collections.abc import Iterable, Mapping, Sequence
-from typing import Any, cast
+from typing import Any, Literal, Protocol, cast, overload
 
 import polars as pl
 
@@ -98,7 +98,26 @@ def _run_chunk(jsons: list[str], workers: int | None, tables: bool) -> list[dict
     return _engine.sweep(jsons, workers, tables)
 
 
-def sweep(
+class SweepFunction(Protocol):
+    """The type of :func:`sweep`: the function, with the crane's :data:`METRICS` on it (the
+    function stands where the module would: ``cranepy.sweep.METRICS``)."""
+
+    METRICS: tuple[str, ...]
+
+    @overload
+    def __call__(self, base: Scenario, grid: Mapping[str, Iterable[Any]] | None = ...,
+                 scenarios: Sequence[Scenario | Mapping[str, Any]] | None = ..., metrics: Sequence[str] | None = ...,
+                 workers: int | None = ..., progress: bool | None = ..., client: Any = ...,
+                 chunk_size: int | None = ..., tables: Literal[False] = ...) -> pl.DataFrame: ...
+
+    @overload
+    def __call__(self, base: Scenario, grid: Mapping[str, Iterable[Any]] | None = ...,
+                 scenarios: Sequence[Scenario | Mapping[str, Any]] | None = ..., metrics: Sequence[str] | None = ...,
+                 workers: int | None = ..., progress: bool | None = ..., client: Any = ...,
+                 chunk_size: int | None = ..., *, tables: Literal[True]) -> tuple[pl.DataFrame, list[Any]]: ...
+
+
+def _sweep(
     base: Scenario,
     grid: Mapping[str, Iterable[Any]] | None = None,
     scenarios: Sequence[Scenario | Mapping[str, Any]] | None = None,
@@ -256,3 +275,8 @@ def _dispatch_dask(jsons: list[str], workers: int | None, tables: bool, client: 
         client.cancel(futures)
         raise
     return [r for part in parts for r in part]
+
+
+sweep = cast(SweepFunction, _sweep)
+sweep.__name__ = sweep.__qualname__ = "sweep"  # type: ignore[attr-defined]
+sweep.METRICS = METRICS

@@ -3,8 +3,11 @@ PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 OUT ?= out/paper
+# `make smoke-wheel`: a fresh venv for the wheel, and a PATH without ~/.cargo/bin (no cargo, no rustc).
+WHEEL_VENV := out/wheel-venv
+WHEEL_PATH := $(abspath $(WHEEL_VENV))/bin:/usr/bin:/bin
 
-.PHONY: help setup run test test-rust test-python bench bench-quick lint clean
+.PHONY: help setup run test test-rust test-python wheel smoke-wheel bench bench-quick lint docs clean
 
 # A help text may name $(OUT): it is printed with its value.
 help:  ## this list
@@ -16,8 +19,8 @@ $(BIN)/python:
 	$(PY) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 
-setup: $(BIN)/python  ## create .venv and build/install cranepy with its test dependencies
-	$(BIN)/pip install --quiet -e '.[test]'
+setup: $(BIN)/python  ## create .venv and build/install cranepy with its test and docs dependencies
+	$(BIN)/pip install --quiet -e '.[test,docs]'
 
 run: setup  ## set up, then run the paper's computation with its figures into $(OUT)
 	$(BIN)/cranepy run paper --out $(OUT) --force
@@ -29,6 +32,19 @@ test-rust:  ## pure-Rust unit and integration tests (no Python needed)
 
 test-python:  ## pytest with hypothesis (HYPOTHESIS_PROFILE=ci|thorough, default ci)
 	$(BIN)/python -m pytest -q
+
+wheel: setup  ## build the abi3 wheel (one for every Python >= 3.11) into dist/ (maturin, release)
+	rm -f dist/cranepy-*.whl
+	$(BIN)/maturin build --release --out dist
+
+smoke-wheel: wheel  ## install the wheel into a fresh out/wheel-venv, no Rust on PATH; smoke-test it there
+	rm -rf $(WHEEL_VENV)
+	$(PY) -m venv $(WHEEL_VENV)
+	@env PATH=$(WHEEL_PATH) sh -c '! command -v cargo && ! command -v rustc' \
+		|| { echo "cargo or rustc found on $(WHEEL_PATH)" >&2; exit 1; }
+	env PATH=$(WHEEL_PATH) $(WHEEL_VENV)/bin/pip install --quiet --disable-pip-version-check \
+		--only-binary :all: dist/cranepy-*.whl
+	env PATH=$(WHEEL_PATH) $(WHEEL_VENV)/bin/python -I .ci/smoke_wheel.py
 
 bench: setup  ## criterion benchmarks, then the comparison with MuJoCo and SciPy (needs '.[bench]')
 	cargo bench
@@ -44,5 +60,9 @@ lint: setup  ## rustfmt, clippy (pure Rust and with the Python bindings), ruff a
 	$(BIN)/ruff check python/cranepy
 	$(BIN)/mypy
 
-clean:  ## remove build products and the venv
-	rm -rf target $(VENV) out
+docs: setup  ## the reference site into site/ (docs/gen_pages.py, mkdocs build --strict); open site/index.html
+	$(BIN)/python docs/gen_pages.py
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict
+
+clean:  ## remove build products and the venvs
+	rm -rf target $(VENV) out dist site docs/generated

@@ -1,14 +1,16 @@
-//! Criterion benches: one RHS evaluation of the crane's chain, and the whole paper scenario
-//! (with and without friction). `CRANEPY_BENCH_QUICK=1` runs a short variant (CI).
+//! Criterion benches: one RHS evaluation of the crane's chain (also with each passive element:
+//! `rhs/passive/*`), and the whole paper scenario (with and without friction).
+//! `CRANEPY_BENCH_QUICK=1` runs a short variant (CI).
 
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 
-use cranepy::drive::Input;
+use cranepy::drive::{Input, Profile};
 use cranepy::dynamics::{Dynamics, LoopSettings};
-use cranepy::friction::{Direction, Mode};
+use cranepy::friction::{Direction, JointFriction, Mode};
 use cranepy::model::{Chain, CraneSpec};
+use cranepy::passive::{AirDrag, ViscousDamping};
 use cranepy::simulate::{simulate, Settings};
 
 fn quick() -> bool {
@@ -62,6 +64,49 @@ fn rhs(c: &mut Criterion) {
     );
 }
 
+/// The paper's cycle with friction (as `rhs/crane_friction`), with or without each passive
+/// element of MODEL.md §9: viscous damping c = 50 N·m·s/rad on both free joints, a link brake
+/// on P (M_bS = 30, M_bK = 20 N·m), air drag in a wind (3, 5, 0) m/s (default ρ_a and C_d, the
+/// cuboids' face areas).
+fn crane_passive(damping: bool, brake: bool, drag: bool) -> Chain {
+    let mut spec = CraneSpec::paper(true);
+    if brake {
+        spec.friction[1] = Some(JointFriction {
+            brake_static: 30.0,
+            brake_kinetic: 20.0,
+            ..JointFriction::PAPER_P
+        });
+    }
+    let mut chain = Chain::crane(spec).unwrap();
+    if damping {
+        chain.sources.push(ViscousDamping {
+            coefficients: vec![50.0; chain.dof()],
+        });
+    }
+    if drag {
+        let wind = [3.0, 5.0, 0.0].map(Profile::Constant);
+        let areas = chain.bodies.iter().map(|b| b.face_areas).collect();
+        chain.sources.push(
+            AirDrag::new(wind, AirDrag::AIR_DENSITY, AirDrag::DRAG_COEFFICIENT, areas).unwrap(),
+        );
+    }
+    chain
+}
+
+/// The cost of each passive element per RHS evaluation: the same evaluation as
+/// `rhs/crane_friction` (t = 5.3 s, slewing), on the chain without (`baseline`) and with each.
+fn rhs_passive(c: &mut Criterion) {
+    for (name, damping, brake, drag) in [
+        ("rhs/passive/baseline", false, false, false),
+        ("rhs/passive/damping", true, false, false),
+        ("rhs/passive/brake", false, true, false),
+        ("rhs/passive/air_drag", false, false, true),
+        ("rhs/passive/all", true, true, true),
+    ] {
+        bench_rhs(c, name, &crane_passive(damping, brake, drag), true);
+    }
+}
+
 fn paper(c: &mut Criterion) {
     let mut g = c.benchmark_group("paper");
     g.sample_size(10);
@@ -91,5 +136,5 @@ fn paper(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, rhs, paper);
+criterion_group!(benches, rhs, rhs_passive, paper);
 criterion_main!(benches);

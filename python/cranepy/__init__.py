@@ -16,6 +16,7 @@ from . import plot as _plot  # noqa: F401
 from . import tomlio as _tomlio  # noqa: F401
 from ._engine import __version__
 from .exceptions import CraneError, IntegrationError, InternalError, Interrupted, ScenarioError
+from .fit import CorrelationWarning, FitResult, fit
 from .results import Result, columns, info, metrics, simulate
 from .scenario import Body, Constant, Friction, Joint, Scenario, Tabulated, Trapezoid, Wind
 from .sweep import sweep
@@ -26,7 +27,9 @@ from .sweep import sweep
 __all__ = [
     "Body",
     "Constant",
+    "CorrelationWarning",
     "CraneError",
+    "FitResult",
     "Friction",
     "IntegrationError",
     "InternalError",
@@ -40,6 +43,7 @@ __all__ = [
     "Wind",
     "__version__",
     "columns",
+    "fit",
     "info",
     "metrics",
     "simulate",

@@ -177,6 +177,54 @@ def _cmd_info(args: argparse.Namespace) -> int:
     return 0
 
 
+def _parse_param(text: str) -> tuple[str, tuple[float, float]]:
+    """``joints.P.static=0.05:0.6`` → (path, (lower, upper))."""
+    path, sep, bounds = text.partition("=")
+    lo, sep2, hi = bounds.partition(":")
+    try:
+        if not (sep and sep2 and path):
+            raise ValueError
+        return path.strip(), (float(lo), float(hi))
+    except ValueError:
+        raise CraneError(f"--param {text!r}: PATH=LOWER:UPPER expected, e.g. joints.P.static=0.05:0.6") from None
+
+
+def _cmd_fit(args: argparse.Namespace) -> int:
+    import warnings
+
+    from ._io import write_atomic
+    from .fit import fit
+
+    sc = load_scenario(args.scenario)
+    params = dict(_parse_param(p) for p in args.param)
+    out = Path(args.out)
+    files = [out / "fitted.toml", out / "parameters.csv", out / "correlation.csv"]
+    if not args.no_plots:
+        cols = args.column or []
+        files += [out / f"fit_{c}.png" for c in cols]
+    if not args.force and (code := _refuse_existing(files)):
+        return code
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        r = fit(sc, args.data, params, columns=args.column or None, workers=args.workers, search=args.search)
+    out.mkdir(parents=True, exist_ok=True)
+    r.scenario.to_toml(out / "fitted.toml")
+    write_atomic(out / "parameters.csv", r.table().write_csv)
+    write_atomic(out / "correlation.csv", r.correlation.write_csv)
+    written = files[:3] + ([] if args.no_plots else r.plot(out))
+    print(f"fit of {len(params)} parameters to {r.data.height} samples of {', '.join(r.residual_rms)}: "
+          f"{r.simulations} simulations in {r.seconds:.2f} s ({r.message})")
+    for p, v in r.values.items():
+        print(f"  {p} = {v:.6g} ± {r.std_errors[p]:.2g} (from {r.initial[p]:.6g})")
+    for c, rms in r.residual_rms.items():
+        print(f"  rms residual {c}: {rms:.3g}")
+    for w in caught:
+        print(f"cranepy: warning: {w.message}", file=sys.stderr)
+    for p in written:
+        print(f"  wrote {p}")
+    return 0
+
+
 def _cmd_validate(args: argparse.Namespace) -> int:
     sc = load_scenario(args.scenario)
     sc.validate()
@@ -213,6 +261,22 @@ def main(argv: list[str] | None = None) -> int:
                                       "periods of the chain at rest, and the static friction capacities.")
     info.add_argument("scenario", help=SCENARIO_HELP)
     info.set_defaults(func=_cmd_info)
+    fitp = sub.add_parser("fit", help="fit scenario parameters to measured angles",
+                          description="Fit parameters of a scenario (dotted paths with bounds) to measurements "
+                                      "(CSV or Parquet with t [s] and columns named like the output columns, e.g. "
+                                      "theta1, theta2); write the fitted scenario (fitted.toml), the values with "
+                                      "standard errors (parameters.csv), their correlation and the figures.")
+    fitp.add_argument("scenario", help=SCENARIO_HELP + "; its values are the initial guess")
+    fitp.add_argument("data", help="measurements: .csv or .parquet with a column t [s]")
+    fitp.add_argument("--param", action="append", required=True, metavar="PATH=LOWER:UPPER",
+                      help="a parameter and its bounds, e.g. joints.P.static=0.05:0.6 (repeat for more)")
+    fitp.add_argument("--column", action="append", help="a measured column to fit (default: all output columns)")
+    fitp.add_argument("--out", required=True, help="output folder (created if missing)")
+    fitp.add_argument("--workers", type=int, help="engine threads (default: all cores)")
+    fitp.add_argument("--search", type=int, default=0, help="points of a global search before the local fit")
+    fitp.add_argument("--no-plots", action="store_true", help="write the tables only")
+    fitp.add_argument("--force", action="store_true", help="overwrite existing output files")
+    fitp.set_defaults(func=_cmd_fit)
     val = sub.add_parser("validate", help="check a scenario without running it",
                          description="Check every field of a scenario; exit status 1 with the error if invalid.")
     val.add_argument("scenario", help=SCENARIO_HELP)

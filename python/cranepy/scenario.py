@@ -421,6 +421,9 @@ class Scenario:
       ``Phi0`` Φ(0) [rad] (``joints.Q.angle0``), ``joint_p``, ``joint_q``: positions of P in
       body I and of Q in body II [m] (``joints.P.offset``, ``joints.Q.offset``; default
       (0, 0, −L₁), (0, 0, −L₂)).
+    - ``output_times`` [s]: rows at these times (increasing, in [0, t_end]) instead of the
+      regular grid, each exact (the dense output at that time): a measurement's own sampling
+      times, for :func:`cranepy.fit`.
     - ``t_end`` [s], ``output_step`` [s] (regular output grid), ``rtol``, ``atol`` (local error
       tolerances of the step control), ``max_step`` [s] (default 0.001, the paper's),
       ``min_step`` [s], ``event_tolerance`` [s] (time tolerance of event location);
@@ -442,6 +445,7 @@ class Scenario:
     wind: Wind | None = None
     t_end: float = 30.0
     output_step: float = 0.01
+    output_times: tuple[float, ...] | None = None
     rtol: float = 1e-9
     atol: float = 1e-12
     max_step: float = 1e-3
@@ -507,6 +511,12 @@ class Scenario:
         object.__setattr__(self, "initial", MappingProxyType(full))
         if not isinstance(self.slew, PROFILE_TYPES):
             raise ScenarioError("slew: a Trapezoid, Constant or Tabulated profile expected", field="slew")
+        if self.output_times is not None:
+            times = tuple(self.output_times) if _is_sequence(self.output_times) else None
+            if times is None:
+                raise ScenarioError(f"output_times = {self.output_times!r}: a sequence of times [s] or None expected",
+                                    field="output_times")
+            object.__setattr__(self, "output_times", tuple(_as_float(t) for t in times))
         if self.wind is not None and not isinstance(self.wind, Wind):
             raise ScenarioError(f"wind: a cranepy.Wind or None expected, got {type(self.wind).__name__}", field="wind")
         if not isinstance(self.friction, bool):
@@ -629,6 +639,8 @@ class Scenario:
             "friction": self.friction,
             "t_end": _num(self.t_end, "t_end"),
             "output_step": _num(self.output_step, "output_step"),
+            "output_times": None if self.output_times is None else [
+                _num(t, f"output_times[{i}]") for i, t in enumerate(self.output_times)],
             "rtol": _num(self.rtol, "rtol"),
             "atol": _num(self.atol, "atol"),
             "max_step": _num(self.max_step, "max_step"),

@@ -85,6 +85,17 @@ def _set(obj: Any, tokens: list[str | int], value: Any, path: str) -> Any:
     raise ParameterPathError(f"{path}: cannot go into {type(obj).__name__} {obj!r} with {tok!r}", field=path)
 
 
+def parameter(sc: Scenario, path: str) -> Any:
+    """The value at the dotted ``path`` of ``sc`` (``joints.P.static``, ``bodies[2].density``)."""
+    obj: Any = sc
+    for tok in _tokens(canonical_path(path)):
+        try:
+            obj = obj[tok] if isinstance(tok, int) or isinstance(obj, Mapping) else getattr(obj, tok)
+        except (KeyError, IndexError, AttributeError, TypeError):
+            raise ParameterPathError(f"{path}: no value there ({tok!r} does not exist)", field=path) from None
+    return obj
+
+
 def with_parameters(base: Scenario, params: Mapping[str, Any]) -> Scenario:
     """``base`` with each dotted path in ``params`` set to its value."""
     sc: Any = base
@@ -132,8 +143,9 @@ def _sweep(
 
     - ``grid``: ``{"slew.peak": [...], "bodies[2].density": [...]}``, the Cartesian product.
     - ``scenarios``: an explicit list, of Scenarios or of ``{path: value}`` changes to ``base``.
-    - ``metrics``: which of ``base``'s metrics (:func:`cranepy.metrics`; the crane's are
-      :data:`METRICS`) to keep (default all).
+    - ``metrics``: which metrics (:func:`cranepy.metrics`; the crane's are :data:`METRICS`) to
+      keep (default: every metric of any variant; a variant without an element, say no brake,
+      has null for its metrics, e.g. ``energy_brake``).
     - ``workers``: threads of the Rust engine (default: all cores; per Dask worker with
       ``client``).
     - ``progress``: a tqdm bar with scenarios per second (default: only on a terminal).
@@ -147,11 +159,6 @@ def _sweep(
     """
     if (grid is None) == (scenarios is None):
         raise ValueError("sweep: give exactly one of grid= or scenarios=")
-    available = tuple(metrics_of(base)["name"])
-    keep = list(available if metrics is None else metrics)
-    unknown = [m for m in keep if m not in available]
-    if unknown:
-        raise ValueError(f"sweep: unknown metrics {unknown}; available: {', '.join(available)}")
     if workers is not None and (not isinstance(workers, int) or workers < 1):
         raise ValueError(f"sweep: workers = {workers!r}: must be a whole number ≥ 1")
 
@@ -192,6 +199,18 @@ def _sweep(
         except CraneError as e:
             prepared.append({"error": str(e), "error_type": type(e).__name__})
 
+    # The metrics of every variant (a variant with a brake or a damper has metrics its base has
+    # not): the base's first, then any other in the order met; checked before anything runs.
+    available = list(metrics_of(base)["name"])
+    for j in jsons:
+        try:
+            available += [m for m, _, _ in _engine.summary_metrics(j) if m not in available]
+        except CraneError:
+            pass  # an invalid variant: its row records the error when it is run
+    keep = list(available if metrics is None else metrics)
+    unknown = [m for m in keep if m not in available]
+    if unknown:
+        raise ValueError(f"sweep: unknown metrics {unknown}; available: {', '.join(available)}")
     if progress is None:
         progress = sys.stderr.isatty()
     raw = _dispatch(jsons, workers, tables, progress, client, chunk_size)
@@ -213,7 +232,8 @@ def _sweep(
     if not tables:
         return frame
     results = [
-        _to_result(sc, r["data"]) if isinstance(sc, Scenario) and r is not None and "data" in r else None
+        _to_result(sc, {**r["data"], "summary": r.get("summary", {})})
+        if isinstance(sc, Scenario) and r is not None and "data" in r else None
         for sc, r in zip(built, prepared)
     ]
     return frame, results

@@ -41,7 +41,8 @@ from .exceptions import ScenarioError
 from .scenario import ALIASES, CRANE_JOINTS, PROFILE_TYPES, PROFILES, Body, Joint, Profile, Scenario, Wind
 
 _PROFILE_KEYS = {kind: tuple(f.name for f in dataclasses.fields(cls)) for kind, cls in PROFILES.items()}
-_SCALARS = ("t_end", "output_step", "rtol", "atol", "max_step", "min_step", "event_tolerance", "max_rows", "max_steps",
+_SCALARS = ("t_end", "output_step", "output_times", "rtol", "atol", "max_step", "min_step", "event_tolerance",
+            "max_rows", "max_steps",
             "error_estimate", "friction", "phi0", "Phi0", "boom_radius", "boom_height", "joint_p", "joint_q")
 
 
@@ -75,6 +76,8 @@ def dumps(sc: Scenario) -> str:
         lines.append(f"{name} = {_fmt(getattr(sc, name))}")
     for name in ("max_rows", "max_steps"):
         lines.append(f"{name} = {int(getattr(sc, name))}")
+    if sc.output_times is not None:
+        lines.append(f"output_times = {_fmt(list(sc.output_times))}")
     lines.append(f"error_estimate = {_fmt(sc.error_estimate)}")
     for name in ("boom_radius", "boom_height"):
         v = getattr(sc, name)
@@ -194,7 +197,7 @@ def loads(text: str, source: str = "<string>") -> Scenario:
     for name in _SCALARS:
         if name in data:
             v = data[name]
-            if name in ("joint_p", "joint_q"):
+            if name in ("joint_p", "joint_q", "output_times"):
                 v = tuple(v) if isinstance(v, list) else v
             changes[name] = profile(v, name) if name in ("boom_radius", "boom_height") else v
     for name in ("slew", "rotation"):

@@ -514,12 +514,14 @@ pub(crate) struct Sampler {
     pub next: usize,
     count: usize,
     dt: f64,
+    /// Rows at these times instead of `i·dt`.
+    times: Option<Vec<f64>>,
     row: Vec<f64>,
 }
 
 impl Sampler {
     /// A sampler of `count` rows `dt` apart for `chain`.
-    pub fn new(chain: &Chain, count: usize, dt: f64) -> Self {
+    pub fn new(chain: &Chain, count: usize, dt: f64, times: Option<Vec<f64>>) -> Self {
         let columns = Columns::new(chain);
         Sampler {
             table: Table::with_capacity(columns.names(), count),
@@ -528,12 +530,16 @@ impl Sampler {
             next: 0,
             count,
             dt,
+            times,
         }
     }
 
     /// Time of grid row i [s].
     pub fn time(&self, i: usize) -> f64 {
-        i as f64 * self.dt
+        match &self.times {
+            Some(t) => t[i],
+            None => i as f64 * self.dt,
+        }
     }
 
     /// Whether grid rows remain.

@@ -238,6 +238,9 @@ pub struct ScenarioData {
     pub t_end: Num,
     /// [s]
     pub output_step: Num,
+    /// Rows at these times [s] instead of the regular grid.
+    #[serde(default)]
+    pub output_times: Option<Vec<Num>>,
     /// [-]
     pub rtol: Num,
     /// state units
@@ -498,6 +501,10 @@ impl ScenarioData {
         let settings = Settings {
             t_end: self.t_end.0,
             output_step: self.output_step.0,
+            output_times: self
+                .output_times
+                .as_ref()
+                .map(|v| v.iter().map(|x| x.0).collect()),
             step,
             max_rows: count("max_rows", self.max_rows, defaults.max_rows)?,
             max_steps: count("max_steps", self.max_steps, defaults.max_steps)?,

@@ -15,12 +15,15 @@ pub use crate::hybrid::{Event, EventKind};
 pub use crate::output::{point_name, Column, Columns, Quantity, Table};
 
 /// Settings of a run.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Settings {
     /// End time [s].
     pub t_end: f64,
     /// Spacing of the output grid [s] (rows at 0, Δ, 2Δ, … ≤ t_end).
     pub output_step: f64,
+    /// Rows at these times instead of the regular grid [s] (increasing, in [0, t_end]): the
+    /// dense output at each, as exact as any row (a measurement's own sampling times).
+    pub output_times: Option<Vec<f64>>,
     /// Step control and event location.
     pub step: StepSettings,
     /// The friction loop.
@@ -40,6 +43,7 @@ impl Default for Settings {
         Settings {
             t_end: 30.0,
             output_step: 0.01,
+            output_times: None,
             step: StepSettings::default(),
             friction_loop: LoopSettings::default(),
             max_events_at_instant: 20,
@@ -99,8 +103,47 @@ pub fn check_settings(s: &Settings) -> Result<(), crate::error::ModelError> {
     positive("max_step", s.step.max_step)?;
     positive("min_step", s.step.min_step)?;
     positive("event_tolerance", s.step.locator.time_tol)?;
+    if let Some(times) = &s.output_times {
+        for (i, &t) in times.iter().enumerate() {
+            let field = format!("output_times[{i}]");
+            if !(t.is_finite() && (0.0..=s.t_end).contains(&t)) {
+                return Err(crate::error::ModelError::invalid(
+                    field,
+                    t,
+                    format!("a time in [0, t_end = {} s]", s.t_end),
+                ));
+            }
+            if i > 0 && !(t > times[i - 1]) {
+                return Err(crate::error::ModelError::invalid(
+                    field,
+                    t,
+                    format!(
+                        "later than output_times[{}] = {} s (increasing)",
+                        i - 1,
+                        times[i - 1]
+                    ),
+                ));
+            }
+        }
+        if times.len() > s.max_rows {
+            return Err(crate::error::ModelError::structure(
+                "output_times",
+                format!(
+                    "{} times: more than the row limit of {} rows (max_rows)",
+                    times.len(),
+                    s.max_rows
+                ),
+            ));
+        }
+        if times.is_empty() {
+            return Err(crate::error::ModelError::structure(
+                "output_times",
+                "at least one time expected (or none given: the regular grid)",
+            ));
+        }
+    }
     let rows = s.t_end / s.output_step;
-    if !(rows < s.max_rows as f64) {
+    if s.output_times.is_none() && !(rows < s.max_rows as f64) {
         return Err(crate::error::ModelError::invalid(
             "output_step",
             s.output_step,
@@ -151,7 +194,10 @@ pub fn check_initial(
 
 /// Number of output rows the settings produce.
 pub fn row_count(s: &Settings) -> usize {
-    (s.t_end / s.output_step * (1.0 + 1e-12)).floor() as usize + 1
+    match &s.output_times {
+        Some(times) => times.len(),
+        None => (s.t_end / s.output_step * (1.0 + 1e-12)).floor() as usize + 1,
+    }
 }
 
 /// Simulate `chain` from the free joints' angles `q0` and rates `qd0` at t = 0.
@@ -193,7 +239,12 @@ pub fn simulate_with_progress(
     let dof = chain.dof();
     let free = chain.free_joints();
     let mut sys = Hybrid::new(chain, qd0, settings.friction_loop);
-    let mut sampler = Sampler::new(chain, row_count(settings), settings.output_step);
+    let mut sampler = Sampler::new(
+        chain,
+        row_count(settings),
+        settings.output_step,
+        settings.output_times.clone(),
+    );
     let mut events: Vec<Event> = Vec::new();
     let record = |events: &mut Vec<Event>, t: f64, changes: Vec<Change>| {
         events.extend(changes.into_iter().map(|c| Event {
@@ -215,7 +266,9 @@ pub fn simulate_with_progress(
         record(&mut events, 0.0, initial);
         let mut it = Integrator::new(&mut sys, 0.0, &y, settings.step)?;
         let mut buf = vec![0.0; y.len()];
-        sample(&mut sampler, &mut sys, 0.0, &it.y.clone(), 0.0)?;
+        if sampler.pending() && sampler.time(sampler.next) <= 0.0 {
+            sample(&mut sampler, &mut sys, 0.0, &it.y.clone(), 0.0)?;
+        }
         let stops = chain.breakpoints(0.0, settings.t_end);
         let mut next_stop = 0;
         let (mut instant, mut at_instant) = (f64::NAN, 0usize);

@@ -115,3 +115,24 @@ def test_sigint_stops_the_command_line_without_a_traceback(tmp_path: Path):
     assert took < PROMPT
     # Nothing written, nothing half-written.
     assert not out.exists() or not any(out.iterdir()), list(out.iterdir())
+
+
+def test_sigint_stops_a_sweep_on_dask():
+    pytest.importorskip("dask.distributed")
+    p = _start(f"""
+        import cranepy
+        from dask.distributed import Client, LocalCluster
+        if __name__ == "__main__":
+            base = {LONG}
+            with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \\
+                    Client(cluster) as client:
+                print("ready", flush=True)
+                try:
+                    cranepy.sweep(base, grid={{"slew.peak": [0.1, 0.2]}}, client=client, progress=False)
+                    print("completed", flush=True)
+                except KeyboardInterrupt as e:
+                    print("interrupted", type(e).__name__, flush=True)
+    """)
+    took, out, err = _interrupt(p, after=2.0)
+    assert out.split()[:1] == ["interrupted"], (out, err[-2000:])
+    assert took < 30.0, f"took {took:.2f} s (the cluster shuts down with the process)"

@@ -334,29 +334,17 @@ impl<'a> Hybrid<'a> {
             };
             let s = dir.sign() * y[d + k];
             let margin = if just == Some(k) { 1e-3 * eps } else { 0.0 };
-            let (kind, to) = if s < 0.0 {
+            let (kind, to_band) = if s < 0.0 {
                 self.settle(t, y, k, false, changed)?;
                 return Ok(true);
             } else if in_band && s >= eps + margin {
-                (
-                    EventKind::LeaveBand,
-                    Mode::Slip {
-                        dir,
-                        in_band: false,
-                    },
-                )
+                (EventKind::LeaveBand, false)
             } else if !in_band && s < eps - margin {
-                (EventKind::EnterBand, Mode::Slip { dir, in_band: true })
+                (EventKind::EnterBand, true)
             } else {
                 continue;
             };
-            changed.push(Change {
-                joint: k,
-                kind,
-                from: self.modes[k],
-                to,
-            });
-            self.modes[k] = to;
+            self.set_mode(k, kind, dir, to_band, changed);
             return Ok(true);
         }
         Ok(false)

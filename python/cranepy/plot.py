@@ -4,9 +4,8 @@ stick/slip timeline. Every axis carries its quantity and unit."""
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
-import matplotlib.pyplot as plt
 import numpy as np
 
 from . import results as _results
@@ -15,12 +14,25 @@ from ._style import STYLE
 
 if TYPE_CHECKING:
     from collections.abc import Callable
-    from typing import Any
 
     from matplotlib.figure import Figure
 
     from .results import Result
     from .scenario import Scenario
+
+
+class _Pyplot:
+    """matplotlib.pyplot, imported when a figure is first drawn: ``import cranepy`` stays quick
+    (this module is imported with the package, for ``Result.plot``)."""
+
+    def __getattr__(self, name: str) -> Any:
+        import matplotlib.pyplot
+
+        return getattr(matplotlib.pyplot, name)
+
+
+plt = _Pyplot()
+
 
 #: The crane's symbols for its coordinates and joints (other chains are labelled by their names).
 SYMBOLS = {"theta1": "θ₁", "theta2": "θ₂", "theta3": "θ₃", "theta4": "θ₄", "Phi": "Φ", "omega": "Ω"}

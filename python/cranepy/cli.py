@@ -200,7 +200,11 @@ def _cmd_fit(args: argparse.Namespace) -> int:
     out = Path(args.out)
     files = [out / "fitted.toml", out / "parameters.csv", out / "correlation.csv"]
     if not args.no_plots:
-        cols = args.column or []
+        # The figures are one per fitted column: by default every measured output column.
+        from .fit import _engine_columns, read_data
+
+        outputs = set(_engine_columns(sc)) - {"t"}
+        cols = args.column or [c for c in read_data(args.data).columns if c in outputs]
         files += [out / f"fit_{c}.png" for c in cols]
     if not args.force and (code := _refuse_existing(files)):
         return code
@@ -212,7 +216,8 @@ def _cmd_fit(args: argparse.Namespace) -> int:
     write_atomic(out / "parameters.csv", r.table().write_csv)
     write_atomic(out / "correlation.csv", r.correlation.write_csv)
     written = files[:3] + ([] if args.no_plots else r.plot(out))
-    print(f"fit of {len(params)} parameters to {r.data.height} samples of {', '.join(r.residual_rms)}: "
+    print(f"fit of {len(params)} parameter{'s' if len(params) > 1 else ''} to {r.data.height} samples of "
+          f"{', '.join(r.residual_rms)}: "
           f"{r.simulations} simulations in {r.seconds:.2f} s ({r.message})")
     for p, v in r.values.items():
         print(f"  {p} = {v:.6g} ± {r.std_errors[p]:.2g} (from {r.initial[p]:.6g})")

@@ -37,6 +37,12 @@ from .sweep import _tokens, parameter, with_parameters
 CORRELATION_LIMIT = 0.99
 #: Forward-difference step in the scaled parameters (bounds span [0, 1]).
 DIFFERENCE_STEP = 1e-4
+#: Forward and backward differences at the optimum that differ by more than this fraction of
+#: their size mark a kink: the estimate is not determined there.
+KINK_LIMIT = 0.25
+#: Growth of the sum of squares (in units of s²) 3 standard errors from the estimate below which
+#: the linearised standard error is not trusted (a linear model gives 9).
+FLAT_LIMIT = 2.25
 #: Largest first step of the optimizer, as a fraction of each parameter's range.
 FIRST_STEP = 0.02
 #: Residual of a simulation that failed: large, so the optimizer steps back.
@@ -237,7 +243,9 @@ def fit(base: Scenario, data: pl.DataFrame | str | Path, params: Mapping[str, tu
     def values_of(x: np.ndarray) -> dict[str, float]:
         return {p: float(lo[i] + np.clip(x[i], 0.0, 1.0) * (hi[i] - lo[i])) for i, p in enumerate(paths)}
 
-    def residuals(xs: list[np.ndarray]) -> list[np.ndarray]:
+    def residuals(xs: list[np.ndarray]) -> list[np.ndarray | None]:
+        """The weighted residuals at each point; None where the scenario is invalid there (a
+        kinetic coefficient above the static one) or its run fails."""
         jsons = []
         for x in xs:
             try:
@@ -246,19 +254,18 @@ def fit(base: Scenario, data: pl.DataFrame | str | Path, params: Mapping[str, tu
                 jsons.append("")
         raw = _engine.sweep([j or "{}" for j in jsons], workers, True)
         counts["simulations"] += len(xs)
-        out = []
+        out: list[np.ndarray | None] = []
         for j, r in zip(jsons, raw):
-            if not j or "data" not in r:
-                out.append(np.full(int(mask.sum()), FAILED_RESIDUAL))
+            d = r.get("data") if j else None
+            if d is None or d["rows"] != len(t):
+                out.append(None)
                 continue
-            d = r["data"]
             cap, rows = d["capacity"], d["rows"]
             sim = np.stack([d["data"][k * cap:k * cap + rows] for k in order])
-            if rows != len(t):
-                out.append(np.full(int(mask.sum()), FAILED_RESIDUAL))
-                continue
             out.append(((sim - measured) * scale)[mask])
         return out
+
+    failed = np.full(int(mask.sum()), FAILED_RESIDUAL)
 
     cache: dict[bytes, np.ndarray] = {}
 
@@ -267,26 +274,34 @@ def fit(base: Scenario, data: pl.DataFrame | str | Path, params: Mapping[str, tu
         key = x.tobytes()
         if key not in cache:
             cache.clear()
-            cache[key] = residuals([x])[0]
+            r = residuals([x])[0]
+            cache[key] = failed if r is None else r
         return cache[key]
+
+    def one_sided(x: np.ndarray, sign: float) -> np.ndarray:
+        """Differences of one side (``sign``), each column from the other side where a bound or
+        an invalid scenario (μ_K > μ_S next to μ_K = μ_S) is in the way."""
+        f0 = fun(x)
+        h = np.array([sign * DIFFERENCE_STEP if 0.0 <= x[i] + sign * DIFFERENCE_STEP <= 1.0
+                      else -sign * DIFFERENCE_STEP for i in range(len(x))])
+        points = [x + h[i] * np.eye(len(x))[i] for i in range(len(x))]
+        cols = residuals(points)
+        retry = [i for i, c in enumerate(cols) if c is None]
+        if retry:
+            h[retry] = -h[retry]
+            for i, c in zip(retry, residuals([x + h[i] * np.eye(len(x))[i] for i in retry])):
+                cols[i] = c
+        return np.stack([(failed if c is None else c) - f0 for c in cols], axis=1) / h[None, :]
 
     def jac(x: np.ndarray) -> np.ndarray:
         counts["jacobians"] += 1
-        f0 = fun(x)
-        steps = []
-        for i in range(len(x)):
-            h = DIFFERENCE_STEP if x[i] + DIFFERENCE_STEP <= 1.0 else -DIFFERENCE_STEP
-            xi = x.copy()
-            xi[i] += h
-            steps.append((xi, h))
-        columns_ = residuals([xi for xi, _ in steps])
-        return np.stack([(f - f0) / h for f, (_, h) in zip(columns_, steps)], axis=1)
+        return one_sided(x, 1.0)
 
     if search > 0:
         from scipy.stats import qmc
 
         points = [x0, *qmc.Sobol(len(paths), scramble=True, seed=seed).random(int(search))]
-        ssr = [float(r @ r) for r in residuals(points)]
+        ssr = [math.inf if r is None else float(r @ r) for r in residuals(points)]
         x0 = np.asarray(points[int(np.argmin(ssr))], dtype=float)
     # The optimizer works on u = (x − x₀)/FIRST_STEP from u = 0, where its first trust region
     # has radius 1: its first step moves each parameter by at most FIRST_STEP of its range
@@ -300,12 +315,20 @@ def fit(base: Scenario, data: pl.DataFrame | str | Path, params: Mapping[str, tu
                         bounds=(-start / FIRST_STEP, (1.0 - start) / FIRST_STEP), method="trf", x_scale=1.0, **opts)
     sol.x = start + FIRST_STEP * sol.x
     values = values_of(sol.x)
-    # Covariance in the parameters' own units: J_p = J_x / (hi − lo).
-    j_p = jac(sol.x) / (hi - lo)[None, :]
+    # Covariance in the parameters' own units, J_p = J_x / (hi − lo), from central differences.
+    # Where the two sides disagree the residual has a kink at the estimate (a joint that sticks
+    # or not at a reversal, depending on the parameter): the data do not pin it down there.
+    forward, backward = one_sided(sol.x, 1.0), one_sided(sol.x, -1.0)
+    counts["jacobians"] += 2
+    j_p = 0.5 * (forward + backward) / (hi - lo)[None, :]
     r = fun(sol.x)
     m, n = len(r), len(paths)
     s2 = float(r @ r) / max(m - n, 1)
     unidentifiable: list[tuple[str, ...]] = []
+    kinked = [paths[i] for i in range(n)
+              if np.linalg.norm(forward[:, i] - backward[:, i])
+              > KINK_LIMIT * 0.5 * (np.linalg.norm(forward[:, i]) + np.linalg.norm(backward[:, i]))]
+    unidentifiable += [(p,) for p in kinked]
     jtj = j_p.T @ j_p
     with np.errstate(all="ignore"):
         cond = np.linalg.cond(jtj) if n else 1.0
@@ -328,11 +351,36 @@ def fit(base: Scenario, data: pl.DataFrame | str | Path, params: Mapping[str, tu
                 unidentifiable.append((paths[a], paths[b]))
     if singular and not unidentifiable:
         unidentifiable.append(tuple(paths))
+    # A standard error wider than the bounds: the data hardly see the parameter at all.
+    blind = [i for i in range(n) if sd[i] > hi[i] - lo[i]]
+    sd[blind] = np.inf
+    # The linearisation checked where it matters: 3 standard errors to either side the sum of
+    # squares must have grown by about 9·s² (more if correlated with another parameter). Much
+    # less on a side means a flat valley (a threshold parameter, a joint that sticks or not
+    # whatever its value over a range): its standard error is not to be trusted.
+    probes, where = [], []
+    for i in range(n):
+        # (Only where 3 standard errors reach past the numerical noise of a difference step.)
+        if np.isfinite(sd[i]) and 3.0 * sd[i] / (hi[i] - lo[i]) > 10 * DIFFERENCE_STEP:
+            for side in (-1.0, 1.0):
+                x = sol.x.copy()
+                x[i] = np.clip(x[i] + side * 3.0 * sd[i] / (hi[i] - lo[i]), 0.0, 1.0)
+                if x[i] != sol.x[i]:
+                    probes.append(x)
+                    where.append(i)
+    rise: dict[int, float] = {}
+    for i, rp in zip(where, residuals(probes) if probes else []):
+        grown = math.inf if rp is None else (float(rp @ rp) - float(r @ r)) / s2
+        rise[i] = min(rise.get(i, math.inf), grown)
+    flat = [i for i, g in rise.items() if g < FLAT_LIMIT]
+    named = {p for u in unidentifiable for p in u}
+    unidentifiable += [(paths[i],) for i in sorted({*blind, *flat}) if paths[i] not in named]
     if unidentifiable:
         names = "; ".join(" and ".join(u) for u in unidentifiable)
-        warnings.warn(f"the data cannot separate {names} (|correlation| > {CORRELATION_LIMIT} or a singular "
-                      "Jacobian): their estimates are not determined by these measurements", CorrelationWarning,
-                      stacklevel=2)
+        warnings.warn(f"the data cannot determine or separate {names} (|correlation| > {CORRELATION_LIMIT}, a "
+                      "singular Jacobian, a standard error wider than the bounds, a residual that is not smooth at "
+                      "the estimate, or one that hardly grows 3 standard errors away): their estimates and standard "
+                      "errors are not determined by the measurements", CorrelationWarning, stacklevel=2)
     fitted = with_parameters(base, values)
     raw = _engine.simulate(fitted.replace(output_times=run.output_times, t_end=run.t_end).to_engine_json())
     counts["simulations"] += 1

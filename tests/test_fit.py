@@ -1,0 +1,352 @@
+"""cranepy.fit: known answers on data the engine makes from known parameters.
+
+Every record here is simulated with fast step settings (the same settings for the data and the
+fit, so that a noise-free fit can reach the truth to the optimizer's tolerance): short records
+(8–12 s at 100 Hz), and noise from numpy's default_rng(seed) where a test needs it.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import polars as pl  # noqa: E402
+import pytest  # noqa: E402
+
+import cranepy  # noqa: E402
+from cranepy import CorrelationWarning, ScenarioError  # noqa: E402
+from cranepy.cli import main  # noqa: E402
+from cranepy.fit import CORRELATION_LIMIT  # noqa: E402
+from cranepy.sweep import parameter, with_parameters  # noqa: E402
+
+FAST = {"rtol": 1e-8, "atol": 1e-11, "max_step": 0.05}
+SIGMA = 1e-4  # [rad] encoder noise
+FRICTION_BOUNDS = (0.05, 0.6)
+
+
+def times(t_end: float, rate: float = 100.0) -> np.ndarray:
+    return np.round(np.arange(0.0, t_end + 1e-9, 1.0 / rate), 10)
+
+
+def record(truth_scenario: cranepy.Scenario, t: np.ndarray, cols=("theta1", "theta2")) -> pl.DataFrame:
+    """The engine's θ at the times t: measurements without noise."""
+    r = cranepy.simulate(truth_scenario.replace(output_times=tuple(float(x) for x in t), t_end=float(t[-1])))
+    return r.table.select("t", *cols)
+
+
+def noisy(clean: pl.DataFrame, seed: int, sigma: float = SIGMA) -> pl.DataFrame:
+    rng = np.random.default_rng(seed)
+    cols = [c for c in clean.columns if c != "t"]
+    return clean.with_columns([pl.col(c) + rng.normal(0.0, sigma, clean.height) for c in cols])
+
+
+def paper(t_end: float, **changes) -> cranepy.Scenario:
+    return cranepy.Scenario.paper(t_end=t_end, **FAST, **changes)
+
+
+def pendulum(damping: float = 50.0) -> cranepy.Scenario:
+    """One cuboid on one frictionless joint, swinging from 0.2 rad: its motion depends on the
+    damping over the moment of inertia, c/I ∝ c/ρ, not on the density and damping apart (and
+    without damping not on the density at all)."""
+    return cranepy.Scenario(bodies=(cranepy.Body(dims=(0.2, 0.2, 2.0), density=900.0),),
+                            joints={"omega": cranepy.Joint(axis="y", damping=damping)}, friction=False,
+                            initial={"theta1": 0.2}, t_end=8.0, **FAST)
+
+
+@pytest.fixture(scope="module")
+def small_fit(tmp_path_factory):
+    """A two-parameter fit of an 8 s noisy record (omega's static, P's kinetic coefficient),
+    with the data also written as CSV and Parquet."""
+    truth = {"joints.omega.static": 0.21, "joints.P.kinetic": 0.21}
+    base = paper(8.0)
+    data = noisy(record(with_parameters(base, truth), times(8.0)), seed=7)
+    folder = tmp_path_factory.mktemp("fitdata")
+    data.write_csv(folder / "data.csv")
+    data.write_parquet(folder / "data.parquet")
+    bounds = {p: FRICTION_BOUNDS for p in truth}
+    return {"base": base, "truth": truth, "data": data, "folder": folder, "bounds": bounds,
+            "fit": cranepy.fit(base, data, bounds)}
+
+
+# 1. Noise-free data made by the engine from known parameters: recovered to 1e-6 relative.
+
+def test_noise_free_friction_coefficients_are_recovered():
+    # Ω's static and kinetic and P's kinetic coefficient, from Table II as the first guess.
+    truth = {"joints.omega.static": 0.21, "joints.omega.kinetic": 0.095, "joints.P.kinetic": 0.21}
+    base = paper(10.0)
+    data = record(with_parameters(base, truth), times(10.0))
+    f = cranepy.fit(base, data, {p: FRICTION_BOUNDS for p in truth})
+    assert f.initial == {"joints.omega.static": 0.2, "joints.omega.kinetic": 0.1, "joints.P.kinetic": 0.2}
+    for p, v in truth.items():
+        assert f.values[p] == pytest.approx(v, rel=1e-6), p
+    assert max(f.residual_rms.values()) < 1e-9
+    assert f.simulations > f.evaluations > 0 and f.jacobians > 0
+
+
+def test_noise_free_density_and_damping_are_recovered():
+    # Friction off: the log's density (its mass) and a viscous damper on P, through the drive.
+    truth = {"bodies[2].density": 950.0, "joints.P.damping": 120.0}
+    base = with_parameters(paper(10.0, friction=False), {"joints.P.damping": 100.0})
+    data = record(with_parameters(base, truth), times(10.0))
+    f = cranepy.fit(base, data, {"bodies[2].density": (500.0, 1500.0), "joints.P.damping": (0.0, 1000.0)})
+    for p, v in truth.items():
+        assert f.values[p] == pytest.approx(v, rel=1e-6), p
+    assert f.unidentifiable == []
+
+
+# 2. Gaussian noise: the standard errors are right (the truth within 3 of them in ≥ 90 % of draws).
+
+def test_standard_errors_cover_the_truth():
+    truth = {"joints.omega.kinetic": 0.095, "joints.P.kinetic": 0.21}
+    base = paper(12.0)
+    clean = record(with_parameters(base, truth), times(12.0))
+    z = {p: [] for p in truth}
+    for seed in range(10):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", CorrelationWarning)
+            f = cranepy.fit(base, noisy(clean, seed), {p: FRICTION_BOUNDS for p in truth})
+        for p in truth:
+            assert 0.0 < f.std_errors[p] < 1e-3, (p, f.std_errors[p])
+            z[p].append((f.values[p] - truth[p]) / f.std_errors[p])
+        # The residual is the noise.
+        for c, rms in f.residual_rms.items():
+            assert rms == pytest.approx(SIGMA, rel=0.1), c
+    for p, zs in z.items():
+        zs = np.array(zs)
+        assert np.sum(np.abs(zs) <= 3.0) >= 9, (p, zs)
+        # Standard errors neither too small nor inflated (a huge one would pass the count above):
+        # the spread of the standardized errors is about 1 (10 draws: 0.4–2 is far outside chance).
+        assert 0.4 < math.sqrt(np.mean(zs ** 2)) < 2.0, (p, zs)
+
+
+# 3. An unidentifiable pair: CorrelationWarning, FitResult.unidentifiable names it.
+
+def test_unidentifiable_pair_warns():
+    truth = {"bodies[0].density": 950.0, "joints.omega.damping": 60.0}
+    base = pendulum()
+    data = noisy(record(with_parameters(base, truth), times(8.0), cols=("theta1",)), seed=1)
+    with pytest.warns(CorrelationWarning, match=r"bodies\[0\]\.density and joints\.omega\.damping"):
+        f = cranepy.fit(base, data, {"bodies[0].density": (500.0, 1500.0), "joints.omega.damping": (0.0, 500.0)})
+    assert f.unidentifiable == [("bodies[0].density", "joints.omega.damping")]
+    corr = f.correlation.filter(pl.col("parameter") == "bodies[0].density")["joints.omega.damping"][0]
+    assert abs(corr) > CORRELATION_LIMIT
+    # What the data do determine: the ratio c/ρ.
+    ratio = f.values["joints.omega.damping"] / f.values["bodies[0].density"]
+    assert ratio == pytest.approx(60.0 / 950.0, rel=1e-3)
+
+
+def test_an_identifiable_parameter_does_not_warn():
+    # The control: the log's density in the three-body chain (friction off, no drive, a swing
+    # from rest) changes the mass ratios, so the periods: determined, no warning.
+    base = cranepy.Scenario(friction=False, initial={"theta1": 0.1, "theta2": 0.05}, t_end=8.0, **FAST)
+    data = noisy(record(with_parameters(base, {"bodies[2].density": 950.0}), times(8.0)), seed=1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", CorrelationWarning)
+        f = cranepy.fit(base, data, {"bodies[2].density": (500.0, 1500.0)})
+    assert f.unidentifiable == []
+    assert abs(f.values["bodies[2].density"] - 950.0) <= 3 * f.std_errors["bodies[2].density"] < 1.0
+
+
+def test_a_parameter_the_data_do_not_see_warns():
+    base = pendulum(damping=0.0)
+    data = noisy(record(with_parameters(base, {"bodies[0].density": 950.0}), times(8.0), cols=("theta1",)), seed=1)
+    with pytest.warns(CorrelationWarning):
+        f = cranepy.fit(base, data, {"bodies[0].density": (500.0, 1500.0)})
+    assert f.unidentifiable == [("bodies[0].density",)]
+    assert f.std_errors["bodies[0].density"] == math.inf
+
+
+# 4. Inputs: CSV and Parquet, missing values, errors.
+
+def test_csv_parquet_and_frame_give_the_same_fit(small_fit):
+    a = small_fit["fit"]
+    for path in ("data.csv", "data.parquet"):
+        b = cranepy.fit(small_fit["base"], small_fit["folder"] / path, small_fit["bounds"])
+        assert b.values == pytest.approx(a.values, rel=1e-12, abs=0), path
+        assert b.std_errors == pytest.approx(a.std_errors, rel=1e-9), path
+    b = cranepy.fit(small_fit["base"], str(small_fit["folder"] / "data.csv"), small_fit["bounds"])
+    assert b.values == pytest.approx(a.values, rel=1e-12, abs=0)
+
+
+def test_missing_values_are_skipped(small_fit, tmp_path):
+    data = small_fit["data"]
+    n = data.height
+    idx = np.arange(n)
+    th1 = data["theta1"].to_numpy().copy()
+    th1[idx % 7 == 3] = np.nan                                  # NaN in theta1
+    th2 = pl.Series("theta2", data["theta2"].to_numpy()).scatter(np.flatnonzero(idx % 11 == 5), None)  # null
+    holes = data.with_columns(pl.Series("theta1", th1), th2)
+    assert holes["theta2"].null_count() > 0 and holes["theta1"].is_nan().sum() > 0
+    holes.write_csv(tmp_path / "holes.csv")
+    holes.write_parquet(tmp_path / "holes.parquet")
+    base, bounds = small_fit["base"], small_fit["bounds"]
+    f = cranepy.fit(base, holes, bounds)
+    assert all(math.isfinite(v) for v in f.values.values())
+    assert all(math.isfinite(v) for v in f.residual_rms.values())
+    for path in ("holes.csv", "holes.parquet"):
+        assert cranepy.fit(base, tmp_path / path, bounds).values == pytest.approx(f.values, rel=1e-12, abs=0)
+    # Skipping a missing sample is the same as leaving its row out (one column: rows drop cleanly).
+    one = cranepy.fit(base, holes, bounds, columns=["theta1"])
+    dropped = cranepy.fit(base, holes.select("t", "theta1").filter(pl.col("theta1").is_not_nan()), bounds)
+    assert one.values == pytest.approx(dropped.values, rel=1e-9, abs=0)
+    assert one.std_errors == pytest.approx(dropped.std_errors, rel=1e-6)
+    assert one.residual_rms == pytest.approx(dropped.residual_rms, rel=1e-6)
+    # ... and the fit with the holes is not the fit of the whole record (the holes did matter).
+    assert one.values != pytest.approx(cranepy.fit(base, data, bounds, columns=["theta1"]).values, rel=1e-9)
+
+
+def test_initial_guess_outside_bounds_names_the_path(small_fit):
+    with pytest.raises(ScenarioError, match=r"joints\.P\.static") as e:
+        cranepy.fit(small_fit["base"], small_fit["data"], {"joints.P.static": (0.35, 0.6)})  # 0.3 is below
+    assert e.value.field == "joints.P.static"
+
+
+def test_bad_columns_and_data_are_refused(small_fit):
+    base, data, bounds = small_fit["base"], small_fit["data"], small_fit["bounds"]
+    with pytest.raises(ScenarioError, match="not in the data"):
+        cranepy.fit(base, data, bounds, columns=["dtheta1"])            # an output column, not measured
+    with pytest.raises(ScenarioError, match="not an output column"):
+        cranepy.fit(base, data.with_columns(pl.col("theta1").alias("encoder")), bounds, columns=["encoder"])
+    with pytest.raises(ScenarioError, match="'t'"):
+        cranepy.fit(base, data.rename({"t": "time"}), bounds)
+    with pytest.raises(ScenarioError, match="does not exist"):
+        cranepy.fit(base, "no/such/record.csv", bounds)
+
+
+# 5. FitResult.
+
+def test_fit_result(small_fit, tmp_path):
+    f, truth, data = small_fit["fit"], small_fit["truth"], small_fit["data"]
+    paths = list(truth)
+    assert list(f.values) == list(f.std_errors) == paths
+    for p in paths:
+        assert abs(f.values[p] - truth[p]) <= 3 * f.std_errors[p], p
+    assert f.correlation.columns == ["parameter", *paths]
+    assert f.correlation["parameter"].to_list() == paths
+    c = f.correlation.select(paths).to_numpy()
+    assert np.allclose(np.diag(c), 1.0) and np.allclose(c, c.T) and np.all(np.abs(c) <= 1.0 + 1e-12)
+    assert set(f.residual_rms) == {"theta1", "theta2"}
+    assert all(rms == pytest.approx(SIGMA, rel=0.15) for rms in f.residual_rms.values())
+    # The fitted scenario: the base with the values at the paths.
+    for p in paths:
+        assert parameter(f.scenario, p) == f.values[p]
+    assert f.scenario == with_parameters(small_fit["base"], f.values)
+    # Its run, at the data's times; the residual rms from it.
+    assert f.result.table["t"].to_list() == data["t"].to_list()
+    for col, rms in f.residual_rms.items():
+        d = data[col].to_numpy() - f.result.table[col].to_numpy()
+        assert rms == pytest.approx(float(np.sqrt(np.mean(d * d))), rel=1e-12)
+    t = f.table()
+    assert t.columns == ["parameter", "value", "std_error", "initial", "lower", "upper"]
+    assert t["parameter"].to_list() == paths and t["value"].to_list() == [f.values[p] for p in paths]
+    assert t["initial"].to_list() == [0.2, 0.2] and t["lower"].to_list() == [0.05, 0.05]
+    assert f.success and f.unidentifiable == [] and f.seconds > 0
+
+
+def test_fit_result_plot(small_fit, tmp_path):
+    f = small_fit["fit"]
+    written = f.plot(tmp_path / "figs")
+    assert sorted(Path(p).name for p in written) == ["fit_theta1.png", "fit_theta2.png"]
+    for p in written:
+        assert Path(p).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and Path(p).stat().st_size > 10_000
+    figs = f.plot()
+    assert sorted(figs) == ["fit_theta1", "fit_theta2"]
+    for fig in figs.values():
+        assert len(fig.axes) == 2
+        plt.close(fig)
+
+
+# 6. The command line.
+
+def test_cli_fit(small_fit, tmp_path, capsys):
+    # P's kinetic coefficient known (the truth's), Ω's static fitted from Table II's 0.2.
+    known = with_parameters(small_fit["base"], {"joints.P.kinetic": 0.21})
+    scenario = tmp_path / "scenario.toml"
+    known.to_toml(scenario)
+    data = str(small_fit["folder"] / "data.csv")
+    out = tmp_path / "fit"
+    args = ["fit", str(scenario), data, "--param", "joints.omega.static=0.05:0.6", "--out", str(out)]
+    assert main(args) == 0
+    printed = capsys.readouterr().out
+    assert "joints.omega.static = " in printed
+    for name in ("fitted.toml", "parameters.csv", "correlation.csv", "fit_theta1.png", "fit_theta2.png"):
+        assert (out / name).stat().st_size > 0, name
+    params = pl.read_csv(out / "parameters.csv")
+    assert params["parameter"].to_list() == ["joints.omega.static"]
+    value = params["value"][0]
+    assert value == pytest.approx(0.21, abs=0.01) and params["std_error"][0] > 0
+    fitted = cranepy.Scenario.from_toml(out / "fitted.toml")
+    assert fitted.joints["omega"].static == pytest.approx(value, rel=1e-12)
+    assert with_parameters(fitted, {"joints.omega.static": 0.2}) == known   # nothing else changed
+    corr = pl.read_csv(out / "correlation.csv")
+    assert corr.columns == ["parameter", "joints.omega.static"] and corr["joints.omega.static"][0] == 1.0
+    # Nothing is overwritten without --force.
+    before = (out / "fitted.toml").read_bytes()
+    assert main(args) == 2
+    assert "--force" in capsys.readouterr().err
+    assert (out / "fitted.toml").read_bytes() == before
+    assert main([*args, "--force", "--no-plots"]) == 0
+
+
+def test_cli_fit_bad_param(small_fit, tmp_path, capsys):
+    scenario = tmp_path / "scenario.toml"
+    small_fit["base"].to_toml(scenario)
+    data = str(small_fit["folder"] / "data.csv")
+    for bad, message in (("joints.omega.static=0.05", "PATH=LOWER:UPPER"),
+                         ("joints.omega.static=low:0.6", "PATH=LOWER:UPPER"),
+                         ("joints.nope.static=0.05:0.6", "joints.nope.static"),
+                         ("joints.omega.static=0.3:0.6", "initial guess")):
+        out = tmp_path / "never"
+        assert main(["fit", str(scenario), data, "--param", bad, "--out", str(out)]) == 1, bad
+        err = capsys.readouterr().err
+        assert err.startswith("cranepy: ") and message in err, (bad, err)
+        assert not out.exists(), bad
+
+
+def test_cli_fit_does_not_overwrite_a_figure(small_fit, tmp_path):
+    scenario = tmp_path / "scenario.toml"
+    small_fit["base"].to_toml(scenario)
+    out = tmp_path / "fit"
+    out.mkdir()
+    (out / "fit_theta1.png").write_bytes(b"someone else's figure")
+    code = main(["fit", str(scenario), str(small_fit["folder"] / "data.csv"), "--param",
+                 "joints.omega.static=0.05:0.6", "--out", str(out)])
+    assert (out / "fit_theta1.png").read_bytes() == b"someone else's figure"
+    assert code == 2
+
+
+# Known bug: the finite-difference step of the Jacobian crosses μ_K ≤ μ_S.
+
+def test_standard_error_next_to_the_kinetic_static_constraint():
+    base = paper(12.0)                                    # P: μ_S = 0.3 (Table II), μ_K fitted
+    data = noisy(record(with_parameters(base, {"joints.P.kinetic": 0.29999}), times(12.0)), seed=0)
+    f = cranepy.fit(base, data, {"joints.P.kinetic": FRICTION_BOUNDS})
+    # A little further from the constraint (truth 0.2999) the same fit gives 1.8e-5.
+    assert f.std_errors["joints.P.kinetic"] > 1e-6
+
+
+# Known limitation: a parameter that acts through a threshold (P's static coefficient in the
+# paper's cycle: it only decides whether P stays stuck at its reversal at 21.24 s).
+
+def test_standard_error_of_a_threshold_parameter():
+    truth = {"joints.omega.static": 0.21, "joints.omega.kinetic": 0.095, "joints.P.static": 0.29,
+             "joints.P.kinetic": 0.21}
+    base = with_parameters(paper(30.0), {**truth, "joints.P.static": 0.3})
+    data = noisy(record(with_parameters(base, truth), times(30.0)), seed=5)
+    f = cranepy.fit(base, data, {"joints.P.static": FRICTION_BOUNDS})
+
+    def chi2(value: float) -> float:
+        r = record(with_parameters(base, {"joints.P.static": value}), data["t"].to_numpy())
+        return sum(float(((r[c] - data[c]).to_numpy() ** 2).sum()) for c in ("theta1", "theta2")) / SIGMA**2
+
+    est, se = f.values["joints.P.static"], f.std_errors["joints.P.static"]
+    # The truth fits the data as well as the estimate (well within Δχ² = 9, "3 σ")...
+    assert chi2(0.29) - chi2(est) < 9.0
+    # ... so it should be within 3 standard errors, or the parameter flagged as not determined.
+    assert abs(est - 0.29) <= 3 * se or f.unidentifiable, (est, se)

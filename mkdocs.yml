@@ -85,3 +85,4 @@ nav:
   - Performance: performance.md
   - Robustness: robustness.md
   - Brakes, damping and side wind: brake_study.md
+  - Identifying friction and the log's mass: identify_friction.md

@@ -7,25 +7,12 @@
 //! step 1e-6 rad, symmetrised). The generalized eigenproblem is solved through the Cholesky
 //! factor of M: `L⁻¹ K L⁻ᵀ w = ω² w`, `δq = L⁻ᵀ w`.
 
-use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+use nalgebra::{DMatrix, DVector};
 
 use crate::dynamics::{Dynamics, LoopSettings};
 use crate::error::{ModelError, SimError};
 use crate::friction::Mode;
-use crate::model::Chain;
-
-/// Mass properties of one body (its own frame).
-#[derive(Debug, Clone, PartialEq)]
-pub struct BodyInfo {
-    /// Mass [kg].
-    pub mass: f64,
-    /// Centre of mass [m].
-    pub centre: Vector3<f64>,
-    /// Inertia about the centre [kg·m²].
-    pub inertia: Matrix3<f64>,
-    /// Length along −z (where the next joint sits by default) [m].
-    pub length: f64,
-}
+use crate::model::{Body, Chain};
 
 /// One small-oscillation mode.
 #[derive(Debug, Clone, PartialEq)]
@@ -56,8 +43,8 @@ pub struct CapacityInfo {
 /// Everything [`chain_info`] finds.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ChainInfo {
-    /// Per body.
-    pub bodies: Vec<BodyInfo>,
+    /// The bodies (mass, centre, inertia about the centre in the body frame, length).
+    pub bodies: Vec<Body>,
     /// Names of the free joints' coordinates, the order of the matrices and shapes.
     pub coordinates: Vec<String>,
     /// M at q₀ [kg·m²].
@@ -125,16 +112,7 @@ pub fn chain_info(chain: &Chain, t: f64, q0: &[f64]) -> Result<ChainInfo, SimErr
         })
         .collect();
     Ok(ChainInfo {
-        bodies: chain
-            .bodies
-            .iter()
-            .map(|b| BodyInfo {
-                mass: b.mass,
-                centre: b.com,
-                inertia: b.inertia,
-                length: b.length,
-            })
-            .collect(),
+        bodies: chain.bodies.clone(),
         coordinates: free
             .iter()
             .map(|&i| chain.joints[i].coordinate.clone())

@@ -458,7 +458,7 @@ fn info<'py>(py: Python<'py>, scenario_json: &str) -> PyResult<Bound<'py, PyDict
         let e = PyDict::new(py);
         e.set_item("joint", &j.name)?;
         e.set_item("mass", b.mass)?;
-        e.set_item("centre", b.centre.iter().copied().collect::<Vec<_>>())?;
+        e.set_item("centre", b.com.iter().copied().collect::<Vec<_>>())?;
         let rows: Vec<Vec<f64>> = (0..3)
             .map(|r| (0..3).map(|c| b.inertia[(r, c)]).collect())
             .collect();

@@ -656,3 +656,21 @@ def test_scenarios_with_joints_in_another_order_differ():
     assert list(a.joints) != list(b.joints)
     assert cranepy.simulate(a.replace(t_end=0.5)).table.columns != cranepy.simulate(b.replace(t_end=0.5)).table.columns
     assert a != b
+
+
+def test_info_of_a_chain_without_free_joints_has_no_modes():
+    sc = Scenario(bodies=(Body(dims=(0.1, 0.1, 1.0), density=7700.0),),
+                  joints={"Q": Joint(axis="z", coordinate="Phi", drive=Constant(0.5))})
+    info = cranepy.info(sc)
+    assert info["modes"] == [] and info["coordinates"] == []
+
+
+def test_a_long_frictional_chain_at_rest_decides_its_modes_without_enumerating_them_all():
+    """Fifteen frictional links at rest: 3¹⁵ candidate mode sets, of which the first (all
+    stuck) is consistent; the decision must not build them all (it took 4.7 s and 1.5 GB)."""
+    n = 15
+    link = Body(dims=(0.05, 0.05, 0.3), density=7700.0)
+    joints = {f"j{i}": Joint(axis="y" if i % 2 == 0 else "x", static=0.2, kinetic=0.1,
+                             journal_radius=0.02, ring_outer_radius=0.03) for i in range(n)}
+    r = cranepy.simulate(Scenario(bodies=(link,) * n, joints=joints, t_end=0.05, output_step=0.01))
+    assert r.events.height == n and set(r.events["to"].cast(str).to_list()) == {"stick"}

@@ -350,3 +350,25 @@ def test_standard_error_of_a_threshold_parameter():
     assert chi2(0.29) - chi2(est) < 9.0
     # ... so it should be within 3 standard errors, or the parameter flagged as not determined.
     assert abs(est - 0.29) <= 3 * se or f.unidentifiable, (est, se)
+
+
+# Found in review: columns by name when a parameter switches a source on, probes at a bound.
+
+def test_a_parameter_that_switches_damping_on_reads_the_right_column():
+    """Started at damping 0 (no damping source, no M_d1 column), the variants have the
+    damper's columns before the wind's: the fit must compare the data with F_aero1_x all the
+    same."""
+    windy = pendulum(damping=0.0).replace(wind=cranepy.Wind(x=8.0), t_end=4.0)
+    truth = with_parameters(windy, {"joints.omega.damping": 10.0})
+    data = record(truth, times(4.0), cols=("F_aero1_x",))
+    f = cranepy.fit(windy, data, {"joints.omega.damping": (0.0, 50.0)})
+    assert f.values["joints.omega.damping"] == pytest.approx(10.0, rel=1e-6)
+
+
+def test_an_estimate_next_to_its_bound_is_not_flagged():
+    truth = with_parameters(pendulum(), {"joints.omega.damping": 50.0})
+    data = noisy(record(truth, times(8.0), cols=("theta1",)), seed=3)
+    free = cranepy.fit(pendulum(), data, {"joints.omega.damping": (0.0, 100.0)})
+    se = free.std_errors["joints.omega.damping"]
+    near = cranepy.fit(pendulum(), data, {"joints.omega.damping": (free.values["joints.omega.damping"] - se, 100.0)})
+    assert not free.unidentifiable and not near.unidentifiable

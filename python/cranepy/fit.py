@@ -11,7 +11,8 @@ no interpolation in Python). Least squares by SciPy's bounded trust-region refle
 bounds; the Jacobian by forward differences, its columns simulated in parallel in the engine
 (the sweep machinery, the GIL released). Standard errors from the Jacobian at the optimum and
 the residual variance, ``cov = s²·(JᵀJ)⁻¹`` with ``s² = Σr²/(m − n)``: they assume independent
-errors of equal variance within a column (weights scale columns, e.g. ``1/σ_c``).
+errors of equal variance after weighting (weights scale columns: ``1/σ_c`` for columns of
+different noise).
 """
 
 from __future__ import annotations
@@ -204,9 +205,12 @@ def fit(base: Scenario, data: pl.DataFrame | str | Path, params: Mapping[str, tu
         raise ScenarioError("data: no measured column is an output column of the scenario (e.g. theta1, theta2)",
                             field="data")
     weights = dict(weights or {})
-    for c in weights:
+    for c, w in weights.items():
         if c not in chosen:
             raise ScenarioError(f"weights: {c!r} is not a fitted column ({', '.join(chosen)})", field="weights")
+        if not (isinstance(w, (int, float)) and math.isfinite(w) and w > 0):
+            raise ScenarioError(f"weights[{c!r}] = {w!r}: a finite number > 0 expected (e.g. 1/σ)",
+                                field="weights", value=w)
     frame = frame.select(["t", *chosen]).sort("t")
     t = frame["t"].cast(pl.Float64).to_numpy()
     if len(t) == 0 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0) or t[0] < 0:
@@ -230,14 +234,17 @@ def fit(base: Scenario, data: pl.DataFrame | str | Path, params: Mapping[str, tu
         lo[i], hi[i] = float(bounds[0]), float(bounds[1])
         if not (math.isfinite(lo[i]) and math.isfinite(hi[i]) and lo[i] < hi[i]):
             raise ScenarioError(f"params[{p!r}] = {bounds!r}: finite bounds with lower < upper expected", field=p)
-        value = float(parameter(base, p))
+        raw_value = parameter(base, p)
+        if isinstance(raw_value, bool) or not isinstance(raw_value, (int, float)):
+            raise ScenarioError(f"{p} = {raw_value!r}: a number to fit expected there (give the base scenario a "
+                                "value at this path)", field=p, value=raw_value)
+        value = float(raw_value)
         initial[p] = value
         if not lo[i] <= value <= hi[i]:
             raise ScenarioError(f"{p} = {value}: the initial guess (the base scenario's value) must lie within "
                                 f"the bounds [{lo[i]}, {hi[i]}]", field=p, value=value)
         x0[i] = (value - lo[i]) / (hi[i] - lo[i])
     run = base.replace(output_times=tuple(float(x) for x in t), t_end=max(float(t[-1]), 0.0) or base.output_step)
-    order = [_engine_columns(run).index(c) for c in chosen]
     counts = {"simulations": 0, "evaluations": 0, "jacobians": 0}
 
     def values_of(x: np.ndarray) -> dict[str, float]:
@@ -260,8 +267,10 @@ def fit(base: Scenario, data: pl.DataFrame | str | Path, params: Mapping[str, tu
             if d is None or d["rows"] != len(t):
                 out.append(None)
                 continue
-            cap, rows = d["capacity"], d["rows"]
-            sim = np.stack([d["data"][k * cap:k * cap + rows] for k in order])
+            # By name in each run's own columns: a variant that switches a damper or a brake on or
+            # off has columns the base has not.
+            cap, rows, names = d["capacity"], d["rows"], list(d["names"])
+            sim = np.stack([d["data"][k * cap:k * cap + rows] for k in (names.index(c) for c in chosen)])
             out.append(((sim - measured) * scale)[mask])
         return out
 
@@ -364,8 +373,8 @@ def fit(base: Scenario, data: pl.DataFrame | str | Path, params: Mapping[str, tu
         if np.isfinite(sd[i]) and 3.0 * sd[i] / (hi[i] - lo[i]) > 10 * DIFFERENCE_STEP:
             for side in (-1.0, 1.0):
                 x = sol.x.copy()
-                x[i] = np.clip(x[i] + side * 3.0 * sd[i] / (hi[i] - lo[i]), 0.0, 1.0)
-                if x[i] != sol.x[i]:
+                x[i] = x[i] + side * 3.0 * sd[i] / (hi[i] - lo[i])
+                if 0.0 <= x[i] <= 1.0:  # (a side beyond a bound says nothing of the valley)
                     probes.append(x)
                     where.append(i)
     rise: dict[int, float] = {}

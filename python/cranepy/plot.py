@@ -152,7 +152,16 @@ def fig_energy(r: Result) -> Figure:
     ax2.plot(t, e - e[0], label="E − E(0)")
     ax2.plot(t, wd, "--", label="W_drive")
     ax2.plot(t, wf, ":", label="W_friction")
-    ax2.plot(t, e - e[0] - wd - wf, label="residual E − E(0) − W_drive − W_friction")
+    # The sources' works (damping, air drag, ...): the columns W_<name> after W_friction, but
+    # W_brake, which is part of W_friction.
+    names = r.table.columns
+    sources = [c for c in names[names.index("W_friction") + 1:] if c.startswith("W_") and c != "W_brake"]
+    residual = e - e[0] - wd - wf
+    for c in sources:
+        w = _col(r, c)
+        ax2.plot(t, w, "-.", label=c)
+        residual = residual - w
+    ax2.plot(t, residual, label="residual E − E(0) − " + " − ".join(["W_drive", "W_friction", *sources]))
     ax2.set_xlabel("time t [s]")
     ax2.set_ylabel("energy [J]")
     ax2.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))

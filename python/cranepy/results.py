@@ -29,7 +29,7 @@ The columns of any scenario's table, with units and descriptions, come from the 
 =========================================  ===============================================
 
 The power balance ``E(t) − E(0) = W_drive + W_friction`` holds row by row to the integration
-tolerance.
+tolerance; with damping or wind, ``+ W_damping + W_aero`` (each source's work has its column).
 """
 
 from __future__ import annotations

@@ -394,7 +394,7 @@ impl Dynamics {
     /// Solve for the accelerations and joint moments with the free joints in `modes`, resolving
     /// the loop reactions → friction → accelerations to [`LoopSettings::tol`] (MODEL.md §4).
     ///
-    /// Stuck joints have θ̈ = 0 and carry τ* = (M q̈ + h)_k; slipping joints with friction carry
+    /// Stuck joints have θ̈ = 0 and carry τ* = (M q̈ + h − Q)_k; slipping joints with friction carry
     /// −sgn·M_T(μ) with μ = μ_S inside the stick band and μ_K outside (§6).
     ///
     /// The loop is solved by Newton's method on the slipping joints' friction moments τ:
@@ -543,8 +543,9 @@ impl Dynamics {
                 sol.tau[moving[a]] -= resid[r];
             }
         }
-        // Stuck joints carry τ* = (M q̈ + h − Q)_k + τ_s,k: the joint's moment e·N less what
-        // the sources apply in the joint itself (a damper's moment is not friction's).
+        // Stuck joints carry τ* = (M q̈ + h − Q)_k: the joint's moment e·N (which is
+        // (M q̈ + h)_k − Σ F_j·Jv_jk) less what the sources apply in the joint itself (a
+        // damper's moment is not friction's).
         for k in 0..dof {
             if modes[k] == Mode::Stick {
                 sol.tau[k] = sol.loads[self.free[k]].torque()

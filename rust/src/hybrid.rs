@@ -226,53 +226,71 @@ impl<'a> Hybrid<'a> {
             }
         };
         let choices: Vec<Vec<Mode>> = rest.iter().map(|&k| options(k)).collect();
-        let mut candidates: Vec<Vec<Mode>> = vec![vec![]];
-        for c in &choices {
-            candidates = candidates
-                .into_iter()
-                .flat_map(|prefix| {
-                    c.iter().map(move |m| {
-                        let mut p = prefix.clone();
-                        p.push(*m);
-                        p
-                    })
-                })
-                .collect();
-        }
-        // Most stuck first; stable, so forward before backward among equals.
-        candidates
-            .sort_by_key(|c| std::cmp::Reverse(c.iter().filter(|m| **m == Mode::Stick).count()));
+        // Candidates most stuck first, and in product order (the first joint's option varies
+        // slowest: forward before backward among equals), enumerated lazily: the first
+        // consistent one is usually among the first few, and 3ⁿ of them would not fit in
+        // memory for a long chain at rest.
         let saved = self.modes.clone();
         let mut best: Option<(f64, Vec<Mode>)> = None;
-        for cand in candidates {
-            for (&k, &m) in rest.iter().zip(&cand) {
-                self.modes[k] = m;
-            }
-            let sol = self.solve_at(t, y)?;
-            let mut violation: f64 = 0.0;
-            for (&k, &m) in rest.iter().zip(&cand) {
-                match m {
-                    Mode::Stick => {
-                        let excess = sol.tau[k].abs() - sol.static_capacity[k];
-                        if excess > 1e-12 * sol.static_capacity[k] {
-                            violation += excess / sol.static_capacity[k].max(1e-300);
+        let n = choices.len();
+        let most = choices.iter().filter(|c| c[0] == Mode::Stick).count();
+        let mut cand: Vec<Mode> = Vec::with_capacity(n);
+        for sticks in (0..=most).rev() {
+            let mut index = vec![0usize; n];
+            'product: loop {
+                cand.clear();
+                cand.extend(index.iter().zip(&choices).map(|(&i, c)| c[i]));
+                let matches = cand.iter().filter(|m| **m == Mode::Stick).count() == sticks;
+                // The next tuple of the product (the last joint's option varies fastest).
+                let mut advance = || {
+                    for pos in (0..n).rev() {
+                        index[pos] += 1;
+                        if index[pos] < choices[pos].len() {
+                            return true;
                         }
+                        index[pos] = 0;
                     }
-                    Mode::Slip { dir, .. } => {
-                        let a = dir.sign() * sol.qdd[k];
-                        if a <= 0.0 {
-                            violation += -a + 1e-300;
+                    false
+                };
+                if !matches {
+                    if advance() {
+                        continue 'product;
+                    }
+                    break 'product;
+                }
+                let more = advance();
+                for (&k, &m) in rest.iter().zip(&cand) {
+                    self.modes[k] = m;
+                }
+                let sol = self.solve_at(t, y)?;
+                let mut violation: f64 = 0.0;
+                for (&k, &m) in rest.iter().zip(&cand) {
+                    match m {
+                        Mode::Stick => {
+                            let excess = sol.tau[k].abs() - sol.static_capacity[k];
+                            if excess > 1e-12 * sol.static_capacity[k] {
+                                violation += excess / sol.static_capacity[k].max(1e-300);
+                            }
+                        }
+                        Mode::Slip { dir, .. } => {
+                            let a = dir.sign() * sol.qdd[k];
+                            if a <= 0.0 {
+                                violation += -a + 1e-300;
+                            }
                         }
                     }
                 }
-            }
-            let modes = self.modes.clone();
-            if violation == 0.0 {
-                self.modes = saved;
-                return Ok(modes);
-            }
-            if best.as_ref().map_or(true, |(v, _)| violation < *v) {
-                best = Some((violation, modes));
+                let modes = self.modes.clone();
+                if violation == 0.0 {
+                    self.modes = saved;
+                    return Ok(modes);
+                }
+                if best.as_ref().map_or(true, |(v, _)| violation < *v) {
+                    best = Some((violation, modes));
+                }
+                if !more {
+                    break 'product;
+                }
             }
         }
         self.modes = saved;

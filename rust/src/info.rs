@@ -127,6 +127,10 @@ pub fn chain_info(chain: &Chain, t: f64, q0: &[f64]) -> Result<ChainInfo, SimErr
 
 /// The modes of `M δq̈ + K δq = 0`, slowest first; `None` if M is not positive definite.
 fn modes(mass: &DMatrix<f64>, stiffness: &DMatrix<f64>) -> Option<Vec<ModeInfo>> {
+    if mass.nrows() == 0 {
+        // No free joint: a chain that only follows its drives has no modes.
+        return Some(Vec::new());
+    }
     let l = mass.clone().cholesky()?.l();
     let l_inv = l.clone().try_inverse()?;
     let a = &l_inv * stiffness * l_inv.transpose();

@@ -511,7 +511,7 @@ impl ScenarioData {
             ..defaults
         };
         check_settings(&settings)?;
-        if settings.output_step > settings.t_end {
+        if settings.output_times.is_none() && settings.output_step > settings.t_end {
             return Err(ModelError::invalid(
                 "output_step",
                 settings.output_step,

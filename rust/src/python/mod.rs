@@ -450,8 +450,11 @@ fn summary_metrics(py: Python<'_>, scenario_json: &str) -> PyResult<Described> {
 fn info<'py>(py: Python<'py>, scenario_json: &str) -> PyResult<Bound<'py, PyDict>> {
     let p = prepare(py, scenario_json)?;
     let zeros = vec![0.0; p.chain.dof()];
-    let i = crate::info::chain_info(&p.chain, 0.0, &zeros)
-        .map_err(|e| errors::sim_error(py, &e, None, None))?;
+    let i = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        crate::info::chain_info(&p.chain, 0.0, &zeros)
+    }))
+    .map_err(|payload| errors::internal_error(py, &errors::panic_text(payload.as_ref())))?
+    .map_err(|e| errors::sim_error(py, &e, None, None))?;
     let d = PyDict::new(py);
     let bodies = PyList::empty(py);
     for (b, j) in i.bodies.iter().zip(&p.chain.joints) {

@@ -136,3 +136,20 @@ def test_sigint_stops_a_sweep_on_dask():
     took, out, err = _interrupt(p, after=2.0)
     assert out.split()[:1] == ["interrupted"], (out, err[-2000:])
     assert took < 30.0, f"took {took:.2f} s (the cluster shuts down with the process)"
+
+
+def test_sigint_stops_a_fit():
+    p = _start("""
+        import cranepy
+        sc = cranepy.Scenario.paper(max_step=1e-4)            # slow on purpose: 0.3 M steps a run
+        data = cranepy.simulate(sc.replace(max_step=0.05)).table.select("t", "theta1", "theta2")
+        print("ready", flush=True)
+        try:
+            cranepy.fit(sc, data, {"joints.omega.static": (0.05, 0.6), "joints.P.kinetic": (0.0, 0.4)})
+            print("completed", flush=True)
+        except KeyboardInterrupt as e:
+            print("interrupted", type(e).__name__, flush=True)
+    """)
+    took, out, err = _interrupt(p, after=1.5)
+    assert out.split()[:1] == ["interrupted"], (out, err[-2000:])
+    assert took < PROMPT, f"took {took:.2f} s to stop"

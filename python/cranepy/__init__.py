@@ -13,12 +13,13 @@ Coulomb friction and exact stick–slip, driven by the crane's working cycle (th
 # Imported for their side effect: they give Result its plot method and Scenario its
 # to_toml/from_toml (they sit above results and scenario, so the module graph has no cycle).
 from . import plot as _plot  # noqa: F401
+from . import shaping  # noqa: F401  (cranepy.shaping: input shapers)
 from . import tomlio as _tomlio  # noqa: F401
 from ._engine import __version__
 from .exceptions import CraneError, IntegrationError, InternalError, Interrupted, ScenarioError
 from .fit import CorrelationWarning, FitResult, fit
 from .results import Result, columns, info, metrics, simulate
-from .scenario import Body, Constant, Friction, Joint, Scenario, Tabulated, Trapezoid, Wind
+from .scenario import Body, Constant, Friction, Joint, Linear, Scenario, Tabulated, Trapezoid, Wind
 from .sweep import sweep
 
 # The function `cranepy.sweep` stands where the module would: it carries the module's METRICS
@@ -35,6 +36,7 @@ __all__ = [
     "InternalError",
     "Interrupted",
     "Joint",
+    "Linear",
     "Result",
     "Scenario",
     "ScenarioError",

@@ -87,10 +87,43 @@ class Tabulated:
                 "values": [_num(v, f"{path}.values[{i}]") for i, v in enumerate(self.values)]}
 
 
-Profile: TypeAlias = Trapezoid | Constant | Tabulated
+@dataclass(frozen=True)
+class Linear:
+    """Piecewise linear through the points (``times`` [s] strictly increasing, ``values``),
+    held constant outside the table; every time is a breakpoint. A shaped velocity command
+    (:mod:`cranepy.shaping`) is one exactly. A velocity shape: not for a position (ρ, h)."""
+
+    kind: ClassVar[str] = "linear"
+    times: tuple[float, ...]
+    values: tuple[float, ...]
+
+    @property
+    def last_change(self) -> float:
+        """Time [s] after which the profile is constant."""
+        return float(self.times[-1]) if self.times else 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("times", "values"):
+            raw = getattr(self, name)
+            items = tuple(raw) if _is_sequence(raw) else (raw,)
+            object.__setattr__(self, name, tuple(_as_float(x) for x in items))
+
+    def value(self, t: float) -> float:
+        """f(t)."""
+        import numpy as np
+
+        return float(np.interp(t, self.times, self.values))
+
+    def to_engine(self, path: str) -> dict[str, Any]:
+        return {"kind": "linear",
+                "times": [_num(t, f"{path}.times[{i}]") for i, t in enumerate(self.times)],
+                "values": [_num(v, f"{path}.values[{i}]") for i, v in enumerate(self.values)]}
+
+
+Profile: TypeAlias = Trapezoid | Constant | Tabulated | Linear
 #: Every kind of profile by its ``kind`` (TOML ``kind = "..."``): a new kind is a class above
 #: and an entry here (and its engine side in ``rust/src/drive.rs``).
-PROFILES: Mapping[str, type[Profile]] = MappingProxyType({c.kind: c for c in (Trapezoid, Constant, Tabulated)})
+PROFILES: Mapping[str, type[Profile]] = MappingProxyType({c.kind: c for c in (Trapezoid, Constant, Tabulated, Linear)})
 PROFILE_TYPES: tuple[type[Profile], ...] = tuple(PROFILES.values())
 
 

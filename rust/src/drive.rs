@@ -35,6 +35,10 @@ pub enum Profile {
     /// Tabulated values, interpolated by a monotone piecewise-cubic Hermite (Fritsch–Carlson)
     /// with zero end slopes, held constant outside the table: C¹, no overshoot between points.
     Tabulated(Pchip),
+    /// Piecewise linear through the points, held constant outside the table: a shaped
+    /// command (a trapezoid convolved with a shaper's impulses, MODEL.md §12) is one exactly.
+    /// Every point is a breakpoint.
+    Linear(Linear),
 }
 
 impl Profile {
@@ -100,6 +104,21 @@ impl Profile {
         Ok(Profile::Tabulated(Pchip::new(field, times, values)?))
     }
 
+    /// A piecewise-linear profile, checked like a table.
+    pub fn linear(field: &str, times: &[f64], values: &[f64]) -> Result<Self, ModelError> {
+        check_table(field, times, values)?;
+        let mut cumulative = vec![0.0; times.len()];
+        for i in 1..times.len() {
+            cumulative[i] =
+                cumulative[i - 1] + 0.5 * (times[i] - times[i - 1]) * (values[i] + values[i - 1]);
+        }
+        Ok(Profile::Linear(Linear {
+            times: times.to_vec(),
+            values: values.to_vec(),
+            cumulative,
+        }))
+    }
+
     /// f(t).
     pub fn value(&self, t: f64) -> f64 {
         self.eval(t).0
@@ -124,6 +143,7 @@ impl Profile {
                 ramp,
             } => trapezoid_eval(*start, *end, *peak, *ramp, t, anchor),
             Profile::Tabulated(p) => p.eval(t, anchor),
+            Profile::Linear(p) => p.eval(t, anchor),
         }
     }
 
@@ -139,13 +159,14 @@ impl Profile {
                 b
             }
             Profile::Tabulated(p) => p.times.clone(),
+            Profile::Linear(p) => p.times.clone(),
         }
     }
 
     /// Whether f is continuously differentiable everywhere (needed when f is a position: a jump
     /// of its derivative would be a velocity jump, an impulse the chain cannot take).
     pub fn is_c1(&self) -> bool {
-        !matches!(self, Profile::Trapezoid { .. })
+        !matches!(self, Profile::Trapezoid { .. } | Profile::Linear(_))
     }
 }
 
@@ -170,6 +191,84 @@ fn trapezoid_eval(ts: f64, te: f64, v: f64, r: f64, t: f64, anchor: f64) -> (f64
     }
 }
 
+/// The checks of a table: as many values as times, at least two points, finite, strictly
+/// increasing times. `field` names it in errors.
+fn check_table(field: &str, times: &[f64], values: &[f64]) -> Result<(), ModelError> {
+    if times.len() != values.len() {
+        return Err(ModelError::invalid(
+            format!("{field}.values"),
+            values.len() as f64,
+            format!("as many values as times ({})", times.len()),
+        ));
+    }
+    if times.len() < 2 {
+        return Err(ModelError::invalid(
+            format!("{field}.times"),
+            times.len() as f64,
+            "at least 2 points",
+        ));
+    }
+    for (i, (&t, &v)) in times.iter().zip(values).enumerate() {
+        if !t.is_finite() {
+            return Err(ModelError::invalid(
+                format!("{field}.times[{i}]"),
+                t,
+                "a finite number",
+            ));
+        }
+        if !v.is_finite() {
+            return Err(ModelError::invalid(
+                format!("{field}.values[{i}]"),
+                v,
+                "a finite number",
+            ));
+        }
+        if i > 0 && t <= times[i - 1] {
+            return Err(ModelError::invalid(
+                format!("{field}.times[{i}]"),
+                t,
+                format!("strictly greater than times[{}] = {}", i - 1, times[i - 1]),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// A piecewise-linear table with the integral up to each point precomputed (∫₀ᵗ f exact).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Linear {
+    times: Vec<f64>,
+    values: Vec<f64>,
+    /// `cumulative[i]` = ∫ from times[0] to times[i] of f.
+    cumulative: Vec<f64>,
+}
+
+impl Linear {
+    /// (f, f', f'' = 0, ∫₀ᵗ f) on the segment that contains `anchor`.
+    fn eval(&self, t: f64, anchor: f64) -> (f64, f64, f64, f64) {
+        let n = self.times.len();
+        let (t0, tn) = (self.times[0], self.times[n - 1]);
+        let before = self.values[0] * t0;
+        if !(anchor >= t0) {
+            return (self.values[0], 0.0, 0.0, self.values[0] * t);
+        }
+        if anchor >= tn {
+            let v = self.values[n - 1];
+            return (v, 0.0, 0.0, before + self.cumulative[n - 1] + v * (t - tn));
+        }
+        let i = self.times.partition_point(|&x| x <= anchor) - 1;
+        let (ta, va) = (self.times[i], self.values[i]);
+        let slope = (self.values[i + 1] - va) / (self.times[i + 1] - ta);
+        let s = t - ta;
+        (
+            va + slope * s,
+            slope,
+            0.0,
+            before + self.cumulative[i] + va * s + 0.5 * slope * s * s,
+        )
+    }
+}
+
 /// Monotone piecewise-cubic Hermite interpolant (Fritsch–Carlson slopes, zero end slopes),
 /// with the integral of each segment precomputed so that ∫₀ᵗ f is exact.
 #[derive(Debug, Clone, PartialEq)]
@@ -184,43 +283,7 @@ pub struct Pchip {
 impl Pchip {
     /// Build and check the table. `field` names it in errors.
     pub fn new(field: &str, times: &[f64], values: &[f64]) -> Result<Self, ModelError> {
-        if times.len() != values.len() {
-            return Err(ModelError::invalid(
-                format!("{field}.values"),
-                values.len() as f64,
-                format!("as many values as times ({})", times.len()),
-            ));
-        }
-        if times.len() < 2 {
-            return Err(ModelError::invalid(
-                format!("{field}.times"),
-                times.len() as f64,
-                "at least 2 points",
-            ));
-        }
-        for (i, (&t, &v)) in times.iter().zip(values).enumerate() {
-            if !t.is_finite() {
-                return Err(ModelError::invalid(
-                    format!("{field}.times[{i}]"),
-                    t,
-                    "a finite number",
-                ));
-            }
-            if !v.is_finite() {
-                return Err(ModelError::invalid(
-                    format!("{field}.values[{i}]"),
-                    v,
-                    "a finite number",
-                ));
-            }
-            if i > 0 && t <= times[i - 1] {
-                return Err(ModelError::invalid(
-                    format!("{field}.times[{i}]"),
-                    t,
-                    format!("strictly greater than times[{}] = {}", i - 1, times[i - 1]),
-                ));
-            }
-        }
+        check_table(field, times, values)?;
         let n = times.len();
         let delta: Vec<f64> = (0..n - 1)
             .map(|i| (values[i + 1] - values[i]) / (times[i + 1] - times[i]))
@@ -332,6 +395,13 @@ pub enum ProfileData {
         /// values
         values: Vec<Num>,
     },
+    /// Piecewise linear through the points.
+    Linear {
+        /// [s]
+        times: Vec<Num>,
+        /// values
+        values: Vec<Num>,
+    },
 }
 
 impl ProfileData {
@@ -351,6 +421,11 @@ impl ProfileData {
                 let t: Vec<f64> = times.iter().map(|x| x.0).collect();
                 let v: Vec<f64> = values.iter().map(|x| x.0).collect();
                 Profile::tabulated(field, &t, &v)
+            }
+            ProfileData::Linear { times, values } => {
+                let t: Vec<f64> = times.iter().map(|x| x.0).collect();
+                let v: Vec<f64> = values.iter().map(|x| x.0).collect();
+                Profile::linear(field, &t, &v)
             }
         }
     }
@@ -450,6 +525,24 @@ mod tests {
     fn trapezoid_rejects_long_ramp() {
         let e = Profile::trapezoid("slew", 3.0, 7.0, 0.25, 2.5).unwrap_err();
         assert!(e.to_string().contains("slew.ramp"), "{e}");
+    }
+
+    #[test]
+    fn linear_interpolates_and_integrates_exactly() {
+        let p = Profile::linear("rate", &[1.0, 2.0, 4.0], &[0.0, 2.0, 1.0]).unwrap();
+        assert_eq!(p.value(1.5), 1.0);
+        assert_eq!(p.value(3.0), 1.5);
+        assert_eq!(p.value(0.0), 0.0);
+        assert_eq!(p.value(9.0), 1.0);
+        // ∫₀⁴ = 0 + 1 (ramp 1..2) + 3 (2..4: mean 1.5 over 2 s); then 1 per second.
+        assert!((p.eval(4.0).3 - 4.0).abs() < 1e-15);
+        assert!((p.eval(6.0).3 - 6.0).abs() < 1e-15);
+        assert_eq!(p.breakpoints(), vec![1.0, 2.0, 4.0]);
+        numeric_check(&p, &[0.5, 1.3, 1.9, 2.5, 3.9, 5.0]);
+        // A step's end evaluates on the piece where the step starts.
+        assert_eq!(p.eval_at(2.0, 1.5).1, 2.0);
+        assert_eq!(p.eval_at(2.0, 2.0).1, -0.5);
+        assert!(!p.is_c1());
     }
 
     #[test]

@@ -76,6 +76,7 @@ nav:
       - cranepy.results: generated/api/results.md
       - cranepy.sweep: generated/api/sweep.md
       - cranepy.fit: generated/api/fit.md
+      - cranepy.shaping: generated/api/shaping.md
       - cranepy.plot: generated/api/plot.md
       - cranepy.view3d: generated/api/view3d.md
       - cranepy.tomlio: generated/api/tomlio.md

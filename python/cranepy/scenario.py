@@ -59,12 +59,11 @@ class Constant:
 
 
 @dataclass(frozen=True)
-class Tabulated:
-    """Tabulated values at strictly increasing ``times`` [s], interpolated by a monotone cubic
-    (Fritsch–Carlson PCHIP, C¹, no overshoot) with zero end slopes, held constant outside the
-    table. Every table time is a breakpoint."""
+class _Table:
+    """A profile given by points: ``times`` [s] strictly increasing, ``values``; held constant
+    outside the table, every time a breakpoint."""
 
-    kind: ClassVar[str] = "tabulated"
+    kind: ClassVar[str]
     times: tuple[float, ...]
     values: tuple[float, ...]
 
@@ -82,42 +81,33 @@ class Tabulated:
             object.__setattr__(self, name, tuple(_as_float(x) for x in items))
 
     def to_engine(self, path: str) -> dict[str, Any]:
-        return {"kind": "tabulated",
+        return {"kind": self.kind,
                 "times": [_num(t, f"{path}.times[{i}]") for i, t in enumerate(self.times)],
                 "values": [_num(v, f"{path}.values[{i}]") for i, v in enumerate(self.values)]}
 
 
 @dataclass(frozen=True)
-class Linear:
+class Tabulated(_Table):
+    """Tabulated values at strictly increasing ``times`` [s], interpolated by a monotone cubic
+    (Fritsch–Carlson PCHIP, C¹, no overshoot) with zero end slopes, held constant outside the
+    table. Every table time is a breakpoint."""
+
+    kind: ClassVar[str] = "tabulated"
+
+
+@dataclass(frozen=True)
+class Linear(_Table):
     """Piecewise linear through the points (``times`` [s] strictly increasing, ``values``),
     held constant outside the table; every time is a breakpoint. A shaped velocity command
     (:mod:`cranepy.shaping`) is one exactly. A velocity shape: not for a position (ρ, h)."""
 
     kind: ClassVar[str] = "linear"
-    times: tuple[float, ...]
-    values: tuple[float, ...]
-
-    @property
-    def last_change(self) -> float:
-        """Time [s] after which the profile is constant."""
-        return float(self.times[-1]) if self.times else 0.0
-
-    def __post_init__(self) -> None:
-        for name in ("times", "values"):
-            raw = getattr(self, name)
-            items = tuple(raw) if _is_sequence(raw) else (raw,)
-            object.__setattr__(self, name, tuple(_as_float(x) for x in items))
 
     def value(self, t: float) -> float:
         """f(t)."""
         import numpy as np
 
         return float(np.interp(t, self.times, self.values))
-
-    def to_engine(self, path: str) -> dict[str, Any]:
-        return {"kind": "linear",
-                "times": [_num(t, f"{path}.times[{i}]") for i, t in enumerate(self.times)],
-                "values": [_num(v, f"{path}.values[{i}]") for i, v in enumerate(self.values)]}
 
 
 Profile: TypeAlias = Trapezoid | Constant | Tabulated | Linear

@@ -18,7 +18,7 @@ from . import tomlio as _tomlio  # noqa: F401
 from ._engine import __version__
 from .exceptions import CraneError, IntegrationError, InternalError, Interrupted, ScenarioError
 from .fit import CorrelationWarning, FitResult, fit
-from .results import Result, columns, info, metrics, simulate
+from .results import Result, columns, info, metrics, modes, simulate
 from .scenario import Body, Constant, Friction, Joint, Linear, Scenario, Tabulated, Trapezoid, Wind
 from .sweep import sweep
 
@@ -48,6 +48,7 @@ __all__ = [
     "fit",
     "info",
     "metrics",
+    "modes",
     "simulate",
     "sweep",
 ]

@@ -154,19 +154,24 @@ def chain_info(sc: Any) -> dict[str, Any]:
 
 
 def _cmd_info(args: argparse.Namespace) -> int:
+    from .results import modes
+
     sc = load_scenario(args.scenario)
     info = chain_info(sc)
+    locked = tuple(args.locked or ())
+    table = modes(sc, t=args.t, locked=locked)    # before printing: a bad --locked prints nothing
     names = list(sc.joints)
     print("bodies (inertia about the centre, body frame; each named by the joint that carries it):")
     for name, b in zip(names, info["bodies"]):
         diag = ", ".join(f"{b['inertia'][i][i]:.4g}" for i in range(3))
         print(f"  {name:8s} mass {b['mass']:9.3f} kg   I_xx, I_yy, I_zz = {diag} kg·m²   length {b['length']:g} m")
     coords = info["coordinates"]
-    print("small oscillations about the hanging position q = 0 (drive at rest):")
-    for i, m in enumerate(info["modes"], 1):
-        shape = ", ".join(f"{v:+.3f}" for v in m["shape"])
-        print(f"  mode {i}: ω = {m['omega']:.5f} rad/s, f = {m['frequency']:.5f} Hz, T = {m['period']:.5f} s, "
-              f"shape ({', '.join(coords)}) = ({shape})")
+    where = f"t = {args.t:g} s" + (f", {', '.join(locked)} locked" if locked else "")
+    print(f"small oscillations about the equilibrium, inputs frozen at {where} (cranepy.modes):")
+    for m in table.iter_rows(named=True):
+        shape = ", ".join(f"{m[f'shape_{c}']:+.3f}" for c in coords)
+        print(f"  mode {m['mode']}: ω = {m['omega']:.5f} rad/s, f = {m['frequency']:.5f} Hz, T = {m['period']:.5f} s, "
+              f"ζ = {m['damping_ratio']:.4g}, shape ({', '.join(coords)}) = ({shape})")
     if info["capacities"]:
         print("static friction capacity at rest (under the weight below each joint):")
         for j, c in info["capacities"].items():
@@ -262,9 +267,14 @@ def main(argv: list[str] | None = None) -> int:
     plot.add_argument("--force", action="store_true", help="overwrite existing figures")
     plot.set_defaults(func=_cmd_plot)
     info = sub.add_parser("info", help="masses, inertias, oscillation periods, friction capacities",
-                          description="Masses and inertias of the bodies, the small-oscillation frequencies and "
-                                      "periods of the chain at rest, and the static friction capacities.")
+                          description="Masses and inertias of the bodies, the small-oscillation modes (frequency, "
+                                      "period, damping ratio, shape) about the equilibrium with the inputs "
+                                      "frozen at --t, and the static friction capacities at rest.")
     info.add_argument("scenario", help=SCENARIO_HELP)
+    info.add_argument("--t", type=float, default=0.0, help="time [s] at which the inputs are frozen for the modes "
+                      "(default 0)")
+    info.add_argument("--locked", action="append", metavar="JOINT",
+                      help="hold this free joint stuck for the modes (repeatable)")
     info.set_defaults(func=_cmd_info)
     fitp = sub.add_parser("fit", help="fit scenario parameters to measured angles",
                           description="Fit parameters of a scenario (dotted paths with bounds) to measurements "

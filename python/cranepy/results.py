@@ -34,7 +34,9 @@ tolerance; with damping or wind, ``+ W_damping + W_aero`` (each source's work ha
 
 from __future__ import annotations
 
+import math
 import sys
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -43,7 +45,7 @@ import numpy as np
 import polars as pl
 
 from . import _engine
-from .exceptions import IntegrationError, InternalError, Interrupted
+from .exceptions import IntegrationError, InternalError, Interrupted, ScenarioError
 from .scenario import Scenario
 
 MODES = ("stick", "slip+", "slip-")
@@ -176,6 +178,37 @@ def info(scenario: Scenario) -> dict[str, Any]:
     friction its static capacity M_T(μ_S) [N·m] under the reactions at rest (``radial``,
     ``axial`` [N])."""
     return dict(_engine.info(scenario.to_engine_json()))
+
+
+def modes(scenario: Scenario, t: float = 0.0, locked: str | Sequence[str] = ()) -> pl.DataFrame:
+    """The small-oscillation modes of ``scenario``'s chain (docs/model.md, small oscillations),
+    slowest first: about its equilibrium with every input frozen at its value at time ``t`` [s]
+    (drive rates zero; a wind at its value then), friction off, the free joints named in
+    ``locked`` held stuck (the modes of the rest).
+
+    Columns: ``mode`` (1, 2, …), ``frequency`` f = ω_n/2π [Hz], ``period`` 2π/ω_n [s],
+    ``omega`` ω_n [rad/s] (natural, undamped), ``damping_ratio`` ζ (from the joints' viscous
+    damping and the aerodynamic drag linearised about the wind; 0 without either, NaN for a
+    mode without restoring force), ``damped_period`` 2π/ω_d [s] (ω_d = ω_n·√(1 − ζ²)), and
+    ``shape_<coordinate>`` per free joint: the mode shape δq, largest component +1 (0 at a
+    locked joint). A row feeds :mod:`cranepy.shaping` directly (``zv(modes(sc).row(1,
+    named=True))``), the frame a multi-mode shaper."""
+    names = [locked] if isinstance(locked, str) else locked
+    if not isinstance(names, Sequence) or not all(isinstance(n, str) for n in names):
+        raise ScenarioError(f"locked = {locked!r}: joint names expected (a name or a sequence of names)",
+                            field="locked", value=locked)
+    if isinstance(t, bool) or not isinstance(t, (int, float)) or not math.isfinite(t):
+        raise ScenarioError(f"t = {t!r}: a finite time [s] expected", field="t", value=t)
+    raw = _engine.modes(scenario.to_engine_json(), float(t), list(names))
+    rows = raw["modes"]
+    data: dict[str, Any] = {
+        "mode": pl.Series("mode", range(1, len(rows) + 1), dtype=pl.Int64),
+        **{k: pl.Series(k, [m[k] for m in rows], dtype=pl.Float64)
+           for k in ("frequency", "period", "omega", "damping_ratio", "damped_period")},
+    }
+    for i, c in enumerate(raw["coordinates"]):
+        data[f"shape_{c}"] = pl.Series(f"shape_{c}", [m["shape"][i] for m in rows], dtype=pl.Float64)
+    return pl.DataFrame(data)
 
 
 _EMPTY_EVENTS = pl.DataFrame(schema={"t": pl.Float64, "joint": pl.String, "kind": pl.String,

@@ -20,9 +20,12 @@ frequency ω, ``V(ω) = |Σ_i A_i·e^{iωt_i}|``.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import Any, Union
 
 import numpy as np
+import polars as pl
 
 from .exceptions import ScenarioError
 from .scenario import Constant, Linear, Profile, Trapezoid
@@ -77,7 +80,35 @@ class Shaper:
         return Linear(times=tuple(times), values=tuple(shaped))
 
 
+#: A mode as :func:`cranepy.modes` gives it: a row (a mapping with ``frequency`` [Hz] and
+#: ``damping_ratio``) or a frame of rows (one shaper per row, convolved: a multi-mode shaper).
+ModeSpec = Union[float, Mapping[str, Any], pl.DataFrame]
+
+
+def _design(frequency: ModeSpec, damping_ratio: float | None, one: Callable[[float, float], Shaper]) -> Shaper:
+    """The shaper ``one(f, ζ)`` of a frequency, a row of :func:`cranepy.modes`, or every row of
+    its frame convolved (a row's own damping ratio unless ``damping_ratio`` is given)."""
+    if isinstance(frequency, pl.DataFrame):
+        if frequency.height == 0:
+            raise ScenarioError("modes: a frame with at least one mode expected", field="frequency")
+        rows = frequency.iter_rows(named=True)
+        shaper = _design(next(rows), damping_ratio, one)
+        for row in rows:
+            shaper = shaper.convolve(_design(row, damping_ratio, one))
+        return shaper
+    if isinstance(frequency, Mapping):
+        if "frequency" not in frequency:
+            raise ScenarioError(f"mode row {dict(frequency)!r}: a 'frequency' [Hz] expected (a row of "
+                                "cranepy.modes)", field="frequency")
+        zeta = frequency.get("damping_ratio", 0.0) if damping_ratio is None else damping_ratio
+        return one(float(frequency["frequency"]), float(zeta))
+    return one(frequency, 0.0 if damping_ratio is None else damping_ratio)
+
+
 def _mode(frequency: float, damping_ratio: float) -> tuple[float, float]:
+    if isinstance(frequency, bool) or not isinstance(frequency, (int, float)):
+        raise ScenarioError(f"frequency = {frequency!r}: a natural frequency > 0 Hz, a row of cranepy.modes or "
+                            "its frame expected", field="frequency", value=frequency)
     if not (math.isfinite(frequency) and frequency > 0):
         raise ScenarioError(f"frequency = {frequency!r}: a natural frequency > 0 Hz expected", field="frequency",
                             value=frequency)
@@ -89,24 +120,39 @@ def _mode(frequency: float, damping_ratio: float) -> tuple[float, float]:
     return t2, math.exp(-damping_ratio * math.pi / root)
 
 
-def zv(frequency: float, damping_ratio: float = 0.0) -> Shaper:
-    """Zero vibration: two impulses, for a mode of ``frequency`` [Hz] and ``damping_ratio``."""
+def _zv(frequency: float, damping_ratio: float) -> Shaper:
     t2, k = _mode(frequency, damping_ratio)
     return Shaper((0.0, t2), (1.0 / (1.0 + k), k / (1.0 + k)))
 
 
-def zvd(frequency: float, damping_ratio: float = 0.0) -> Shaper:
-    """Zero vibration and derivative: three impulses, robust to an error in the frequency."""
+def _zvd(frequency: float, damping_ratio: float) -> Shaper:
     t2, k = _mode(frequency, damping_ratio)
     d = (1.0 + k) ** 2
     return Shaper((0.0, t2, 2.0 * t2), (1.0 / d, 2.0 * k / d, k * k / d))
 
 
-def ei(frequency: float, damping_ratio: float = 0.0, residual: float = 0.05) -> Shaper:
+def zv(frequency: ModeSpec, damping_ratio: float | None = None) -> Shaper:
+    """Zero vibration: two impulses, for a mode of ``frequency`` [Hz] and ``damping_ratio``
+    (default 0), or for a row of :func:`cranepy.modes` (its frequency and damping ratio), or
+    for every row of its frame (convolved)."""
+    return _design(frequency, damping_ratio, _zv)
+
+
+def zvd(frequency: ModeSpec, damping_ratio: float | None = None) -> Shaper:
+    """Zero vibration and derivative: three impulses, robust to an error in the frequency
+    (arguments as :func:`zv`)."""
+    return _design(frequency, damping_ratio, _zvd)
+
+
+def ei(frequency: ModeSpec, damping_ratio: float | None = None, residual: float = 0.05) -> Shaper:
     """Extra insensitive (the undamped form): three impulses, residual vibration ≤ ``residual``
-    at the design frequency, over a wider band than ZVD."""
-    t2, _ = _mode(frequency, damping_ratio)
+    at the design frequency, over a wider band than ZVD (arguments as :func:`zv`)."""
     if not 0 <= residual < 1:
         raise ScenarioError(f"residual = {residual!r}: 0 ≤ V < 1 expected", field="residual", value=residual)
     v = residual
-    return Shaper((0.0, t2, 2.0 * t2), ((1.0 + v) / 4.0, (1.0 - v) / 2.0, (1.0 + v) / 4.0))
+
+    def one(f: float, zeta: float) -> Shaper:
+        t2, _ = _mode(f, zeta)
+        return Shaper((0.0, t2, 2.0 * t2), ((1.0 + v) / 4.0, (1.0 - v) / 2.0, (1.0 + v) / 4.0))
+
+    return _design(frequency, damping_ratio, one)

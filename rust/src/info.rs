@@ -6,8 +6,15 @@
 //! `M(q₀)·δq̈ + K·δq = 0` with `K = ∂h/∂q` at q₀ (central differences of the engine's own h,
 //! step 1e-6 rad, symmetrised). The generalized eigenproblem is solved through the Cholesky
 //! factor of M: `L⁻¹ K L⁻ᵀ w = ω² w`, `δq = L⁻ᵀ w`.
+//!
+//! [`small_oscillations`] is the full MODEL.md §11: the equilibrium with the inputs frozen at
+//! time t (Newton's method on q̈(q, 0) = 0, from q = 0), `M·δq̈ + C·δq̇ + K·δq = 0` there with
+//! `K = −M·∂q̈/∂q` and `C = −M·∂q̈/∂q̇` (central differences of the engine's own frictionless
+//! q̈, so every source enters: viscous damping, the aerodynamic forces of a steady wind and their
+//! linearisation about it), locked joints removed, and the damped modes from the eigenvalues of
+//! the first-order system `[[0, I], [−M⁻¹K, −M⁻¹C]]`.
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{Complex, DMatrix, DVector};
 
 use crate::dynamics::{Dynamics, LoopSettings};
 use crate::error::{ModelError, SimError};
@@ -167,6 +174,320 @@ fn modes(mass: &DMatrix<f64>, stiffness: &DMatrix<f64>) -> Option<Vec<ModeInfo>>
     )
 }
 
+/// One damped small-oscillation mode (MODEL.md §11).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DampedMode {
+    /// Natural (undamped) angular frequency ω_n = |λ| [rad/s] (0: no restoring force).
+    pub omega: f64,
+    /// Natural frequency f = ω_n/2π [Hz].
+    pub frequency: f64,
+    /// Natural period 2π/ω_n [s] (infinite for ω_n = 0).
+    pub period: f64,
+    /// Damping ratio ζ = −Re λ/|λ| (NaN for ω_n = 0, ≥ 1 for an overdamped pair; below 1e-10,
+    /// the rounding of the linearisation, 0).
+    pub damping_ratio: f64,
+    /// Damped period 2π/ω_d, ω_d = ω_n·√(1 − ζ²) [s] (infinite when ζ ≥ 1).
+    pub damped_period: f64,
+    /// Mode shape δq over all free joints (0 at locked ones): the null vector of
+    /// `λ²M + λC + K`, scaled so that its largest component is +1, real part.
+    pub shape: Vec<f64>,
+}
+
+/// The linearisation of a chain about an equilibrium and its modes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Oscillations {
+    /// Names of the free joints' coordinates (the order of `equilibrium`, the matrices, shapes).
+    pub coordinates: Vec<String>,
+    /// The equilibrium angles q₀ [rad].
+    pub equilibrium: Vec<f64>,
+    /// M(q₀) [kg·m²].
+    pub mass_matrix: DMatrix<f64>,
+    /// C = −M·∂q̈/∂q̇ at q₀ [N·m·s/rad].
+    pub damping: DMatrix<f64>,
+    /// K = −M·∂q̈/∂q at q₀ [N·m/rad] (not symmetric in a wind: drag is not conservative).
+    pub stiffness: DMatrix<f64>,
+    /// The modes of the joints not locked, slowest first.
+    pub modes: Vec<DampedMode>,
+}
+
+/// The chain with every input frozen at its value at `t` (rates zero), friction and brakes off.
+fn frozen(chain: &Chain, t: f64) -> Chain {
+    use crate::drive::Input;
+    use crate::model::{Base, JointKind};
+    let freeze = |i: &Input| Input::fixed(i.eval(t).0);
+    let mut c = chain.clone();
+    if let Base::BoomTip {
+        slew,
+        radius,
+        height,
+    } = &mut c.base
+    {
+        *slew = freeze(slew);
+        *radius = freeze(radius);
+        *height = freeze(height);
+    }
+    for j in &mut c.joints {
+        j.friction = None;
+        if let JointKind::Driven(input) = &mut j.kind {
+            *input = freeze(input);
+        }
+    }
+    c
+}
+
+/// The small oscillations of `chain` about its equilibrium with the inputs frozen at time `t`
+/// [s] (MODEL.md §11); `locked` are indices into the free joints (as in `coordinates`) held
+/// stuck.
+pub fn small_oscillations(
+    chain: &Chain,
+    t: f64,
+    locked: &[usize],
+) -> Result<Oscillations, SimError> {
+    chain.validate()?;
+    crate::error::finite("t", t)?;
+    let c = frozen(chain, t);
+    let dof = c.dof();
+    let free = c.free_joints();
+    let coordinates: Vec<String> = free
+        .iter()
+        .map(|&i| c.joints[i].coordinate.clone())
+        .collect();
+    for &k in locked {
+        if k >= dof {
+            return Err(ModelError::structure("locked", format!("no free joint {k}")).into());
+        }
+    }
+    let mut lin = Linearisation {
+        dynamics: Dynamics::new(&c),
+        slip: vec![
+            Mode::Slip {
+                dir: crate::friction::Direction::Forward,
+                in_band: false,
+            };
+            dof
+        ],
+        chain: &c,
+        t,
+    };
+    // The equilibrium nearest q = 0: Newton on q̈(q, 0) = 0 (a pseudo-inverse, so that a
+    // direction without restoring force, such as a free vertical axis, stays where it is).
+    let mut q = vec![0.0; dof];
+    let zeros = vec![0.0; dof];
+    let mut converged = dof == 0;
+    for _ in 0..50 {
+        let (f, _) = lin.accel(&q, &zeros)?;
+        if f.amax() < 1e-12 {
+            converged = true;
+            break;
+        }
+        let (a, _) = lin.jacobians(&q)?;
+        let eps = 1e-9 * a.amax().max(1e-300);
+        let dq = a
+            .svd(true, true)
+            .pseudo_inverse(eps)
+            .map_err(|_| SimError::SingularMassMatrix { time: t })?
+            * &f;
+        for (qk, d) in q.iter_mut().zip(dq.iter()) {
+            *qk -= d;
+        }
+    }
+    if !converged {
+        return Err(ModelError::invalid(
+            "t",
+            t,
+            "a time at which the chain, its inputs frozen, has an equilibrium near q = 0 \
+             (Newton's method did not converge in 50 iterations)",
+        )
+        .into());
+    }
+    let (a, b) = lin.jacobians(&q)?;
+    let (_, mass) = lin.accel(&q, &zeros)?;
+    let stiffness = -(&mass * &a);
+    let damping = -(&mass * &b);
+    let kept: Vec<usize> = (0..dof).filter(|k| !locked.contains(k)).collect();
+    let modes = damped_modes(&mass, &damping, &stiffness, &kept, dof)
+        .ok_or(SimError::SingularMassMatrix { time: t })?;
+    Ok(Oscillations {
+        coordinates,
+        equilibrium: q,
+        mass_matrix: mass,
+        damping,
+        stiffness,
+        modes,
+    })
+}
+
+/// The frozen, frictionless chain's q̈ and its derivatives.
+struct Linearisation<'a> {
+    dynamics: Dynamics,
+    slip: Vec<Mode>,
+    chain: &'a Chain,
+    t: f64,
+}
+
+impl Linearisation<'_> {
+    /// Step of the central differences [rad, rad/s]: their truncation error ~1e-12 and rounding
+    /// ~1e-10 relative.
+    const STEP: f64 = 1e-6;
+
+    /// q̈ and M at (q, q̇).
+    fn accel(&mut self, q: &[f64], qd: &[f64]) -> Result<(DVector<f64>, DMatrix<f64>), SimError> {
+        self.dynamics.update(self.chain, self.t, self.t, q, qd);
+        let mass = self.dynamics.mass.clone();
+        let sol = self
+            .dynamics
+            .solve(self.chain, &self.slip, &LoopSettings::default())?;
+        Ok((DVector::from_column_slice(&sol.qdd), mass))
+    }
+
+    /// ∂q̈/∂q and ∂q̈/∂q̇ at (q, 0).
+    fn jacobians(&mut self, q: &[f64]) -> Result<(DMatrix<f64>, DMatrix<f64>), SimError> {
+        let dof = q.len();
+        let h = Self::STEP;
+        let zeros = vec![0.0; dof];
+        let mut a = DMatrix::zeros(dof, dof);
+        let mut b = DMatrix::zeros(dof, dof);
+        for j in 0..dof {
+            let mut plus = q.to_vec();
+            let mut minus = q.to_vec();
+            plus[j] += h;
+            minus[j] -= h;
+            let d = (self.accel(&plus, &zeros)?.0 - self.accel(&minus, &zeros)?.0) / (2.0 * h);
+            a.set_column(j, &d);
+            // In still air the drag is homogeneous of degree 2 in q̇ (½ρC_d Σ A|e·v| v): a
+            // central difference of step h sees it as k·h, not as its derivative 0. The
+            // combination 2·D(h) − D(2h) cancels that term and keeps second order for the
+            // smooth ones (damping, drag about a wind).
+            let mut d = DVector::zeros(dof);
+            for (weight, s) in [(2.0, h), (-1.0, 2.0 * h)] {
+                let mut plus = zeros.clone();
+                let mut minus = zeros.clone();
+                plus[j] = s;
+                minus[j] = -s;
+                d += (self.accel(q, &plus)?.0 - self.accel(q, &minus)?.0) * (weight / (2.0 * s));
+            }
+            b.set_column(j, &d);
+        }
+        Ok((a, b))
+    }
+}
+
+/// The modes of `M δq̈ + C δq̇ + K δq = 0` restricted to the coordinates `kept` (the others
+/// locked), slowest first; shapes over all `dof` coordinates. `None` if M is singular there.
+fn damped_modes(
+    mass: &DMatrix<f64>,
+    damping: &DMatrix<f64>,
+    stiffness: &DMatrix<f64>,
+    kept: &[usize],
+    dof: usize,
+) -> Option<Vec<DampedMode>> {
+    let n = kept.len();
+    if n == 0 {
+        return Some(Vec::new());
+    }
+    let sub = |m: &DMatrix<f64>| DMatrix::from_fn(n, n, |i, j| m[(kept[i], kept[j])]);
+    let (m, cm, k) = (sub(mass), sub(damping), sub(stiffness));
+    let m_inv = m.clone().cholesky()?.inverse();
+    let mut s = DMatrix::zeros(2 * n, 2 * n);
+    s.view_mut((0, n), (n, n)).fill_with_identity();
+    s.view_mut((n, 0), (n, n)).copy_from(&(-(&m_inv * &k)));
+    s.view_mut((n, n), (n, n)).copy_from(&(-(&m_inv * &cm)));
+    let eig = s.complex_eigenvalues();
+    let scale = eig
+        .iter()
+        .map(|z| z.norm())
+        .fold(0.0_f64, f64::max)
+        .max(1e-300);
+    // One eigenvalue of each complex pair (Im > 0) is a mode; real ones (overdamped or without
+    // restoring force) are paired in order.
+    let mut oscillating: Vec<Complex<f64>> = Vec::new();
+    let mut real: Vec<f64> = Vec::new();
+    for z in eig.iter() {
+        if z.im.abs() <= 1e-12 * scale {
+            real.push(z.re);
+        } else if z.im > 0.0 {
+            oscillating.push(*z);
+        }
+    }
+    real.sort_by(|a, b| b.total_cmp(a));
+    let mut modes: Vec<DampedMode> = Vec::new();
+    let two_pi = 2.0 * std::f64::consts::PI;
+    for z in &oscillating {
+        let omega = z.norm();
+        // Below 1e-10 a damping ratio is the rounding of the differences and the eigensolver
+        // (an undamped chain gives ±1e-17): reported as 0.
+        let zeta = match -z.re / omega {
+            zeta if zeta.abs() < 1e-10 => 0.0,
+            zeta => zeta,
+        };
+        modes.push(DampedMode {
+            omega,
+            frequency: omega / two_pi,
+            period: two_pi / omega,
+            damping_ratio: zeta,
+            damped_period: two_pi / z.im,
+            shape: shape(&m, &cm, &k, *z, kept, dof),
+        });
+    }
+    for pair in real.chunks(2) {
+        let (l1, l2) = (pair[0], *pair.get(1).unwrap_or(&pair[0]));
+        let omega = (l1 * l2).abs().sqrt();
+        let zeta = if omega > 0.0 {
+            -(l1 + l2) / (2.0 * omega)
+        } else {
+            f64::NAN
+        };
+        modes.push(DampedMode {
+            omega,
+            frequency: omega / two_pi,
+            period: if omega > 0.0 {
+                two_pi / omega
+            } else {
+                f64::INFINITY
+            },
+            damping_ratio: zeta,
+            damped_period: f64::INFINITY,
+            shape: shape(&m, &cm, &k, Complex::new(l1, 0.0), kept, dof),
+        });
+    }
+    modes.sort_by(|a, b| a.omega.total_cmp(&b.omega));
+    Some(modes)
+}
+
+/// The null vector of `λ²M + λC + K` (the right singular vector of its smallest singular
+/// value), over all `dof` coordinates, largest component +1, real part.
+fn shape(
+    m: &DMatrix<f64>,
+    c: &DMatrix<f64>,
+    k: &DMatrix<f64>,
+    lambda: Complex<f64>,
+    kept: &[usize],
+    dof: usize,
+) -> Vec<f64> {
+    let n = kept.len();
+    let p = DMatrix::from_fn(n, n, |i, j| {
+        lambda * lambda * m[(i, j)] + lambda * c[(i, j)] + Complex::new(k[(i, j)], 0.0)
+    });
+    let svd = p.svd(false, true);
+    let mut out = vec![0.0; dof];
+    let Some(v_t) = svd.v_t else { return out };
+    let smallest = (0..n)
+        .min_by(|&a, &b| svd.singular_values[a].total_cmp(&svd.singular_values[b]))
+        .unwrap_or(0);
+    let v: Vec<Complex<f64>> = (0..n).map(|j| v_t[(smallest, j)].conj()).collect();
+    let big = v.iter().copied().fold(Complex::new(0.0, 0.0), |a, z| {
+        if z.norm() > a.norm() {
+            z
+        } else {
+            a
+        }
+    });
+    for (i, z) in v.iter().enumerate() {
+        out[kept[i]] = if big.norm() > 0.0 { (z / big).re } else { z.re };
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -200,6 +521,82 @@ mod tests {
                 (c.static_capacity - expected).abs() < 1e-9 * expected,
                 "{c:?}"
             );
+        }
+    }
+}
+
+#[cfg(test)]
+mod oscillation_tests {
+    use super::*;
+    use crate::model::CraneSpec;
+    use crate::passive::ViscousDamping;
+
+    /// Undamped, at rest: the same periods as the symmetric eigenproblem of [`chain_info`],
+    /// ζ = 0, the equilibrium q = 0.
+    #[test]
+    fn paper_crane_matches_the_symmetric_problem() {
+        let chain = Chain::crane(CraneSpec::paper(true)).unwrap();
+        let info = chain_info(&chain, 0.0, &[0.0, 0.0]).unwrap();
+        let osc = small_oscillations(&chain, 0.0, &[]).unwrap();
+        assert_eq!(osc.modes.len(), 2);
+        for (a, b) in osc.modes.iter().zip(&info.modes) {
+            assert!((a.period - b.period).abs() < 1e-9 * b.period, "{a:?} {b:?}");
+            assert!(a.damping_ratio.abs() < 1e-9, "{a:?}");
+            for (x, y) in a.shape.iter().zip(&b.shape) {
+                assert!((x - y).abs() < 1e-7, "{a:?} {b:?}");
+            }
+        }
+        assert!(osc.equilibrium.iter().all(|q| q.abs() < 1e-12));
+    }
+
+    /// A damped pendulum: ω_n² = m g l / J, ζ = c/(2 J ω_n), exactly the damped oscillator.
+    #[test]
+    fn damped_pendulum_is_the_damped_oscillator() {
+        let (m, l, i_c, c) = (2.0, 1.5, 0.1, 3.0);
+        let mut chain = Chain::pendulum(m, l, i_c).unwrap();
+        chain.sources.push(ViscousDamping {
+            coefficients: vec![c],
+        });
+        let osc = small_oscillations(&chain, 0.0, &[]).unwrap();
+        let j = i_c + m * l * l;
+        let g = crate::model::GRAVITY;
+        let omega = (m * g * l / j).sqrt();
+        let zeta = c / (2.0 * j * omega);
+        let mode = &osc.modes[0];
+        assert!(
+            (mode.omega - omega).abs() < 1e-9 * omega,
+            "{mode:?} vs {omega}"
+        );
+        assert!(
+            (mode.damping_ratio - zeta).abs() < 1e-9,
+            "{mode:?} vs {zeta}"
+        );
+        let wd = omega * (1.0 - zeta * zeta).sqrt();
+        let td = 2.0 * std::f64::consts::PI / wd;
+        assert!((mode.damped_period - td).abs() < 1e-9 * td);
+        assert!((osc.damping[(0, 0)] - c).abs() < 1e-8 * c);
+    }
+
+    /// Locking P leaves the rigid chain swinging about Ω: ω² = K₁₁/M₁₁ of the full problem.
+    #[test]
+    fn locked_joint_leaves_the_rest() {
+        let chain = Chain::crane(CraneSpec::paper(false)).unwrap();
+        let osc = small_oscillations(&chain, 0.0, &[1]).unwrap();
+        assert_eq!(osc.modes.len(), 1);
+        let w2 = osc.stiffness[(0, 0)] / osc.mass_matrix[(0, 0)];
+        assert!((osc.modes[0].omega.powi(2) - w2).abs() < 1e-12 * w2);
+        assert_eq!(osc.modes[0].shape, vec![1.0, 0.0]);
+        assert!(small_oscillations(&chain, 0.0, &[2]).is_err());
+    }
+
+    /// Frozen in the middle of the slew, the inputs' rates are zero: the same modes as at rest.
+    #[test]
+    fn inputs_are_frozen() {
+        let chain = Chain::crane(CraneSpec::paper(true)).unwrap();
+        let rest = small_oscillations(&chain, 0.0, &[]).unwrap();
+        let slewing = small_oscillations(&chain, 5.0, &[]).unwrap();
+        for (a, b) in rest.modes.iter().zip(&slewing.modes) {
+            assert!((a.omega - b.omega).abs() < 1e-9 * a.omega);
         }
     }
 }

@@ -501,6 +501,70 @@ fn info<'py>(py: Python<'py>, scenario_json: &str) -> PyResult<Bound<'py, PyDict
     Ok(d)
 }
 
+/// The small-oscillation modes of the scenario's chain about its equilibrium with the inputs
+/// frozen at `t` [s], the free joints named in `locked` held (see
+/// `crate::info::small_oscillations`): a dict of `coordinates`, `equilibrium` [rad],
+/// `mass_matrix`, `damping`, `stiffness` and `modes` (one dict each).
+#[pyfunction]
+fn modes<'py>(
+    py: Python<'py>,
+    scenario_json: &str,
+    t: f64,
+    locked: Vec<String>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let p = prepare(py, scenario_json)?;
+    let free = p.chain.free_joints();
+    let mut indices = Vec::new();
+    for name in &locked {
+        match free.iter().position(|&i| &p.chain.joints[i].name == name) {
+            Some(k) => indices.push(k),
+            None => {
+                let names: Vec<&str> = free
+                    .iter()
+                    .map(|&i| p.chain.joints[i].name.as_str())
+                    .collect();
+                let e = crate::error::ModelError::structure(
+                    "locked",
+                    format!(
+                        "{name:?} is not a free joint of the chain (free joints: {})",
+                        names.join(", ")
+                    ),
+                );
+                return Err(errors::model_error(py, &e));
+            }
+        }
+    }
+    let o = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        crate::info::small_oscillations(&p.chain, t, &indices)
+    }))
+    .map_err(|payload| errors::internal_error(py, &errors::panic_text(payload.as_ref())))?
+    .map_err(|e| errors::sim_error(py, &e, None, None))?;
+    let matrix = |m: &nalgebra::DMatrix<f64>| -> Vec<Vec<f64>> {
+        (0..m.nrows())
+            .map(|r| (0..m.ncols()).map(|c| m[(r, c)]).collect())
+            .collect()
+    };
+    let d = PyDict::new(py);
+    d.set_item("coordinates", o.coordinates.clone())?;
+    d.set_item("equilibrium", o.equilibrium.clone())?;
+    d.set_item("mass_matrix", matrix(&o.mass_matrix))?;
+    d.set_item("damping", matrix(&o.damping))?;
+    d.set_item("stiffness", matrix(&o.stiffness))?;
+    let list = PyList::empty(py);
+    for m in &o.modes {
+        let e = PyDict::new(py);
+        e.set_item("omega", m.omega)?;
+        e.set_item("frequency", m.frequency)?;
+        e.set_item("period", m.period)?;
+        e.set_item("damping_ratio", m.damping_ratio)?;
+        e.set_item("damped_period", m.damped_period)?;
+        e.set_item("shape", m.shape.clone())?;
+        list.append(e)?;
+    }
+    d.set_item("modes", list)?;
+    Ok(d)
+}
+
 /// The flat origins and rotations of [`frames`] (reshaped on the Python side).
 type OriginsAndRotations<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
 
@@ -551,6 +615,7 @@ fn _engine(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(columns, m)?)?;
     m.add_function(wrap_pyfunction!(summary_metrics, m)?)?;
     m.add_function(wrap_pyfunction!(info, m)?)?;
+    m.add_function(wrap_pyfunction!(modes, m)?)?;
     m.add_function(wrap_pyfunction!(frames, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

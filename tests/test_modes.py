@@ -16,11 +16,11 @@ import math
 
 import numpy as np
 import pytest
+from test_chains import DENSITIES, DIMS, four_body, sympy_m_k
 
 import cranepy
 from cranepy import Constant, Scenario, ScenarioError, Wind, shaping
 from cranepy.cli import main
-from test_chains import DENSITIES, DIMS, four_body, sympy_m_k
 
 
 def with_damping(sc: Scenario, **damping: float) -> Scenario:

@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any, Union
+from typing import Any
 
 import numpy as np
 import polars as pl
@@ -82,7 +82,7 @@ class Shaper:
 
 #: A mode as :func:`cranepy.modes` gives it: a row (a mapping with ``frequency`` [Hz] and
 #: ``damping_ratio``) or a frame of rows (one shaper per row, convolved: a multi-mode shaper).
-ModeSpec = Union[float, Mapping[str, Any], pl.DataFrame]
+ModeSpec = float | Mapping[str, Any] | pl.DataFrame
 
 
 def _design(frequency: ModeSpec, damping_ratio: float | None, one: Callable[[float, float], Shaper]) -> Shaper:

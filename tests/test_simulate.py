@@ -44,15 +44,31 @@ def test_frictionless_has_no_modes_or_friction():
 
 
 def test_step_size_too_small_raises_with_partial_results():
-    sc = cranepy.Scenario.paper(rtol=1e-18, atol=1e-300, min_step=1e-6)
+    # The smallest relative tolerance accepted, no absolute one and a floor on the step: the
+    # stick–slip transitions at ~3.9 s ask for steps below min_step.
+    sc = cranepy.Scenario.paper(rtol=1e-15, atol=1e-300, min_step=1e-6)
     with pytest.raises(IntegrationError) as info:
         cranepy.simulate(sc)
     e = info.value
     assert isinstance(e, cranepy.CraneError)
     assert e.cause == "step_size_too_small"
-    assert "below the minimum" in str(e) and f"t = {e.time:g} s" in str(e)
+    assert "below the minimum" in str(e) and f"t = {e.time!r} s" in str(e)
     assert isinstance(e.partial, cranepy.Result)
     assert e.partial.table["t"].max() <= e.time
+
+
+@pytest.mark.parametrize(("changes", "field", "words"), [
+    ({"rtol": 1e-18}, "rtol", "cannot be met"),
+    ({"max_step": 1e-12, "t_end": 2.0}, "max_step", "needs at least 2.000e12 steps"),
+    ({"max_step": 1e-3, "max_steps": 29_999}, "max_step", "step limit of 29999 steps"),
+])
+def test_runs_that_cannot_finish_are_refused_at_once(changes, field, words):
+    """A tolerance below double precision's rounding, or a step bound that needs more steps than
+    max_steps, fails before the run (not minutes later at the step limit)."""
+    with pytest.raises(ScenarioError) as info:
+        cranepy.simulate(cranepy.Scenario.paper(**changes))
+    assert info.value.field == field and words in str(info.value), str(info.value)
+    cranepy.Scenario.paper(max_step=1e-3, max_steps=30_000, t_end=30.0).validate()  # exactly enough
 
 
 def test_row_limit_refused_before_the_run():

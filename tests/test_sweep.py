@@ -50,7 +50,7 @@ def test_failures_are_recorded_and_the_sweep_goes_on():
         {"slew.ramp": 0.5},
         {"slew.ramp": 3.0},                      # longer than half the trapezoid: invalid
         {"bodies[2].density": -1.0},             # invalid
-        {"rtol": 1e-18, "atol": 1e-300, "min_step": 1e-6},  # fails part-way
+        {"rtol": 1e-15, "atol": 1e-300, "min_step": 1e-6},  # fails part-way
         BASE.replace(slew=Trapezoid(start=1.0, end=3.0, peak=0.1, ramp=0.5)),
     ]
     f = cranepy.sweep(BASE, scenarios=items, progress=False)

@@ -448,10 +448,14 @@ class Scenario:
       regular grid, each exact (the dense output at that time): a measurement's own sampling
       times, for :func:`cranepy.fit`.
     - ``t_end`` [s], ``output_step`` [s] (regular output grid), ``rtol``, ``atol`` (local error
-      tolerances of the step control), ``max_step`` [s] (default 0.001, the paper's),
-      ``min_step`` [s], ``event_tolerance`` [s] (time tolerance of event location);
-      ``max_rows``: a run whose output grid would have more rows is refused before it starts;
-      ``max_steps``: a run stops with an ``IntegrationError`` after this many steps;
+      tolerances of the step control; default 3e-11 and 1e-12; rtol ≥ 1e-15, what double
+      precision can meet), ``max_step`` [s] (default 0.2; the defaults are the cheapest settings
+      that keep the paper's run within 1e-9 rad of the converged solution with every event
+      found, docs/performance.md; 0.001 is the paper's own setting), ``min_step`` [s],
+      ``event_tolerance`` [s] (time tolerance of event location); ``max_rows``: a run whose
+      output grid would have more rows is refused before it starts; ``max_steps``: a run stops
+      with an ``IntegrationError`` after this many steps, and one whose ``t_end/max_step``
+      exceeds it is refused before it starts;
       ``error_estimate``: ``"step-doubling"`` (each step against two half steps, 11 RHS
       evaluations a step, the accepted value Richardson-extrapolated) or ``"embedded"`` (RK4's
       third-order FSAL companion, 4 evaluations a step).
@@ -469,9 +473,9 @@ class Scenario:
     t_end: float = 30.0
     output_step: float = 0.01
     output_times: tuple[float, ...] | None = None
-    rtol: float = 1e-9
+    rtol: float = 3e-11
     atol: float = 1e-12
-    max_step: float = 1e-3
+    max_step: float = 0.2
     min_step: float = 1e-12
     event_tolerance: float = 1e-12
     max_rows: int = 10_000_000

@@ -7,7 +7,7 @@ use thiserror::Error;
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ModelError {
     /// A numeric field outside what is allowed.
-    #[error("{field} = {value}: must be {allowed}")]
+    #[error("{field} = {}: must be {allowed}", number(*.value))]
     Invalid {
         /// Path of the field, e.g. `bodies[2].density`.
         field: String,
@@ -24,6 +24,26 @@ pub enum ModelError {
         /// What is wrong and what is allowed.
         message: String,
     },
+}
+
+/// A number as an error message shows it: plain, or when tiny or huge in exponent form with at
+/// least two exponent digits, as Python writes it (`1e-18`, `-1e-09`, not eighteen decimals).
+fn number(value: f64) -> String {
+    if value != 0.0 && value.is_finite() && !(1e-4..1e15).contains(&value.abs()) {
+        let text = format!("{value:e}");
+        match text.split_once('e') {
+            Some((mantissa, exponent)) => {
+                let (sign, digits) = match exponent.strip_prefix('-') {
+                    Some(d) => ("-", d),
+                    None => ("+", exponent),
+                };
+                format!("{mantissa}e{sign}{digits:0>2}")
+            }
+            None => text,
+        }
+    } else {
+        format!("{value}")
+    }
 }
 
 impl ModelError {

@@ -53,6 +53,18 @@ impl Default for Settings {
     }
 }
 
+impl Settings {
+    /// The paper's own step control, as the engine ran it before its defaults were measured
+    /// (MODEL.md §7): RK4 with step doubling, rtol 1e-9, atol 1e-12, steps of at most 0.001 s.
+    pub fn paper() -> Self {
+        let mut s = Settings::default();
+        s.step.rtol = 1e-9;
+        s.step.atol = 1e-12;
+        s.step.max_step = 1e-3;
+        s
+    }
+}
+
 /// A completed run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Output {
@@ -93,7 +105,12 @@ impl From<SimError> for Failure {
     }
 }
 
-/// Validate the run settings; `Err` names the field.
+/// The smallest relative tolerance accepted: ten units of rounding of a double.
+pub const MIN_RTOL: f64 = 1e-15;
+
+/// Validate the run settings; `Err` names the field. A run that cannot finish is refused here,
+/// before it starts: a relative tolerance below [`MIN_RTOL`], or a step bound that needs more
+/// steps than `max_steps` to reach `t_end`.
 pub fn check_settings(s: &Settings) -> Result<(), crate::error::ModelError> {
     use crate::error::positive;
     positive("t_end", s.t_end)?;
@@ -152,6 +169,32 @@ pub fn check_settings(s: &Settings) -> Result<(), crate::error::ModelError> {
                  (max_rows): t_end = {} s makes {rows:.3e} rows; lengthen output_step, shorten \
                  t_end or raise max_rows",
                 s.max_rows, s.t_end
+            ),
+        ));
+    }
+    // Double precision rounds each component of a step at ~1.1e-16 of its size: a relative
+    // tolerance below that is never met, and the run would shrink its steps to min_step.
+    if s.step.rtol < MIN_RTOL {
+        return Err(crate::error::ModelError::invalid(
+            "rtol",
+            s.step.rtol,
+            format!(
+                "≥ {MIN_RTOL:e} (double precision rounds every step at ~1.1e-16 of each value: \
+                 a smaller relative tolerance cannot be met)"
+            ),
+        ));
+    }
+    // No step is longer than max_step: a run needs at least t_end/max_step of them.
+    let fewest = (s.t_end / s.step.max_step).ceil();
+    if fewest > s.max_steps as f64 {
+        return Err(crate::error::ModelError::invalid(
+            "max_step",
+            s.step.max_step,
+            format!(
+                "large enough that t_end/max_step stays within the step limit of {} steps \
+                 (max_steps): t_end = {} s needs at least {fewest:.3e} steps of max_step; \
+                 lengthen max_step, shorten t_end or raise max_steps",
+                s.max_steps, s.t_end
             ),
         ));
     }

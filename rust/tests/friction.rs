@@ -733,9 +733,41 @@ fn breakaway_at_the_right_instant() {
 // 4. The paper scenario with friction: regression pins and invariants.
 // ---------------------------------------------------------------------------------------------
 
+/// The paper's run at the paper's own step control (`Settings::paper()`: max step 1 ms).
 fn paper_run() -> Output {
     let chain = Chain::crane(CraneSpec::paper(true)).unwrap();
-    simulate(&chain, &[0.0, 0.0], &[0.0, 0.0], &Settings::default()).unwrap()
+    simulate(&chain, &[0.0, 0.0], &[0.0, 0.0], &Settings::paper()).unwrap()
+}
+
+/// The engine's defaults (rtol 3e-11, atol 1e-12, max step 0.2 s) against the paper's own
+/// setting: the same events in the same order, at times within 1e-8 s, angles within 1e-9 rad
+/// on the whole grid (the paper setting is within 3e-11 rad of the converged solution), at a
+/// fraction of the steps. The step count is pinned, so that a change shows up and is looked at.
+#[test]
+fn defaults_reproduce_the_paper_setting() {
+    let chain = Chain::crane(CraneSpec::paper(true)).unwrap();
+    let fine = paper_run();
+    let out = simulate(&chain, &[0.0, 0.0], &[0.0, 0.0], &Settings::default()).unwrap();
+    assert_eq!(out.events.len(), fine.events.len());
+    for (a, b) in out.events.iter().zip(&fine.events) {
+        assert_eq!((&a.joint, a.kind, a.from, a.to), (&b.joint, b.kind, b.from, b.to));
+        assert!((a.t - b.t).abs() < 1e-8, "{a:?} vs {b:?}");
+    }
+    for name in ["theta1", "theta2"] {
+        let err = col(&out, name)
+            .iter()
+            .zip(col(&fine, name))
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(err < 1e-9, "{name}: {err:e}");
+    }
+    assert_eq!(col(&out, "t").len(), col(&fine, "t").len());
+    // Observed 2 442 steps (30 076 at the paper's setting).
+    assert!(
+        (2_300..=2_600).contains(&out.stats.steps),
+        "steps {}",
+        out.stats.steps
+    );
 }
 
 #[test]
@@ -755,7 +787,7 @@ fn paper_scenario_with_friction() {
     .map(|k| (k, count(k)))
     .collect();
 
-    // --- Regression pins (observed with Settings::default(): RK4 with step doubling, rtol
+    // --- Regression pins (observed with the paper's setting, then Settings::default(): RK4 with step doubling, rtol
     // 1e-9, atol 1e-12, max step 1 ms, event tolerance 1e-9 s; they held unchanged when the
     // tolerance became 1e-12 s and the dense output quintic). They are not derived from
     // theory: they record what the engine did when this test was written, so that a change

@@ -99,14 +99,27 @@ pub enum ErrorEstimate {
     Embedded,
 }
 
+/// Default relative tolerance, with [`DEFAULT_ATOL`] and [`DEFAULT_MAX_STEP`] the cheapest
+/// settings measured to keep the paper's run within 1e-9 rad of the converged solution on its
+/// whole output grid with every event found, with a margin that holds them on other chains,
+/// boom motion, overlapping drives, high friction and a 120 s free swing (MODEL.md §7;
+/// docs/performance.md has the table).
+pub const DEFAULT_RTOL: f64 = 3e-11;
+/// Default absolute tolerance (state units: rad, rad/s, J).
+pub const DEFAULT_ATOL: f64 = 1e-12;
+/// Default largest step [s]: long enough that the error control, not the cap, sets the steps
+/// (the paper's 0.001 s cap bought no accuracy once events are located).
+pub const DEFAULT_MAX_STEP: f64 = 0.2;
+
 /// Step-size control settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepSettings {
-    /// Relative tolerance of the local error (default 1e-9).
+    /// Relative tolerance of the local error (default [`DEFAULT_RTOL`]; at least
+    /// `crate::simulate::MIN_RTOL`).
     pub rtol: f64,
-    /// Absolute tolerance of the local error (default 1e-12, in the state's units).
+    /// Absolute tolerance of the local error (default [`DEFAULT_ATOL`], in the state's units).
     pub atol: f64,
-    /// Largest step [s]; default 0.001 s, the paper's.
+    /// Largest step [s] (default [`DEFAULT_MAX_STEP`]; 0.001 s is the paper's own setting).
     pub max_step: f64,
     /// Smallest step [s] before the run stops with [`SimError::StepSizeTooSmall`]; default 1e-12 s.
     pub min_step: f64,
@@ -121,9 +134,9 @@ pub struct StepSettings {
 impl Default for StepSettings {
     fn default() -> Self {
         StepSettings {
-            rtol: 1e-9,
-            atol: 1e-12,
-            max_step: 1e-3,
+            rtol: DEFAULT_RTOL,
+            atol: DEFAULT_ATOL,
+            max_step: DEFAULT_MAX_STEP,
             min_step: 1e-12,
             first_step: None,
             locator: EventLocator::default(),

@@ -59,9 +59,10 @@ def main() -> None:
                 t0 = time.perf_counter()
                 results[name] = cranepy.simulate(sc)
                 times[name].append(time.perf_counter() - t0)
-        lines += [f"## {label}", "", f"Converged solution checked to {ref_err:.1e} rad; {ref.events.height} events.", "",
-                  "| settings | max \\|Δθ\\| on the grid [rad] | events found | event times [s] | steps | RHS evaluations "
-                  "| median time [ms] |", "|---|---|---|---|---|---|---|"]
+        lines += [f"## {label}", "",
+                  f"Converged solution checked to {ref_err:.1e} rad; {ref.events.height} events.", "",
+                  "| settings | max \\|Δθ\\| on the grid [rad] | events found | event times [s] | steps "
+                  "| RHS evaluations | median time [ms] |", "|---|---|---|---|---|---|---|"]
         for name, r in results.items():
             err = float(np.max(np.abs(angles(r) - angles(ref))))
             a, b = ref.events, r.events

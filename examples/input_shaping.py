@@ -197,7 +197,8 @@ def report(rows: list[Row], robust: dict[str, dict[str, np.ndarray]],
                      f"{r.residual_theta2:.4g} | {cut} | {r.extra_time:.3f} |")
     band = np.abs(ERRORS) <= 0.15 + 1e-12
     lines += ["", "Residual θ₂ relative to the unshaped one, worst case over the model error (frictionless):", "",
-              "| model error | shaper | worst within ±15 % (simulated) | V(ω) theory | worst within ±30 % (simulated) |",
+              "| model error | shaper | worst within ±15 % (simulated) | V(ω) theory "
+              "| worst within ±30 % (simulated) |",
               "|---|---|---|---|---|"]
     for kind, data in robust.items():
         for n in SHAPERS:

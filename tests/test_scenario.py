@@ -107,7 +107,7 @@ CASES: list[Any] = [
     ("max_step negative", lambda: PAPER.replace(max_step=-1e-3), "max_step", -1e-3),
     ("max_step NaN", lambda: PAPER.replace(max_step=NAN), "max_step", NAN),
     ("max_step inf", lambda: PAPER.replace(max_step=INF), "max_step", INF),
-    ("min_step > max_step", lambda: PAPER.replace(min_step=0.01), "min_step", 0.01),
+    ("min_step > max_step", lambda: PAPER.replace(min_step=0.5), "min_step", 0.5),
     ("event_tolerance zero", lambda: PAPER.replace(event_tolerance=0.0), "event_tolerance", 0.0),
     # --- trapezoids
     ("ramp longer than half", lambda: PAPER.replace(slew=Trapezoid(start=3.0, end=7.0, peak=0.25, ramp=2.5)), "slew.ramp", 2.5),

@@ -52,7 +52,8 @@ def test_step_size_too_small_raises_with_partial_results():
     e = info.value
     assert isinstance(e, cranepy.CraneError)
     assert e.cause == "step_size_too_small"
-    assert "below the minimum" in str(e) and f"t = {e.time!r} s" in str(e)
+    shown = repr(e.time).removesuffix(".0")           # as the engine prints a time: 3, 3.89…
+    assert "below the minimum" in str(e) and f"t = {shown} s" in str(e)
     assert isinstance(e.partial, cranepy.Result)
     assert e.partial.table["t"].max() <= e.time
 

@@ -39,6 +39,9 @@ pub enum Profile {
     /// command (a trapezoid convolved with a shaper's impulses, MODEL.md §12) is one exactly.
     /// Every point is a breakpoint.
     Linear(Linear),
+    /// A commanded drive (MODEL.md §10): a servo that follows velocity commands held between
+    /// command instants, with an acceleration limit and a first-order lag, in closed form.
+    Servo(Servo),
 }
 
 impl Profile {
@@ -144,6 +147,7 @@ impl Profile {
             } => trapezoid_eval(*start, *end, *peak, *ramp, t, anchor),
             Profile::Tabulated(p) => p.eval(t, anchor),
             Profile::Linear(p) => p.eval(t, anchor),
+            Profile::Servo(p) => p.eval(t, anchor),
         }
     }
 
@@ -160,13 +164,17 @@ impl Profile {
             }
             Profile::Tabulated(p) => p.times.clone(),
             Profile::Linear(p) => p.times.clone(),
+            Profile::Servo(p) => p.breakpoints(),
         }
     }
 
     /// Whether f is continuously differentiable everywhere (needed when f is a position: a jump
     /// of its derivative would be a velocity jump, an impulse the chain cannot take).
     pub fn is_c1(&self) -> bool {
-        !matches!(self, Profile::Trapezoid { .. } | Profile::Linear(_))
+        !matches!(
+            self,
+            Profile::Trapezoid { .. } | Profile::Linear(_) | Profile::Servo(_)
+        )
     }
 }
 
@@ -367,8 +375,312 @@ impl Pchip {
     }
 }
 
-/// A profile as data (what a scenario file or the Python package sends): `{"kind": "trapezoid", start, end, peak, ramp}`, `{"kind": "constant", value}`
-/// or `{"kind": "tabulated", times, values}`.
+/// A commanded drive velocity (MODEL.md §10): commands u held from each command instant to
+/// the next, followed by the servo law `v̇ = clamp((u − v)/T, −a_max, a_max)` (T = 0: a ramp
+/// at ±a_max to u, then held), u clipped to |u| ≤ v_max where a limit is given.
+///
+/// Between command instants the motion is in closed form: a linear ramp at ±a_max while
+/// |u − v| > a_max·T, then (T > 0) the exponential approach `v = u − (u − v_c)·e^{−(t−t_c)/T}`,
+/// or (T = 0) the hold at u. The motion is kept as a list of such pieces; each piece's start
+/// is a breakpoint (a command that changes the motion, a ramp's end), known when its command
+/// is given. A command equal to the one in effect changes nothing and is no breakpoint.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Servo {
+    /// Acceleration limit a_max > 0 [rad/s² or m/s²].
+    pub accel: f64,
+    /// First-order lag T ≥ 0 [s].
+    pub lag: f64,
+    /// Velocity limit v_max > 0 of the commands [rad/s or m/s]; `None`: none.
+    pub v_max: Option<f64>,
+    /// Velocity before the first command [rad/s or m/s].
+    pub initial: f64,
+    /// Command instants so far [s], increasing.
+    times: Vec<f64>,
+    /// The commands at those instants, clipped.
+    commands: Vec<f64>,
+    /// The motion, piece by piece from t = 0 (never empty; the first piece starts at 0).
+    pieces: Vec<Piece>,
+}
+
+/// One closed-form piece of a servo's motion, from `t0` with velocity `v0` and position
+/// `p0` = ∫₀^{t0} v.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Piece {
+    t0: f64,
+    v0: f64,
+    p0: f64,
+    shape: Shape,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Shape {
+    /// v = v0.
+    Hold,
+    /// A ramp of `slope` = ±a_max reaching `v1` at `t1` with position `p1` there. `from_end`:
+    /// evaluated from its end (the end nearer rest), so that a ramp to rest is `a·(t1 − t)`
+    /// with one rounding, as a trapezoid's.
+    Ramp {
+        slope: f64,
+        t1: f64,
+        v1: f64,
+        p1: f64,
+        from_end: bool,
+    },
+    /// v = u − (u − v0)·e^{−(t − t0)/T}.
+    Approach { target: f64, lag: f64 },
+}
+
+impl Piece {
+    /// (v, v̇, v̈, ∫₀ᵗ v) at t.
+    fn eval(&self, t: f64) -> (f64, f64, f64, f64) {
+        match self.shape {
+            Shape::Hold => (self.v0, 0.0, 0.0, self.p0 + self.v0 * (t - self.t0)),
+            Shape::Ramp {
+                slope,
+                t1,
+                v1,
+                p1,
+                from_end,
+            } => {
+                if from_end {
+                    let s = t1 - t;
+                    let v = v1 - slope * s;
+                    (v, slope, 0.0, p1 - (v1 * s - 0.5 * slope * s * s))
+                } else {
+                    let s = t - self.t0;
+                    let v = self.v0 + slope * s;
+                    (v, slope, 0.0, self.p0 + self.v0 * s + 0.5 * slope * s * s)
+                }
+            }
+            Shape::Approach { target, lag } => {
+                let s = t - self.t0;
+                let d = target - self.v0;
+                let e = (-s / lag).exp();
+                // ∫ (u − d·e^{−s/T}) ds = u·s + d·T·(e^{−s/T} − 1), the bracket by expm1.
+                (
+                    target - d * e,
+                    d * e / lag,
+                    -d * e / (lag * lag),
+                    self.p0 + target * s + d * lag * (-s / lag).exp_m1(),
+                )
+            }
+        }
+    }
+}
+
+impl Servo {
+    /// A servo, checked: `accel` > 0, `lag` ≥ 0, `v_max` > 0 (or none), `initial` within
+    /// ±v_max, the commands finite at finite, increasing times ≥ 0. `field` names it in errors.
+    pub fn new(
+        field: &str,
+        accel: f64,
+        lag: f64,
+        v_max: Option<f64>,
+        initial: f64,
+        times: &[f64],
+        commands: &[f64],
+    ) -> Result<Self, ModelError> {
+        if !(accel.is_finite() && accel > 0.0) {
+            return Err(ModelError::invalid(
+                format!("{field}.accel"),
+                accel,
+                "a finite acceleration limit > 0 [rad/s² or m/s²]",
+            ));
+        }
+        if !(lag.is_finite() && lag >= 0.0) {
+            return Err(ModelError::invalid(
+                format!("{field}.lag"),
+                lag,
+                "a finite time constant ≥ 0 [s] (0: no lag)",
+            ));
+        }
+        if let Some(v) = v_max {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(ModelError::invalid(
+                    format!("{field}.v_max"),
+                    v,
+                    "a finite velocity limit > 0 [rad/s or m/s], or none",
+                ));
+            }
+        }
+        if !initial.is_finite() || v_max.is_some_and(|v| initial.abs() > v) {
+            return Err(ModelError::invalid(
+                format!("{field}.initial"),
+                initial,
+                format!(
+                    "a finite velocity [rad/s or m/s]{}",
+                    v_max.map_or(String::new(), |v| format!(" within ±v_max = {v}"))
+                ),
+            ));
+        }
+        if times.len() != commands.len() {
+            return Err(ModelError::invalid(
+                format!("{field}.commands"),
+                commands.len() as f64,
+                format!("as many commands as times ({})", times.len()),
+            ));
+        }
+        let mut servo = Servo {
+            accel,
+            lag,
+            v_max,
+            initial,
+            times: Vec::with_capacity(times.len()),
+            commands: Vec::with_capacity(times.len()),
+            pieces: vec![Piece {
+                t0: 0.0,
+                v0: initial,
+                p0: 0.0,
+                shape: Shape::Hold,
+            }],
+        };
+        for (i, (&t, &u)) in times.iter().zip(commands).enumerate() {
+            if !(t.is_finite() && t >= 0.0) {
+                return Err(ModelError::invalid(
+                    format!("{field}.times[{i}]"),
+                    t,
+                    "a finite time ≥ 0 [s]",
+                ));
+            }
+            if i > 0 && t <= times[i - 1] {
+                return Err(ModelError::invalid(
+                    format!("{field}.times[{i}]"),
+                    t,
+                    format!("strictly greater than times[{}] = {}", i - 1, times[i - 1]),
+                ));
+            }
+            servo.command(&format!("{field}.commands[{i}]"), t, u)?;
+        }
+        Ok(servo)
+    }
+
+    /// The command in effect (the initial velocity before the first command).
+    pub fn current_command(&self) -> f64 {
+        self.commands.last().copied().unwrap_or(self.initial)
+    }
+
+    /// The command instants so far [s] and their commands (clipped).
+    pub fn history(&self) -> (&[f64], &[f64]) {
+        (&self.times, &self.commands)
+    }
+
+    /// Command `u` from time `t` on (not before the last command instant); the future motion
+    /// is planned anew from the state at t. Returns whether the motion changed (a command
+    /// equal to the one in effect does not change it). `field` names the command in errors.
+    pub fn command(&mut self, field: &str, t: f64, u: f64) -> Result<bool, ModelError> {
+        if !u.is_finite() {
+            return Err(ModelError::invalid(
+                field.to_string(),
+                u,
+                "a finite velocity command [rad/s or m/s]",
+            ));
+        }
+        if let Some(&last) = self.times.last() {
+            if !(t >= last) {
+                return Err(ModelError::invalid(
+                    field.to_string(),
+                    t,
+                    format!("a command time not before the last one, {last} s"),
+                ));
+            }
+        }
+        let u = match self.v_max {
+            Some(v) => u.clamp(-v, v),
+            None => u,
+        };
+        let changed = u != self.current_command();
+        match self.times.last() {
+            Some(&last) if last == t => {
+                // A second command at the same instant replaces the first.
+                *self.commands.last_mut().expect("a time has its command") = u;
+            }
+            _ => {
+                self.times.push(t);
+                self.commands.push(u);
+            }
+        }
+        if changed {
+            self.plan(t, u);
+        }
+        Ok(changed)
+    }
+
+    /// Replace the motion from t on by the servo's answer to the command u.
+    fn plan(&mut self, t: f64, u: f64) {
+        let (v, _, _, p) = self.eval(t, t);
+        // Pieces that start at or after t were planned for the old command.
+        let keep = self.pieces.partition_point(|x| x.t0 < t);
+        self.pieces.truncate(keep);
+        let (a, lag) = (self.accel, self.lag);
+        let gap = u - v;
+        if gap == 0.0 {
+            self.pieces.push(Piece {
+                t0: t,
+                v0: v,
+                p0: p,
+                shape: Shape::Hold,
+            });
+            return;
+        }
+        let slope = a.copysign(gap);
+        // The ramp runs while |u − v| > a·T; it ends at v1 = u − sign·a·T.
+        let band = a * lag;
+        let (mut t_next, mut v_next, mut p_next) = (t, v, p);
+        if gap.abs() > band {
+            let v1 = u - slope * lag;
+            let t1 = t + (v1 - v).abs() / a;
+            let p1 = p + 0.5 * (v + v1) * (t1 - t);
+            self.pieces.push(Piece {
+                t0: t,
+                v0: v,
+                p0: p,
+                shape: Shape::Ramp {
+                    slope,
+                    t1,
+                    v1,
+                    p1,
+                    from_end: v1.abs() < v.abs(),
+                },
+            });
+            (t_next, v_next, p_next) = (t1, v1, p1);
+        }
+        self.pieces.push(Piece {
+            t0: t_next,
+            v0: v_next,
+            p0: p_next,
+            shape: if lag == 0.0 || v_next == u {
+                Shape::Hold
+            } else {
+                Shape::Approach { target: u, lag }
+            },
+        });
+    }
+
+    /// (v, v̇, v̈, ∫₀ᵗ v) on the piece that contains `anchor`.
+    fn eval(&self, t: f64, anchor: f64) -> (f64, f64, f64, f64) {
+        let i = self
+            .pieces
+            .partition_point(|x| x.t0 <= anchor)
+            .saturating_sub(1);
+        self.pieces[i].eval(t)
+    }
+
+    /// The pieces' starts after t = 0.
+    fn breakpoints(&self) -> Vec<f64> {
+        let mut b: Vec<f64> = self
+            .pieces
+            .iter()
+            .map(|p| p.t0)
+            .filter(|&t| t > 0.0)
+            .collect();
+        b.dedup();
+        b
+    }
+}
+
+/// A profile as data (what a scenario file or the Python package sends): `{"kind": "trapezoid", start, end, peak, ramp}`, `{"kind": "constant", value}`,
+/// `{"kind": "tabulated", times, values}`, `{"kind": "linear", times, values}` or
+/// `{"kind": "servo", accel, lag, v_max, times, commands, initial}`.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
 pub enum ProfileData {
@@ -402,6 +714,26 @@ pub enum ProfileData {
         /// values
         values: Vec<Num>,
     },
+    /// A commanded drive ([`Servo`]).
+    Servo {
+        /// a_max [rad/s² or m/s²]
+        accel: Num,
+        /// T [s] (default 0)
+        #[serde(default)]
+        lag: Option<Num>,
+        /// [rad/s or m/s] (default: none)
+        #[serde(default)]
+        v_max: Option<Num>,
+        /// Command instants [s].
+        #[serde(default)]
+        times: Vec<Num>,
+        /// Commands [rad/s or m/s].
+        #[serde(default)]
+        commands: Vec<Num>,
+        /// Velocity before the first command [rad/s or m/s] (default 0).
+        #[serde(default)]
+        initial: Option<Num>,
+    },
 }
 
 impl ProfileData {
@@ -426,6 +758,26 @@ impl ProfileData {
                 let t: Vec<f64> = times.iter().map(|x| x.0).collect();
                 let v: Vec<f64> = values.iter().map(|x| x.0).collect();
                 Profile::linear(field, &t, &v)
+            }
+            ProfileData::Servo {
+                accel,
+                lag,
+                v_max,
+                times,
+                commands,
+                initial,
+            } => {
+                let t: Vec<f64> = times.iter().map(|x| x.0).collect();
+                let u: Vec<f64> = commands.iter().map(|x| x.0).collect();
+                Ok(Profile::Servo(Servo::new(
+                    field,
+                    accel.0,
+                    lag.map_or(0.0, |x| x.0),
+                    v_max.map(|x| x.0),
+                    initial.map_or(0.0, |x| x.0),
+                    &t,
+                    &u,
+                )?))
             }
         }
     }
@@ -481,6 +833,17 @@ impl Input {
                 let (f, df, ddf, _) = p.eval_at(t, anchor);
                 (f, df, ddf)
             }
+        }
+    }
+
+    /// The servo behind a commanded rate, if this is one.
+    pub fn servo_mut(&mut self) -> Option<&mut Servo> {
+        match self {
+            Input::Rate {
+                rate: Profile::Servo(s),
+                ..
+            } => Some(s),
+            _ => None,
         }
     }
 
@@ -543,6 +906,100 @@ mod tests {
         assert_eq!(p.eval_at(2.0, 1.5).1, 2.0);
         assert_eq!(p.eval_at(2.0, 2.0).1, -0.5);
         assert!(!p.is_c1());
+    }
+
+    /// Steps 0 → V at t₀ and V → 0 at t₁ with a_max = V/ramp: the paper's trapezoids, bit for bit.
+    #[test]
+    fn servo_steps_reproduce_trapezoids_exactly() {
+        for (t0, t1, v, r) in [(3.0, 6.0, 0.25, 1.0), (7.0, 9.5, 0.5, 0.5)] {
+            let trap = Profile::trapezoid("t", t0, t1 + r, v, r).unwrap();
+            let servo = Profile::Servo(
+                Servo::new("s", v / r, 0.0, None, 0.0, &[t0, t1], &[v, 0.0]).unwrap(),
+            );
+            assert_eq!(servo.breakpoints(), trap.breakpoints());
+            for k in 0..=30_000 {
+                let t = k as f64 * 1e-3 + 1e-4 * (k % 7) as f64;
+                for anchor in [t, (t - 1e-3).max(0.0)] {
+                    let (a, b) = (servo.eval_at(t, anchor), trap.eval_at(t, anchor));
+                    assert_eq!(a.0.to_bits(), b.0.to_bits(), "v at {t}");
+                    assert_eq!(a.1.to_bits(), b.1.to_bits(), "a at {t}");
+                    assert_eq!(a.3.to_bits(), b.3.to_bits(), "∫ at {t}");
+                }
+            }
+        }
+    }
+
+    /// With a lag the closed form is the solution of v̇ = clamp((u − v)/T, ±a).
+    #[test]
+    fn servo_lag_matches_the_ode() {
+        let (a, lag) = (0.5, 0.4);
+        let s = Servo::new("s", a, lag, Some(0.3), 0.0, &[1.0, 4.0], &[0.5, -0.1]).unwrap();
+        let p = Profile::Servo(s);
+        // v_max clips the first command to 0.3. RK4 on (x, v) in steps of h; the command is
+        // that of the step (the instants fall between steps).
+        let (mut v, mut x) = (0.0_f64, 0.0_f64);
+        let h = 1e-5;
+        let per_second = 100_000usize;
+        for k in 0..8 * per_second {
+            let cmd = if k < per_second {
+                0.0
+            } else if k < 4 * per_second {
+                0.3
+            } else {
+                -0.1
+            };
+            let f = |v: f64| ((cmd - v) / lag).clamp(-a, a);
+            let k1 = f(v);
+            let k2 = f(v + 0.5 * h * k1);
+            let k3 = f(v + 0.5 * h * k2);
+            let k4 = f(v + h * k3);
+            x += h * (v + 2.0 * (v + 0.5 * h * k1) + 2.0 * (v + 0.5 * h * k2) + (v + h * k3)) / 6.0;
+            v += h * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0;
+            if (k + 1) % 5_000 == 0 {
+                let t = (k + 1) as f64 / per_second as f64;
+                let (pv, pa, _, px) = p.eval(t);
+                assert!((pv - v).abs() < 1e-9, "v at {t}: {pv} vs {v}");
+                assert!((px - x).abs() < 1e-9, "x at {t}: {px} vs {x}");
+                let want = ((if t < 1.0 {
+                    0.0
+                } else if t < 4.0 {
+                    0.3
+                } else {
+                    -0.1
+                }) - pv)
+                    / lag;
+                assert!((pa - want.clamp(-a, a)).abs() < 1e-9, "v̇ at {t}");
+            }
+        }
+        assert!(p.value(3.9) <= 0.3 && p.value(3.9) > 0.299);
+        numeric_check(&p, &[0.5, 1.2, 1.5, 2.0, 3.0, 4.1, 4.5, 6.0]);
+        // The ramps end where |u − v| = a·T = 0.2: from 0 toward 0.3 at t = 1 + 0.1/0.5; from
+        // ≈ 0.3 toward −0.1 at ≈ 4 + 0.2/0.5.
+        let b = p.breakpoints();
+        assert_eq!(b.len(), 4, "{b:?}");
+        assert!(
+            (b[1] - 1.2).abs() < 1e-15 && (b[3] - 4.4).abs() < 1e-3,
+            "{b:?}"
+        );
+    }
+
+    #[test]
+    fn servo_checks_name_the_field() {
+        let e = Servo::new("slew", 0.0, 0.0, None, 0.0, &[], &[]).unwrap_err();
+        assert!(e.to_string().contains("slew.accel"), "{e}");
+        let e = Servo::new("slew", 1.0, -1.0, None, 0.0, &[], &[]).unwrap_err();
+        assert!(e.to_string().contains("slew.lag"), "{e}");
+        let e = Servo::new("slew", 1.0, 0.0, None, 0.0, &[1.0, 1.0], &[0.0, 1.0]).unwrap_err();
+        assert!(e.to_string().contains("slew.times[1]"), "{e}");
+        let mut s = Servo::new("slew", 1.0, 0.0, None, 0.0, &[1.0], &[1.0]).unwrap();
+        assert!(
+            !s.command("c", 2.0, 1.0).unwrap(),
+            "the same command changes nothing"
+        );
+        assert!(
+            s.command("c", 0.5, 1.0).is_err(),
+            "not before the last command"
+        );
     }
 
     #[test]

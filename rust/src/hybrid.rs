@@ -18,6 +18,8 @@
 //! drive breakpoint and at the start, the joints at rest get a consistent set of modes
 //! ([`Hybrid::decide`]).
 
+use std::borrow::Cow;
+
 use crate::dynamics::{Dynamics, LoopSettings, Solution};
 use crate::error::SimError;
 use crate::friction::{Direction, Mode};
@@ -108,7 +110,8 @@ impl Slot {
 
 /// The chain with its modes, as an ODE system for the integrator.
 pub(crate) struct Hybrid<'a> {
-    pub chain: &'a Chain,
+    /// Borrowed for a run; owned by a stepping simulator, whose commands change its servos.
+    pub chain: Cow<'a, Chain>,
     pub dynamics: Dynamics,
     pub modes: Vec<Mode>,
     loop_settings: LoopSettings,
@@ -122,7 +125,7 @@ pub(crate) struct Hybrid<'a> {
 impl<'a> Hybrid<'a> {
     /// The system for `chain`, its frictional joints slipping the way `qd0` points (modes at
     /// rest are decided by [`Hybrid::start`]).
-    pub fn new(chain: &'a Chain, qd0: &[f64], loop_settings: LoopSettings) -> Self {
+    pub fn new(chain: Cow<'a, Chain>, qd0: &[f64], loop_settings: LoopSettings) -> Self {
         let bands: Vec<Option<f64>> = chain
             .free_joints()
             .iter()
@@ -132,8 +135,8 @@ impl<'a> Hybrid<'a> {
             .map(|k| Mode::slipping(qd0[k], bands[k].unwrap_or(0.0)))
             .collect();
         Hybrid {
+            dynamics: Dynamics::new(&chain),
             chain,
-            dynamics: Dynamics::new(chain),
             modes,
             loop_settings,
             dof: bands.len(),
@@ -162,9 +165,9 @@ impl<'a> Hybrid<'a> {
     pub fn solve_at(&mut self, t: f64, y: &[f64]) -> Result<&Solution, SimError> {
         let d = self.dof;
         self.dynamics
-            .update(self.chain, t, self.anchor, &y[..d], &y[d..2 * d]);
+            .update(&self.chain, t, self.anchor, &y[..d], &y[d..2 * d]);
         self.dynamics
-            .solve(self.chain, &self.modes, &self.loop_settings)
+            .solve(&self.chain, &self.modes, &self.loop_settings)
     }
 
     /// Initial modes: the frictional joints at rest in `y` get consistent modes, each
@@ -490,7 +493,7 @@ impl<'a> Hybrid<'a> {
 
 impl System for Hybrid<'_> {
     fn dim(&self) -> usize {
-        Hybrid::state_len(self.chain)
+        Hybrid::state_len(&self.chain)
     }
 
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), SimError> {

@@ -489,6 +489,11 @@ impl Table {
         self.rows += 1;
     }
 
+    /// Keep the first `rows` rows (a stepping simulator taking back a look ahead).
+    pub fn truncate(&mut self, rows: usize) {
+        self.rows = self.rows.min(rows);
+    }
+
     /// The storage, for handing it over without a copy: `(names, data, capacity, rows)`,
     /// column i in `data[i·capacity .. i·capacity + rows]`.
     pub fn into_raw(self) -> (Vec<String>, Vec<f64>, usize, usize) {
@@ -549,6 +554,22 @@ impl Sampler {
 
     /// One row from `dynamics`, solved at the row's state.
     pub fn push(&mut self, chain: &Chain, dynamics: &Dynamics, s: &RowState<'_>) {
+        let mut row = std::mem::take(&mut self.row);
+        self.fill(chain, dynamics, s, &mut row);
+        self.table.push_row(&row);
+        self.row = row;
+        self.next += 1;
+    }
+
+    /// Keep the first `rows` rows; the next row to fill is the one after them.
+    pub fn truncate(&mut self, rows: usize) {
+        self.table.truncate(rows);
+        self.next = self.table.rows();
+    }
+
+    /// The values of one row (in the order of the columns) into `row`, from `dynamics` solved
+    /// at the row's state.
+    pub fn fill(&self, chain: &Chain, dynamics: &Dynamics, s: &RowState<'_>, row: &mut Vec<f64>) {
         let d = dynamics.free.len();
         let sol = dynamics.solution();
         let kin = &dynamics.kin;
@@ -558,9 +579,9 @@ impl Sampler {
         };
         let (ek, ep) = dynamics.energy(chain);
         let free = &dynamics.free;
-        self.row.clear();
+        row.clear();
         for c in self.columns.iter() {
-            self.row.push(match c.quantity {
+            row.push(match c.quantity {
                 Quantity::Time => s.t,
                 Quantity::Angle(k) => s.y[k],
                 Quantity::Rate(k) => s.y[d + k],
@@ -591,7 +612,5 @@ impl Sampler {
                 Quantity::SourceBodyForce(i, b, a) => sol.source_body[i][b][a],
             });
         }
-        self.table.push_row(&self.row);
-        self.next += 1;
     }
 }

@@ -3,12 +3,15 @@
 //! breakpoint, let the hybrid system handle each stop, and sample the output grid
 //! ([`crate::output`]).
 
+use std::borrow::Cow;
+
+use crate::drive::{Input, Profile, Servo};
 use crate::dynamics::LoopSettings;
 use crate::error::SimError;
 use crate::hybrid::{Change, Hybrid};
 use crate::integrate::System;
 use crate::integrate::{Integrator, Stats, StepRecord, StepSettings};
-use crate::model::Chain;
+use crate::model::{Base, Chain, JointKind};
 use crate::output::{RowState, Sampler};
 
 pub use crate::hybrid::{Event, EventKind};
@@ -232,108 +235,511 @@ pub fn simulate_with_progress(
     settings: &Settings,
     progress: &mut dyn FnMut(f64) -> Control,
 ) -> Result<Output, Failure> {
-    let mut last_report = std::time::Instant::now();
-    check_settings(settings).map_err(SimError::from)?;
-    chain.validate().map_err(SimError::from)?;
-    check_initial(chain, q0, qd0).map_err(SimError::from)?;
-    let dof = chain.dof();
-    let free = chain.free_joints();
-    let mut sys = Hybrid::new(chain, qd0, settings.friction_loop);
-    let mut sampler = Sampler::new(
-        chain,
-        row_count(settings),
-        settings.output_step,
-        settings.output_times.clone(),
-    );
-    let mut events: Vec<Event> = Vec::new();
-    let record = |events: &mut Vec<Event>, t: f64, changes: Vec<Change>| {
-        events.extend(changes.into_iter().map(|c| Event {
+    let mut run = Stepper::new(Cow::Borrowed(chain), q0, qd0, settings)?;
+    match run.advance(settings.t_end, progress) {
+        Ok(()) => run.finish(),
+        Err(error) => Err(run.fail(error)),
+    }
+}
+
+/// Where a commanded drive sits: the boom tip's slew φ̇, or the rate of driven joint `i`
+/// (an index into the chain's joints).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DriveRef {
+    /// The slewing rate φ̇ of a boom-tip base.
+    Slew,
+    /// The rate of driven joint i.
+    Joint(usize),
+}
+
+/// The chain's commanded drives ([`Profile::Servo`]), by name: `slew` for the boom tip's
+/// slewing rate, a driven joint's name for its rate; in that order.
+pub fn servo_drives(chain: &Chain) -> Vec<(String, DriveRef)> {
+    let is_servo = |i: &Input| {
+        matches!(
+            i,
+            Input::Rate {
+                rate: Profile::Servo(_),
+                ..
+            }
+        )
+    };
+    let mut out = Vec::new();
+    if let Base::BoomTip { slew, .. } = &chain.base {
+        if is_servo(slew) {
+            out.push(("slew".to_string(), DriveRef::Slew));
+        }
+    }
+    for (i, j) in chain.joints.iter().enumerate() {
+        if let JointKind::Driven(input) = &j.kind {
+            if is_servo(input) {
+                out.push((j.name.clone(), DriveRef::Joint(i)));
+            }
+        }
+    }
+    out
+}
+
+fn servo_mut(chain: &mut Chain, drive: DriveRef) -> Option<&mut Servo> {
+    match drive {
+        DriveRef::Slew => match &mut chain.base {
+            Base::BoomTip { slew, .. } => slew.servo_mut(),
+            Base::Fixed { .. } => None,
+        },
+        DriveRef::Joint(i) => match &mut chain.joints.get_mut(i)?.kind {
+            JointKind::Driven(input) => input.servo_mut(),
+            JointKind::Free => None,
+        },
+    }
+}
+
+/// A landing on the caller's time whose stop is not handled yet: a command at that time makes
+/// it a breakpoint.
+#[derive(Debug, Clone, Copy)]
+struct Pending {
+    at_breakpoint: bool,
+}
+
+/// What a look ahead changes, kept to take it back.
+#[derive(Debug, Clone)]
+struct Snapshot {
+    it: Integrator,
+    modes: Vec<crate::friction::Mode>,
+    rows: usize,
+    events: usize,
+    next_stop: usize,
+    instant: f64,
+    at_instant: usize,
+    breakpoints_hit: usize,
+    last_t: f64,
+    last_y: Vec<f64>,
+}
+
+/// The hybrid loop as a stepping machine: [`Stepper::advance`] runs it to a time, where the
+/// caller may read the state and command the servos ([`Stepper::command`]); [`simulate`] is
+/// one advance to the end.
+///
+/// A command changes the drive from the caller's time on, so that time must be a step's end
+/// and a breakpoint, as in a run that knew the command in advance. Yet most calls bring no
+/// change, and landing on every call's time would make a run advanced in many small calls
+/// differ from one advanced at once. So the last steps before the caller's time look ahead:
+/// they are taken as if that time were a breakpoint (from a snapshot of the state), and kept if
+/// a command there changes the motion; else they are taken back and the run goes on as if it
+/// had not stopped. Either way the steps are those of one run with the commands known from
+/// the start, bit for bit: many small advances equal one, and commands from a controller equal
+/// the same commands given as a [`Profile::Servo`]'s table.
+pub struct Stepper<'a> {
+    settings: Settings,
+    q0: Vec<f64>,
+    qd0: Vec<f64>,
+    sys: Hybrid<'a>,
+    it: Integrator,
+    sampler: Sampler,
+    events: Vec<Event>,
+    stops: Vec<f64>,
+    next_stop: usize,
+    instant: f64,
+    at_instant: usize,
+    breakpoints_hit: usize,
+    // The last accepted state, for the error report.
+    last_t: f64,
+    last_y: Vec<f64>,
+    buf: Vec<f64>,
+    last_report: std::time::Instant,
+    /// The time the caller has advanced to [s].
+    now: f64,
+    pending: Option<Pending>,
+    /// The state before the look ahead that landed on `now`.
+    ahead: Option<Box<Snapshot>>,
+    /// Whether a command changed a servo's motion at `now`.
+    changed: bool,
+    /// The output row at `now` (the columns of the table).
+    state: Vec<f64>,
+}
+
+impl<'a> Stepper<'a> {
+    /// Check the run and start it at t = 0: modes decided, the first row sampled.
+    pub fn new(
+        chain: Cow<'a, Chain>,
+        q0: &[f64],
+        qd0: &[f64],
+        settings: &Settings,
+    ) -> Result<Self, Failure> {
+        check_settings(settings).map_err(SimError::from)?;
+        chain.validate().map_err(SimError::from)?;
+        check_initial(&chain, q0, qd0).map_err(SimError::from)?;
+        let dof = chain.dof();
+        let mut y: Vec<f64> = q0.iter().chain(qd0).copied().collect();
+        y.resize(Hybrid::state_len(&chain), 0.0);
+        let sampler = Sampler::new(
+            &chain,
+            row_count(settings),
+            settings.output_step,
+            settings.output_times.clone(),
+        );
+        let stops = chain.breakpoints(0.0, settings.t_end);
+        let mut sys = Hybrid::new(chain, qd0, settings.friction_loop);
+        let failed = |error: SimError, sampler: Sampler, events: Vec<Event>, y: &[f64]| Failure {
+            error,
+            partial: Output {
+                table: sampler.table,
+                events,
+                stats: Stats::default(),
+                breakpoints: 0,
+            },
+            state: (0.0, y[..2 * dof].to_vec()),
+        };
+        let initial = match sys.start(&mut y) {
+            Ok(c) => c,
+            Err(e) => return Err(failed(e, sampler, vec![], &y)),
+        };
+        let it = match Integrator::new(&mut sys, 0.0, &y, settings.step) {
+            Ok(it) => it,
+            Err(e) => return Err(failed(e, sampler, vec![], &y)),
+        };
+        let mut run = Stepper {
+            settings: settings.clone(),
+            q0: q0.to_vec(),
+            qd0: qd0.to_vec(),
+            buf: vec![0.0; y.len()],
+            last_y: y[..2 * dof].to_vec(),
+            sys,
+            it,
+            sampler,
+            events: Vec::new(),
+            stops,
+            next_stop: 0,
+            instant: f64::NAN,
+            at_instant: 0,
+            breakpoints_hit: 0,
+            last_t: 0.0,
+            last_report: std::time::Instant::now(),
+            now: 0.0,
+            pending: None,
+            ahead: None,
+            changed: false,
+            state: Vec::new(),
+        };
+        run.record(0.0, initial);
+        let first = (|| {
+            if run.sampler.pending() && run.sampler.time(run.sampler.next) <= 0.0 {
+                sample(&mut run.sampler, &mut run.sys, 0.0, &run.it.y.clone(), 0.0)?;
+            }
+            run.observe()
+        })();
+        match first {
+            Ok(()) => Ok(run),
+            Err(e) => Err(run.fail(e)),
+        }
+    }
+
+    /// The time the run has been advanced to [s].
+    pub fn now(&self) -> f64 {
+        self.now
+    }
+
+    /// The output row at [`Stepper::now`]: one value per column of [`Stepper::columns`], as the
+    /// table would hold it at that time.
+    pub fn state(&self) -> &[f64] {
+        &self.state
+    }
+
+    /// The columns of the table and of [`Stepper::state`].
+    pub fn columns(&self) -> &Columns {
+        &self.sampler.columns
+    }
+
+    /// The chain, with the commands given so far.
+    pub fn chain(&self) -> &Chain {
+        &self.sys.chain
+    }
+
+    /// The results so far: the rows of the output grid up to about now, the events, the work.
+    pub fn output(&self) -> Output {
+        Output {
+            table: self.sampler.table.clone(),
+            events: self.events.clone(),
+            stats: self.it.stats,
+            breakpoints: self.breakpoints_hit,
+        }
+    }
+
+    /// Command servo `drive` to velocity `u` from now on (`field` names it in errors). The
+    /// change takes effect at the next [`Stepper::advance`] (several commands at one time are
+    /// one breakpoint). Returns whether the motion changed.
+    pub fn command(&mut self, drive: DriveRef, field: &str, u: f64) -> Result<bool, SimError> {
+        let t = self.now;
+        let servo = servo_mut(self.sys.chain.to_mut(), drive).ok_or_else(|| {
+            SimError::from(crate::error::ModelError::structure(
+                field,
+                "not a commanded drive (a Servo profile)",
+            ))
+        })?;
+        let changed = servo.command(field, t, u)?;
+        self.changed |= changed;
+        Ok(changed)
+    }
+
+    /// Run to time `target` (≤ t_end; earlier than now: nothing happens), reporting to
+    /// `progress` as [`simulate_with_progress`] does. An error leaves the run at its last
+    /// accepted step, before any look ahead.
+    pub fn advance(
+        &mut self,
+        target: f64,
+        progress: &mut dyn FnMut(f64) -> Control,
+    ) -> Result<(), SimError> {
+        if !(target > self.now) {
+            return Ok(());
+        }
+        let result = self.advance_inner(target, progress);
+        if result.is_err() {
+            if let Some(snap) = self.ahead.take() {
+                self.restore(*snap);
+            }
+            self.pending = None;
+            self.now = self.it.t;
+            // The row at the last step's end (the record is that step's, or a point).
+            let _ = self.observe();
+        }
+        result
+    }
+
+    fn advance_inner(
+        &mut self,
+        target: f64,
+        progress: &mut dyn FnMut(f64) -> Control,
+    ) -> Result<(), SimError> {
+        self.settle()?;
+        let settings = &self.settings;
+        let (t_end, dof) = (settings.t_end, self.sys.dof);
+        // No step is longer than max_step, so none can land on the target from farther away.
+        let reach = settings.step.max_step * (1.0 + 1e-9);
+        while self.it.t < target {
+            if self.it.stats.steps >= self.settings.max_steps {
+                return Err(SimError::StepLimit {
+                    time: self.it.t,
+                    limit: self.settings.max_steps,
+                });
+            }
+            let bp = self.stops.get(self.next_stop).copied().unwrap_or(t_end);
+            let ahead = target < bp && target - self.it.t <= reach;
+            if ahead && self.ahead.is_none() {
+                self.ahead = Some(Box::new(self.snapshot()));
+            }
+            let t_stop = if ahead { target } else { bp };
+            self.last_t = self.it.t;
+            self.last_y.copy_from_slice(&self.it.y[..2 * dof]);
+            let reason = self.it.step(&mut self.sys, t_stop)?;
+            if self.it.stats.steps % 64 == 0
+                && self.last_report.elapsed().as_secs_f64() > REPORT_INTERVAL
+            {
+                if progress(self.it.t) == Control::Stop {
+                    return Err(SimError::Interrupted { time: self.it.t });
+                }
+                self.last_report = std::time::Instant::now();
+            }
+            sample_step(
+                &mut self.sampler,
+                &mut self.sys,
+                &self.it.last,
+                &mut self.buf,
+            )?;
+            let lands = matches!(reason, crate::integrate::StopReason::StopTime);
+            let at_breakpoint = lands && !ahead && self.next_stop < self.stops.len();
+            if at_breakpoint {
+                self.next_stop += 1;
+                self.breakpoints_hit += 1;
+            }
+            if lands && self.it.t == target {
+                self.pending = Some(Pending { at_breakpoint });
+                break;
+            }
+            self.handle(reason, at_breakpoint)?;
+        }
+        self.now = target;
+        self.observe()
+    }
+
+    /// Finish: handle the last stop, and hand over the results.
+    pub fn finish(mut self) -> Result<Output, Failure> {
+        match self.settle() {
+            Ok(()) => Ok(Output {
+                table: self.sampler.table,
+                events: self.events,
+                stats: self.it.stats,
+                breakpoints: self.breakpoints_hit,
+            }),
+            Err(e) => Err(self.fail(e)),
+        }
+    }
+
+    /// The failure `error` with the results up to it.
+    pub fn fail(self, error: SimError) -> Failure {
+        Failure {
+            error,
+            partial: Output {
+                table: self.sampler.table,
+                events: self.events,
+                stats: Stats::default(),
+                breakpoints: self.breakpoints_hit,
+            },
+            state: (self.last_t, self.last_y),
+        }
+    }
+
+    /// Before moving on from `now`: a command that changed the motion makes `now` a breakpoint
+    /// (the look ahead that landed there is kept); without one, the look ahead is taken back,
+    /// or the stop there is handled as the loop would have.
+    fn settle(&mut self) -> Result<(), SimError> {
+        if std::mem::take(&mut self.changed) {
+            if self.it.stats.steps == 0 && self.now == 0.0 {
+                // Commands at the start: the run starts again with them, as one that had them
+                // in its servos' tables would.
+                let chain = Cow::Owned(self.sys.chain.clone().into_owned());
+                let fresh = Stepper::new(chain, &self.q0, &self.qd0, &self.settings)
+                    .map_err(|f| f.error)?;
+                *self = fresh;
+                return Ok(());
+            }
+            self.ahead = None;
+            self.stops = self.sys.chain.breakpoints(self.now, self.settings.t_end);
+            self.next_stop = 0;
+            match self.pending.take() {
+                Some(p) => {
+                    // f and the events from the right, with the new command, as the landing
+                    // step of a run that knew it would have computed them.
+                    self.it.refresh(&mut self.sys)?;
+                    if !p.at_breakpoint {
+                        self.breakpoints_hit += 1;
+                    }
+                }
+                None => {
+                    // The last step ended on now without landing there (its length happened
+                    // to add up to it, or an event fell on it): a run with this breakpoint
+                    // lands on it with a step of length zero, which also tells the step-size
+                    // control that the error was zero. Take that step.
+                    let dof = self.sys.dof;
+                    self.last_t = self.it.t;
+                    self.last_y.copy_from_slice(&self.it.y[..2 * dof]);
+                    let reason = self.it.step(&mut self.sys, self.now)?;
+                    sample_step(
+                        &mut self.sampler,
+                        &mut self.sys,
+                        &self.it.last,
+                        &mut self.buf,
+                    )?;
+                    let lands = matches!(reason, crate::integrate::StopReason::StopTime);
+                    if lands {
+                        self.breakpoints_hit += 1;
+                    }
+                    return self.handle(reason, lands);
+                }
+            }
+            return self.handle(crate::integrate::StopReason::StopTime, true);
+        }
+        if let Some(snap) = self.ahead.take() {
+            self.pending = None;
+            self.restore(*snap);
+            return Ok(());
+        }
+        if let Some(p) = self.pending.take() {
+            self.handle(crate::integrate::StopReason::StopTime, p.at_breakpoint)?;
+        }
+        Ok(())
+    }
+
+    /// What the end of a step means for the modes; events recorded, storms refused.
+    fn handle(
+        &mut self,
+        reason: crate::integrate::StopReason,
+        at_breakpoint: bool,
+    ) -> Result<(), SimError> {
+        let changed = self.sys.handle_stop(
+            reason,
+            at_breakpoint,
+            &mut self.it,
+            self.settings.max_events_at_instant,
+        )?;
+        let t = self.it.t;
+        if !changed.is_empty() {
+            if t == self.instant {
+                self.at_instant += changed.len();
+            } else {
+                self.instant = t;
+                self.at_instant = changed.len();
+            }
+            if self.at_instant > self.settings.max_events_at_instant {
+                return Err(SimError::EventStorm {
+                    time: t,
+                    count: self.at_instant,
+                });
+            }
+        }
+        self.record(t, changed);
+        Ok(())
+    }
+
+    fn record(&mut self, t: f64, changes: Vec<Change>) {
+        let chain = &self.sys.chain;
+        let free = chain.free_joints();
+        self.events.extend(changes.into_iter().map(|c| Event {
             t,
             joint: chain.joints[free[c.joint]].name.clone(),
             kind: c.kind,
             from: c.from,
             to: c.to,
         }))
-    };
-    let mut y: Vec<f64> = q0.iter().chain(qd0).copied().collect();
-    y.resize(Hybrid::state_len(chain), 0.0);
-    let mut breakpoints_hit = 0;
-    // The last accepted state, for the error report.
-    let mut last_t = 0.0;
-    let mut last_y: Vec<f64> = y[..2 * dof].to_vec();
-    let run = (|| -> Result<Stats, SimError> {
-        let initial = sys.start(&mut y)?;
-        record(&mut events, 0.0, initial);
-        let mut it = Integrator::new(&mut sys, 0.0, &y, settings.step)?;
-        let mut buf = vec![0.0; y.len()];
-        if sampler.pending() && sampler.time(sampler.next) <= 0.0 {
-            sample(&mut sampler, &mut sys, 0.0, &it.y.clone(), 0.0)?;
+    }
+
+    /// The row at `now` from the last step's dense output, with the modes of that step.
+    fn observe(&mut self) -> Result<(), SimError> {
+        let rec = &self.it.last;
+        let t = self.now.min(rec.t1).max(rec.t0);
+        rec.interpolate(t, &mut self.buf);
+        self.sys.begin_step(rec.t0);
+        self.sys.solve_at(t, &self.buf)?;
+        let mut row = std::mem::take(&mut self.state);
+        self.sampler.fill(
+            &self.sys.chain,
+            &self.sys.dynamics,
+            &RowState {
+                t,
+                y: &self.buf,
+                modes: &self.sys.modes,
+                anchor: self.sys.anchor,
+            },
+            &mut row,
+        );
+        self.state = row;
+        Ok(())
+    }
+
+    fn snapshot(&self) -> Snapshot {
+        Snapshot {
+            it: self.it.clone(),
+            modes: self.sys.modes.clone(),
+            rows: self.sampler.table.rows(),
+            events: self.events.len(),
+            next_stop: self.next_stop,
+            instant: self.instant,
+            at_instant: self.at_instant,
+            breakpoints_hit: self.breakpoints_hit,
+            last_t: self.last_t,
+            last_y: self.last_y.clone(),
         }
-        let stops = chain.breakpoints(0.0, settings.t_end);
-        let mut next_stop = 0;
-        let (mut instant, mut at_instant) = (f64::NAN, 0usize);
-        while it.t < settings.t_end {
-            if it.stats.steps >= settings.max_steps {
-                return Err(SimError::StepLimit {
-                    time: it.t,
-                    limit: settings.max_steps,
-                });
-            }
-            let t_stop = stops.get(next_stop).copied().unwrap_or(settings.t_end);
-            last_t = it.t;
-            last_y.copy_from_slice(&it.y[..2 * dof]);
-            let reason = it.step(&mut sys, t_stop)?;
-            if it.stats.steps % 64 == 0 && last_report.elapsed().as_secs_f64() > REPORT_INTERVAL {
-                if progress(it.t) == Control::Stop {
-                    return Err(SimError::Interrupted { time: it.t });
-                }
-                last_report = std::time::Instant::now();
-            }
-            sample_step(&mut sampler, &mut sys, &it.last, &mut buf)?;
-            let at_breakpoint =
-                matches!(reason, crate::integrate::StopReason::StopTime) && next_stop < stops.len();
-            if at_breakpoint {
-                next_stop += 1;
-                breakpoints_hit += 1;
-            }
-            let changed = sys.handle_stop(
-                reason,
-                at_breakpoint,
-                &mut it,
-                settings.max_events_at_instant,
-            )?;
-            let t = it.t;
-            if !changed.is_empty() {
-                if t == instant {
-                    at_instant += changed.len();
-                } else {
-                    instant = t;
-                    at_instant = changed.len();
-                }
-                if at_instant > settings.max_events_at_instant {
-                    return Err(SimError::EventStorm {
-                        time: t,
-                        count: at_instant,
-                    });
-                }
-            }
-            record(&mut events, t, changed);
-        }
-        Ok(it.stats)
-    })();
-    let output = |stats| Output {
-        table: sampler.table,
-        events,
-        stats,
-        breakpoints: breakpoints_hit,
-    };
-    match run {
-        Ok(stats) => Ok(output(stats)),
-        Err(error) => Err(Failure {
-            error,
-            partial: output(Stats::default()),
-            state: (last_t, last_y),
-        }),
+    }
+
+    fn restore(&mut self, s: Snapshot) {
+        self.it = s.it;
+        self.sys.modes = s.modes;
+        self.sampler.truncate(s.rows);
+        self.events.truncate(s.events);
+        self.next_stop = s.next_stop;
+        self.instant = s.instant;
+        self.at_instant = s.at_instant;
+        self.breakpoints_hit = s.breakpoints_hit;
+        self.last_t = s.last_t;
+        self.last_y = s.last_y;
     }
 }
 
@@ -348,7 +754,7 @@ fn sample(
     sys.begin_step(anchor);
     sys.solve_at(t, y)?;
     sampler.push(
-        sys.chain,
+        &sys.chain,
         &sys.dynamics,
         &RowState {
             t,

@@ -263,6 +263,20 @@ impl Integrator {
         Ok(())
     }
 
+    /// The inputs changed at the current time (a new command, a breakpoint added there): f and
+    /// the event functions from the right anew, as after a step that landed on a breakpoint;
+    /// the events stay armed as they are.
+    pub fn refresh(&mut self, sys: &mut impl System) -> Result<(), SimError> {
+        sys.begin_step(self.t);
+        sys.rhs(self.t, &self.y, &mut self.f)?;
+        self.stats.rhs_evals += 1;
+        if !self.g.is_empty() {
+            sys.events(self.t, &self.y, &mut self.g)?;
+            self.stats.event_evals += 1;
+        }
+        Ok(())
+    }
+
     /// The current derivative f(t, y).
     pub fn derivative(&self) -> &[f64] {
         &self.f

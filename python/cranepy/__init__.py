@@ -12,14 +12,16 @@ Coulomb friction and exact stick–slip, driven by the crane's working cycle (th
 
 # Imported for their side effect: they give Result its plot method and Scenario its
 # to_toml/from_toml (they sit above results and scenario, so the module graph has no cycle).
+from . import control as _control  # noqa: F401  (Simulator; the controller path of simulate)
 from . import plot as _plot  # noqa: F401
 from . import shaping  # noqa: F401  (cranepy.shaping: input shapers)
 from . import tomlio as _tomlio  # noqa: F401
 from ._engine import __version__
 from .exceptions import CraneError, IntegrationError, InternalError, Interrupted, ScenarioError
 from .fit import CorrelationWarning, FitResult, fit
+from .control import Simulator, State
 from .results import Result, columns, info, metrics, simulate
-from .scenario import Body, Constant, Friction, Joint, Linear, Scenario, Tabulated, Trapezoid, Wind
+from .scenario import Body, Constant, Friction, Joint, Linear, Scenario, Servo, Tabulated, Trapezoid, Wind
 from .sweep import sweep
 
 # The function `cranepy.sweep` stands where the module would: it carries the module's METRICS
@@ -40,6 +42,9 @@ __all__ = [
     "Result",
     "Scenario",
     "ScenarioError",
+    "Servo",
+    "Simulator",
+    "State",
     "Tabulated",
     "Trapezoid",
     "Wind",

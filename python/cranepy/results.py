@@ -38,12 +38,13 @@ import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
+from collections.abc import Callable
 
 import numpy as np
 import polars as pl
 
 from . import _engine
-from .exceptions import IntegrationError, InternalError, Interrupted
+from .exceptions import IntegrationError, InternalError, Interrupted, ScenarioError
 from .scenario import Scenario
 
 MODES = ("stick", "slip+", "slip-")
@@ -217,15 +218,44 @@ def _to_result(scenario: Scenario, raw: dict[str, Any]) -> Result:
                   summary_data=dict(raw.get("summary", {})))
 
 
-def simulate(scenario: Scenario, progress: bool | None = None) -> Result:
+#: The run with a controller in the loop (:func:`cranepy.control.run_controlled`), set by
+#: cranepy.control, which sits above this module.
+_controlled_run: Callable[[Scenario, Any, Any], Result] | None = None
+
+
+def set_controlled_run(run: Callable[[Scenario, Any, Any], Result]) -> None:
+    """Install the controller path of :func:`simulate` (called by :mod:`cranepy.control`)."""
+    global _controlled_run
+    _controlled_run = run
+
+
+def simulate(scenario: Scenario, progress: bool | None = None, *, controller: Any = None,
+             control_period: float | None = None) -> Result:
     """Run ``scenario``. Raises :class:`~cranepy.ScenarioError` for bad input and
     :class:`~cranepy.IntegrationError` (with ``.partial``, the results up to the failure)
     when the run cannot be completed.
 
     ``progress``: show a progress bar (tqdm, on standard error) for runs that take longer than
-    a second; default: only when standard error is a terminal."""
+    a second; default: only when standard error is a terminal.
+
+    ``controller``: a function ``fn(t, state)`` called at t = 0, Δ, 2Δ, … (Δ =
+    ``control_period`` [s]) with the :class:`cranepy.control.State` at t; it returns the
+    commands of the scenario's commanded drives (:class:`cranepy.Servo`) from t on, a mapping
+    of drive names (``slew``, a driven joint's name, ``rotation``) to velocities [rad/s], or
+    None (no change). The run is that of the same commands given in advance (docs/model.md
+    §11); the Result's scenario holds them."""
     if not isinstance(scenario, Scenario):
         raise TypeError(f"simulate expects a cranepy.Scenario, got {type(scenario).__name__}")
+    if controller is not None or control_period is not None:
+        if controller is None:
+            raise ScenarioError(f"control_period = {control_period!r} without a controller: give controller=fn "
+                                "(fn(t, state) returns the drives' commands)", field="controller")
+        if control_period is None:
+            raise ScenarioError("controller without control_period: give control_period [s], the time between "
+                                "calls of the controller", field="control_period")
+        if _controlled_run is None:  # pragma: no cover (cranepy imports cranepy.control)
+            raise ImportError("cranepy.control is not imported")
+        return _controlled_run(scenario, controller, control_period)
     if progress is None:
         progress = sys.stderr.isatty()
     bar = None

@@ -110,11 +110,68 @@ class Linear(_Table):
         return float(np.interp(t, self.times, self.values))
 
 
-Profile: TypeAlias = Trapezoid | Constant | Tabulated | Linear
+@dataclass(frozen=True)
+class Servo:
+    """A commanded drive velocity (docs/model.md §11): a servo that follows velocity
+    commands, each held from its instant to the next, as
+    ``v̇ = clamp((u − v)/lag, −accel, accel)``.
+
+    - ``accel`` a_max [rad/s² for the slew and joints, m/s² for a linear drive] > 0: the
+      acceleration limit; with ``lag = 0`` the velocity ramps at ±a_max to the command, then holds.
+    - ``lag`` T [s] ≥ 0 (default 0): a first-order lag; the ramp ends where |u − v| = a_max·T and
+      the velocity then approaches u exponentially with time constant T.
+    - ``v_max`` [rad/s or m/s] > 0 or None (default): commands are clipped to ±v_max.
+    - ``times`` [s] (increasing, ≥ 0) and ``commands`` [rad/s or m/s]: the commands known in
+      advance; a :class:`cranepy.Simulator` or a controller (``cranepy.simulate(...,
+      controller=fn)``) adds more while the run goes on.
+    - ``initial`` [rad/s or m/s] (default 0): the velocity before the first command.
+
+    The motion between command instants is in closed form (ramp, hold, exponential approach);
+    every instant where a command changes it and every end of a ramp is a breakpoint. A command
+    stepping 0 → V at t₀ and V → 0 at t₁ with ``accel = V/ramp`` is
+    ``Trapezoid(start=t₀, end=t₁ + ramp, peak=V, ramp=ramp)``."""
+
+    kind: ClassVar[str] = "servo"
+    accel: float
+    lag: float = 0.0
+    v_max: float | None = None
+    times: tuple[float, ...] = ()
+    commands: tuple[float, ...] = ()
+    initial: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("times", "commands"):
+            raw = getattr(self, name)
+            items = tuple(raw) if _is_sequence(raw) else (raw,)
+            object.__setattr__(self, name, tuple(_as_float(x) for x in items))
+
+    @property
+    def last_change(self) -> float:
+        """Time [s] after which the velocity is constant: the end of the last ramp (with a lag,
+        ten time constants after it, where it is within e⁻¹⁰ of the command)."""
+        v, t_end = float(self.initial), 0.0
+        for t, u in zip(self.times, self.commands):
+            u = float(u) if self.v_max is None else max(-float(self.v_max), min(float(self.v_max), float(u)))
+            # An upper bound of where the motion from this command settles (ramps are at least this fast).
+            t_end = float(t) + abs(u - v) / float(self.accel) + 10.0 * float(self.lag)
+            v = u
+        return t_end
+
+    def to_engine(self, path: str) -> dict[str, Any]:
+        return {"kind": "servo", "accel": _num(self.accel, f"{path}.accel"), "lag": _num(self.lag, f"{path}.lag"),
+                "v_max": None if self.v_max is None else _num(self.v_max, f"{path}.v_max"),
+                "times": [_num(t, f"{path}.times[{i}]") for i, t in enumerate(self.times)],
+                "commands": [_num(u, f"{path}.commands[{i}]") for i, u in enumerate(self.commands)],
+                "initial": _num(self.initial, f"{path}.initial")}
+
+
+Profile: TypeAlias = Trapezoid | Constant | Tabulated | Linear | Servo
 #: Every kind of profile by its ``kind`` (TOML ``kind = "..."``): a new kind is a class above
 #: and an entry here (and its engine side in ``rust/src/drive.rs``).
-PROFILES: Mapping[str, type[Profile]] = MappingProxyType({c.kind: c for c in (Trapezoid, Constant, Tabulated, Linear)})
+PROFILES: Mapping[str, type[Profile]] = MappingProxyType(
+    {c.kind: c for c in (Trapezoid, Constant, Tabulated, Linear, Servo)})
 PROFILE_TYPES: tuple[type[Profile], ...] = tuple(PROFILES.values())
+_PROFILE_NAMES = ", ".join(f"cranepy.{c.__name__}" for c in PROFILE_TYPES)
 
 
 @dataclass(frozen=True)
@@ -280,7 +337,7 @@ class Joint:
         if self.drive is not None:
             field = paths(f"{path}.drive")
             if not isinstance(self.drive, PROFILE_TYPES):
-                raise ScenarioError(f"{field}: a Trapezoid, Constant or Tabulated profile expected", field=field)
+                raise ScenarioError(f"{field}: a profile expected ({_PROFILE_NAMES})", field=field)
             out["drive"], out["drive_field"] = self.drive.to_engine(field), field
             field = paths(f"{path}.angle0")
             out["angle0"], out["angle0_field"] = _num(self.angle0, field), field
@@ -533,7 +590,7 @@ class Scenario:
         full = {k: _num(initial.get(k, 0.0), f"initial.{k}") for k in keys}
         object.__setattr__(self, "initial", MappingProxyType(full))
         if not isinstance(self.slew, PROFILE_TYPES):
-            raise ScenarioError("slew: a Trapezoid, Constant or Tabulated profile expected", field="slew")
+            raise ScenarioError(f"slew: a profile expected ({_PROFILE_NAMES})", field="slew")
         if self.output_times is not None:
             times = tuple(self.output_times) if _is_sequence(self.output_times) else None
             if times is None:

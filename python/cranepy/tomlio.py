@@ -7,7 +7,8 @@ Layout (``examples/paper.toml`` is the paper's computation)::
     boom_radius = 2.898          # [m], or a [boom_radius] table with kind = "tabulated"
     ...
     [slew]                       # φ̇(t) [rad/s]
-    kind = "trapezoid"           # or "constant" (value) or "tabulated" (times, values)
+    kind = "trapezoid"           # or "constant" (value), "tabulated" or "linear" (times, values),
+                                 # "servo" (accel, lag, v_max, times, commands, initial)
     start = 3.0
     ...
     [initial]                    # the free joints' angles [rad] and rates [rad/s]: theta1, dtheta1, ...
@@ -41,6 +42,10 @@ from .exceptions import ScenarioError
 from .scenario import ALIASES, CRANE_JOINTS, PROFILE_TYPES, PROFILES, Body, Joint, Profile, Scenario, Wind
 
 _PROFILE_KEYS = {kind: tuple(f.name for f in dataclasses.fields(cls)) for kind, cls in PROFILES.items()}
+#: The keys a profile table must give (the others have defaults: a servo's lag, v_max, ...).
+_PROFILE_REQUIRED = {kind: tuple(f.name for f in dataclasses.fields(cls)
+                                 if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING)
+                     for kind, cls in PROFILES.items()}
 _SCALARS = ("t_end", "output_step", "output_times", "rtol", "atol", "max_step", "min_step", "event_tolerance",
             "max_rows", "max_steps",
             "error_estimate", "friction", "phi0", "Phi0", "boom_radius", "boom_height", "joint_p", "joint_q")
@@ -65,7 +70,8 @@ def _fmt(v: Any) -> str:
 
 
 def _profile_table(p: Profile) -> dict[str, Any]:
-    return {"kind": p.kind, **{k: getattr(p, k) for k in _PROFILE_KEYS[p.kind]}}
+    # None (a servo without v_max) has no TOML form: the key is left out, which means None.
+    return {"kind": p.kind, **{k: getattr(p, k) for k in _PROFILE_KEYS[p.kind] if getattr(p, k) is not None}}
 
 
 def dumps(sc: Scenario) -> str:
@@ -182,12 +188,13 @@ def loads(text: str, source: str = "<string>") -> Scenario:
                        f"kind must be one of {', '.join(repr(k) for k in _PROFILE_KEYS)}, got {kind!r}", kind)
         keys = _PROFILE_KEYS[kind]
         check_keys(v, ("kind", *keys), field)
-        missing = [k for k in keys if k not in v]
+        required = _PROFILE_REQUIRED[kind]
+        missing = [k for k in required if k not in v]
         if missing:
-            raise fail(field, f"a {kind} profile needs {', '.join(keys)}; missing {', '.join(missing)}")
+            raise fail(field, f"a {kind} profile needs {', '.join(required)}; missing {', '.join(missing)}")
         cls = PROFILES[kind]
         try:
-            return cls(**{k: v[k] for k in keys})
+            return cls(**{k: tuple(v[k]) if isinstance(v[k], list) else v[k] for k in keys if k in v})
         except ScenarioError as e:
             raise fail(f"{field}.{e.field}" if e.field else field, str(e), e.value) from None
 

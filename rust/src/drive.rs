@@ -577,10 +577,12 @@ impl Servo {
         }
         if let Some(&last) = self.times.last() {
             if !(t >= last) {
-                return Err(ModelError::invalid(
+                return Err(ModelError::structure(
                     field.to_string(),
-                    t,
-                    format!("a command time not before the last one, {last} s"),
+                    format!(
+                        "a command at t = {t} s, before the servo's last command instant, \
+                         {last} s (its table's times and the commands given so far)"
+                    ),
                 ));
             }
         }
@@ -663,6 +665,13 @@ impl Servo {
             .partition_point(|x| x.t0 <= anchor)
             .saturating_sub(1);
         self.pieces[i].eval(t)
+    }
+
+    /// The breakpoints after t (in O(log n + their number): a run commanded at every step
+    /// asks for them at every command).
+    pub fn breakpoints_after(&self, t: f64) -> impl Iterator<Item = f64> + '_ {
+        let i = self.pieces.partition_point(|p| p.t0 <= t);
+        self.pieces[i..].iter().map(|p| p.t0)
     }
 
     /// The pieces' starts after t = 0.

@@ -357,8 +357,8 @@ impl ScenarioData {
                 PositionData::Number(x) => return Ok(Input::Value(Profile::constant(field, x.0)?)),
                 PositionData::Profile(p) => p,
             };
-            if let ProfileData::Trapezoid { .. } = p {
-                return Err(ModelError::structure(field, "a position must be a number or a Tabulated profile (a Trapezoid is a velocity shape and would make the boom tip jump in velocity)"));
+            if let ProfileData::Trapezoid { .. } | ProfileData::Servo { .. } = p {
+                return Err(ModelError::structure(field, "a position must be a number or a Tabulated profile (a Trapezoid or a Servo is a velocity shape and would make the boom tip jump in velocity)"));
             }
             Ok(Input::Value(p.build(field)?))
         };

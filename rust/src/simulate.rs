@@ -280,17 +280,53 @@ pub fn servo_drives(chain: &Chain) -> Vec<(String, DriveRef)> {
     out
 }
 
-fn servo_mut(chain: &mut Chain, drive: DriveRef) -> Option<&mut Servo> {
+/// The servo of `drive`, if it is one.
+pub fn servo_of(chain: &Chain, drive: DriveRef) -> Option<&Servo> {
+    let input = match drive {
+        DriveRef::Slew => match &chain.base {
+            Base::BoomTip { slew, .. } => slew,
+            Base::Fixed { .. } => return None,
+        },
+        DriveRef::Joint(i) => match &chain.joints.get(i)?.kind {
+            JointKind::Driven(input) => input,
+            JointKind::Free => return None,
+        },
+    };
+    match input {
+        Input::Rate {
+            rate: Profile::Servo(s),
+            ..
+        } => Some(s),
+        _ => None,
+    }
+}
+
+fn input_mut(chain: &mut Chain, drive: DriveRef) -> Option<&mut Input> {
     match drive {
         DriveRef::Slew => match &mut chain.base {
-            Base::BoomTip { slew, .. } => slew.servo_mut(),
+            Base::BoomTip { slew, .. } => Some(slew),
             Base::Fixed { .. } => None,
         },
         DriveRef::Joint(i) => match &mut chain.joints.get_mut(i)?.kind {
-            JointKind::Driven(input) => input.servo_mut(),
+            JointKind::Driven(input) => Some(input),
             JointKind::Free => None,
         },
     }
+}
+
+fn servo_mut(chain: &mut Chain, drive: DriveRef) -> Option<&mut Servo> {
+    input_mut(chain, drive)?.servo_mut()
+}
+
+/// The breakpoints in (0, t_end) of everything but the servos (drives, sources).
+fn fixed_breakpoints(chain: &Chain, servos: &[(String, DriveRef)], t_end: f64) -> Vec<f64> {
+    let mut rest = chain.clone();
+    for &(_, d) in servos {
+        if let Some(input) = input_mut(&mut rest, d) {
+            *input = Input::fixed(0.0);
+        }
+    }
+    rest.breakpoints(0.0, t_end)
 }
 
 /// A landing on the caller's time whose stop is not handled yet: a command at that time makes
@@ -338,6 +374,10 @@ pub struct Stepper<'a> {
     events: Vec<Event>,
     stops: Vec<f64>,
     next_stop: usize,
+    /// The commanded drives, and the breakpoints of everything else: with the servos' pieces
+    /// after a command they are the stops from then on.
+    servos: Vec<(String, DriveRef)>,
+    fixed_stops: Vec<f64>,
     instant: f64,
     at_instant: usize,
     breakpoints_hit: usize,
@@ -378,6 +418,8 @@ impl<'a> Stepper<'a> {
             settings.output_times.clone(),
         );
         let stops = chain.breakpoints(0.0, settings.t_end);
+        let servos = servo_drives(&chain);
+        let fixed_stops = fixed_breakpoints(&chain, &servos, settings.t_end);
         let mut sys = Hybrid::new(chain, qd0, settings.friction_loop);
         let failed = |error: SimError, sampler: Sampler, events: Vec<Event>, y: &[f64]| Failure {
             error,
@@ -409,6 +451,8 @@ impl<'a> Stepper<'a> {
             events: Vec::new(),
             stops,
             next_stop: 0,
+            servos,
+            fixed_stops,
             instant: f64::NAN,
             at_instant: 0,
             breakpoints_hit: 0,
@@ -431,6 +475,11 @@ impl<'a> Stepper<'a> {
             Ok(()) => Ok(run),
             Err(e) => Err(run.fail(e)),
         }
+    }
+
+    /// The run's settings.
+    pub fn settings(&self) -> &Settings {
+        &self.settings
     }
 
     /// The time the run has been advanced to [s].
@@ -602,7 +651,7 @@ impl<'a> Stepper<'a> {
                 return Ok(());
             }
             self.ahead = None;
-            self.stops = self.sys.chain.breakpoints(self.now, self.settings.t_end);
+            self.stops = self.stops_after(self.now);
             self.next_stop = 0;
             match self.pending.take() {
                 Some(p) => {
@@ -712,6 +761,22 @@ impl<'a> Stepper<'a> {
         );
         self.state = row;
         Ok(())
+    }
+
+    /// The breakpoints in (t, t_end): those of `Chain::breakpoints`, from the fixed ones and
+    /// the servos' future pieces.
+    fn stops_after(&self, t: f64) -> Vec<f64> {
+        let t_end = self.settings.t_end;
+        let fixed = &self.fixed_stops;
+        let mut b = fixed[fixed.partition_point(|&x| x <= t)..].to_vec();
+        for &(_, d) in &self.servos {
+            if let Some(s) = servo_of(&self.sys.chain, d) {
+                b.extend(s.breakpoints_after(t).filter(|&x| x < t_end));
+            }
+        }
+        b.sort_by(f64::total_cmp);
+        b.dedup();
+        b
     }
 
     fn snapshot(&self) -> Snapshot {

@@ -74,6 +74,7 @@ nav:
       - cranepy: generated/api/index.md
       - cranepy.scenario: generated/api/scenario.md
       - cranepy.results: generated/api/results.md
+      - cranepy.control: generated/api/control.md
       - cranepy.sweep: generated/api/sweep.md
       - cranepy.fit: generated/api/fit.md
       - cranepy.shaping: generated/api/shaping.md
@@ -86,4 +87,5 @@ nav:
   - Performance: performance.md
   - Robustness: robustness.md
   - Brakes, damping and side wind: brake_study.md
+  - Commanded drives and control: control.md
   - Identifying friction and the log's mass: identify_friction.md

@@ -1,9 +1,10 @@
 """Feedback sway damping on the paper's slew: the operator's slew command corrected by the
 measured sway of gripper and log, against the open-loop operator command.
 
-The slew drive is a servo (``cranepy.Servo``, a_max = 0.25 rad/s², the paper's ramps); the
-operator commands 0.25 rad/s from 3 s to 6 s, which open loop is the paper's trapezoid bit for
-bit. The controller, run at 1 kHz, adds
+The slew drive is a servo (``cranepy.Servo``, a_max = 0.25 rad/s² as the paper's ramps, a lag
+T = 0.05 s); the operator commands 0.25 rad/s from 3 s to 6 s, which open loop is the paper's
+trapezoid with its corners rounded by the lag (without the lag, the paper's trapezoid bit for
+bit). The controller, run at 1 kHz, adds
 
     u = u_op + k·θ₂ + k_φ·(φ_op(t) − φ)
 
@@ -32,6 +33,10 @@ from cranepy.plot import STYLE  # noqa: E402
 K_SWAY = 0.8        # [rad/s per rad of θ₂]
 K_SLEW = 0.5        # [1/s]
 PERIOD = 1e-3       # [s], 1 kHz
+#: The slew servo. The lag keeps the drive's acceleration continuous: without it each new
+#: command starts a ramp at ±a_max, the acceleration jumps at every instant, and the joint held
+#: by friction breaks away and sticks again at the controller's rate.
+SLEW = cranepy.Servo(accel=0.25, lag=0.05)
 
 
 def operator(t: float) -> float:
@@ -75,7 +80,7 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
     numbers: dict[str, float] = {}
     runs = {}
     for friction in (True, False):
-        sc = cranepy.Scenario.paper(slew=cranepy.Servo(accel=0.25), friction=friction)
+        sc = cranepy.Scenario.paper(slew=SLEW, friction=friction)
         for name, ctl in (("open loop", open_loop), ("feedback", damped)):
             r = cranepy.simulate(sc, controller=ctl, control_period=period)
             runs[(friction, name)] = r
@@ -101,7 +106,7 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
         axes[2].set_ylabel("slew rate φ̇ [rad/s]")
         axes[2].set_xlabel("t [s]")
         axes[0].set_title(f"Sway damping at {1 / period:.0f} Hz: u = u_op + {K_SWAY}·θ₂ + {K_SLEW}·(φ_op − φ) "
-                          "(paper's crane, friction on)")
+                          "(paper's crane, friction on)", fontsize=10)
         for ax in axes:
             ax.axvspan(3.0, 7.0, color="0.92", lw=0)
             ax.legend(loc="upper right", fontsize=8)

@@ -71,8 +71,13 @@ def test_servo_lag_is_the_solution_of_its_ode():
         for start, cmd in u_of:
             if t >= start - 1e-12:
                 u = cmd
-        f = lambda w: min(a, max(-a, (u - w) / lag))  # noqa: E731
-        k1 = f(v); k2 = f(v + 0.5 * h * k1); k3 = f(v + 0.5 * h * k2); k4 = f(v + h * k3)  # noqa: E702
+        def f(w: float, u: float = u) -> float:
+            return min(a, max(-a, (u - w) / lag))
+
+        k1 = f(v)
+        k2 = f(v + 0.5 * h * k1)
+        k3 = f(v + 0.5 * h * k2)
+        k4 = f(v + h * k3)
         x += h * (v + 2 * (v + 0.5 * h * k1) + 2 * (v + 0.5 * h * k2) + (v + h * k3)) / 6
         v += h * (k1 + 2 * k2 + 2 * k3 + k4) / 6
         if (k + 1) % 5000 == 0:

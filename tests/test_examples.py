@@ -20,3 +20,20 @@ def test_residual_sway_study(tmp_path, monkeypatch):
     # The dip: a ramp of one sway period T₂ leaves far less residual θ₂ than its neighbours.
     base, _, grid = rs.study(np.array([1.6, 2.1976, 2.8]), np.array([0.02]))
     assert grid[0, 1] < 0.05 * min(grid[0, 0], grid[0, 2])
+
+
+def test_sway_damping_example(tmp_path):
+    sys.path.insert(0, str(ROOT / "examples"))
+    try:
+        import sway_damping as sd
+    finally:
+        sys.path.pop(0)
+    numbers = sd.main(["--out", str(tmp_path), "--quick"])
+    assert (tmp_path / "sway_damping.png").stat().st_size > 20_000
+    # At 100 Hz as at 1 kHz the feedback leaves a small fraction of the open loop's sway, and
+    # the slew ends near the operator's angle.
+    for case in ("friction", "frictionless"):
+        open_loop = numbers[f"{case}, open loop: max|θ₂| after 10 s [rad]"]
+        feedback = numbers[f"{case}, feedback: max|θ₂| after 10 s [rad]"]
+        assert feedback < 0.1 * open_loop, case
+        assert abs(numbers[f"{case}, feedback: φ at 30 s [rad]"] - 0.75) < 0.01

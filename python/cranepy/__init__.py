@@ -17,9 +17,9 @@ from . import plot as _plot  # noqa: F401
 from . import shaping  # noqa: F401  (cranepy.shaping: input shapers)
 from . import tomlio as _tomlio  # noqa: F401
 from ._engine import __version__
+from .control import Simulator, State
 from .exceptions import CraneError, IntegrationError, InternalError, Interrupted, ScenarioError
 from .fit import CorrelationWarning, FitResult, fit
-from .control import Simulator, State
 from .results import Result, columns, info, metrics, simulate
 from .scenario import Body, Constant, Friction, Joint, Linear, Scenario, Servo, Tabulated, Trapezoid, Wind
 from .sweep import sweep

@@ -90,7 +90,7 @@ class State(Mapping[str, float]):
         return float(self._values[0])
 
     @property
-    def values(self) -> np.ndarray:
+    def row(self) -> np.ndarray:
         """The whole row, in the order of the table's columns (a copy)."""
         return self._values.copy()
 

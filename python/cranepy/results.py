@@ -35,10 +35,10 @@ tolerance; with damping or wind, ``+ W_damping + W_aero`` (each source's work ha
 from __future__ import annotations
 
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
-from collections.abc import Callable
 
 import numpy as np
 import polars as pl

@@ -194,7 +194,8 @@ def loads(text: str, source: str = "<string>") -> Scenario:
             raise fail(field, f"a {kind} profile needs {', '.join(required)}; missing {', '.join(missing)}")
         cls = PROFILES[kind]
         try:
-            return cls(**{k: tuple(v[k]) if isinstance(v[k], list) else v[k] for k in keys if k in v})
+            given: dict[str, Any] = {k: tuple(v[k]) if isinstance(v[k], list) else v[k] for k in keys if k in v}
+            return cls(**given)
         except ScenarioError as e:
             raise fail(f"{field}.{e.field}" if e.field else field, str(e), e.value) from None
 

@@ -75,6 +75,7 @@ nav:
       - cranepy.scenario: generated/api/scenario.md
       - cranepy.results: generated/api/results.md
       - cranepy.control: generated/api/control.md
+      - cranepy.envs: generated/api/envs.md
       - cranepy.sweep: generated/api/sweep.md
       - cranepy.fit: generated/api/fit.md
       - cranepy.shaping: generated/api/shaping.md

@@ -153,3 +153,22 @@ def test_sigint_stops_a_fit():
     took, out, err = _interrupt(p, after=1.5)
     assert out.split()[:1] == ["interrupted"], (out, err[-2000:])
     assert took < PROMPT, f"took {took:.2f} s to stop"
+
+
+def test_sigint_stops_a_simulator_advance_which_stays_usable():
+    p = _start(f"""
+        import cranepy
+        sim = cranepy.Simulator({LONG})
+        print("ready", flush=True)
+        try:
+            sim.advance(1e5)
+        except KeyboardInterrupt as e:
+            print("interrupted", type(e).__name__, sim.t > 0, flush=True)
+            t = sim.t
+            sim.advance(t + 0.5)
+            print("usable", sim.t == t + 0.5, sim.state.t == t + 0.5, flush=True)
+    """)
+    took, out, err = _interrupt(p)
+    assert p.returncode == 0, err
+    assert "interrupted Interrupted True" in out and "usable True True" in out, (out, err)
+    assert took < PROMPT, f"{took:.2f} s after SIGINT"

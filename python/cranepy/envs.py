@@ -1,0 +1,106 @@
+"""A Gymnasium environment (the optional extra ``gym``: ``pip install 'cranepy[gym]'``):
+the agent commands the slew and rotator velocities of the paper's crane and is rewarded for
+reaching a target slew angle with little residual sway.
+
+>>> import gymnasium, cranepy.envs
+>>> env = gymnasium.make("cranepy/SlewSway-v0")
+>>> obs, info = env.reset(seed=1)
+
+``cranepy/SlewSway-v0`` (:class:`SlewSwayEnv`), all SI units:
+
+- **action** ``Box(2)``: the velocity commands [rad/s] of the slew, within ±0.3, and of the
+  rotator, within ±0.5, held for one step of ``control_period`` (0.1 s). Both drives are
+  servos (:class:`cranepy.Servo`, a_max 0.25 and 1.0 rad/s², lag 0.05 s).
+- **observation** ``Box(8)``, float64: φ − φ_target [rad], φ̇ [rad/s], θ₁ [rad], θ̇₁ [rad/s],
+  θ₂ [rad], θ̇₂ [rad/s], Φ [rad], Φ̇ [rad/s] (φ the slew angle, θ₁ the swing about Ω, θ₂ the
+  sideways sway about P, Φ the rotator).
+- **reward** per step: −Δt·((φ − φ_target)² + 10·(θ₁² + θ₂²) + 0.1·(θ̇₁² + θ̇₂²)) [rad²·s]
+  (0 is the best).
+- **episode**: from rest at φ = 0; the target φ_target drawn uniformly from [0.3, 1.2] rad by
+  the seed; truncated after ``t_end`` (20 s); terminated early when |φ − φ_target| < 0.01 rad,
+  |θ₁|, |θ₂| < 0.005 rad and both drives at rest. ``info``: ``t`` [s], ``target`` [rad].
+
+The run behind it is a :class:`cranepy.Simulator` (friction of Table II on): every step is
+exact, and a seed gives the same episode.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+
+from .control import Simulator
+from .scenario import Scenario, Servo
+
+SLEW_V_MAX = 0.3      # [rad/s]
+ROTATOR_V_MAX = 0.5   # [rad/s]
+#: The observation's columns of the table, in order (φ first, shifted by the target).
+OBSERVED = ("phi", "dphi", "theta1", "dtheta1", "theta2", "dtheta2", "Phi", "dPhi")
+
+
+class SlewSwayEnv(gymnasium.Env[np.ndarray, np.ndarray]):
+    """Slew the paper's crane to a target angle with little sway (module docs: units, spaces,
+    reward). ``control_period`` [s] between actions, ``t_end`` [s] of an episode, ``friction``:
+    joint friction of Table II on or off."""
+
+    metadata: dict[str, Any] = {"render_modes": []}
+
+    def __init__(self, control_period: float = 0.1, t_end: float = 20.0, friction: bool = True) -> None:
+        self.control_period = float(control_period)
+        self.t_end = float(t_end)
+        self.scenario = Scenario.paper(
+            slew=Servo(accel=0.25, lag=0.05, v_max=SLEW_V_MAX),
+            rotation=Servo(accel=1.0, lag=0.05, v_max=ROTATOR_V_MAX),
+            friction=friction, t_end=self.t_end, output_step=self.control_period)
+        self._v_max = np.array([SLEW_V_MAX, ROTATOR_V_MAX])
+        self.action_space = spaces.Box(low=-self._v_max, high=self._v_max, dtype=np.float64)
+        # Bounds no episode reaches: drive angles ±100 rad, sway angles ±π, rates ±10 rad/s.
+        bound = np.array([100.0, 10.0, np.pi, 10.0, np.pi, 10.0, 100.0, 10.0])
+        self.observation_space = spaces.Box(low=-bound, high=bound, dtype=np.float64)
+        self._sim: Simulator | None = None
+        self._target = 0.0
+        self._step = 0
+
+    def _observe(self) -> np.ndarray:
+        assert self._sim is not None
+        s = self._sim.state
+        obs = np.array([s[n] for n in OBSERVED], dtype=np.float64)
+        obs[0] -= self._target
+        return obs
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
+              ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        self._target = float(self.np_random.uniform(0.3, 1.2))
+        self._sim = Simulator(self.scenario)
+        self._step = 0
+        return self._observe(), {"t": 0.0, "target": self._target}
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        if self._sim is None:
+            raise RuntimeError("call reset() before step()")
+        a = np.clip(np.asarray(action, dtype=np.float64), -self._v_max, self._v_max)
+        self._sim.command(slew=float(a[0]), rotation=float(a[1]))
+        self._step += 1
+        t = min(self._step * self.control_period, self.t_end)
+        self._sim.advance(t)
+        obs = self._observe()
+        err, _, th1, dth1, th2, dth2, _, dphi_rot = obs
+        reward = -self.control_period * (err ** 2 + 10.0 * (th1 ** 2 + th2 ** 2) + 0.1 * (dth1 ** 2 + dth2 ** 2))
+        at_rest = abs(obs[1]) < 1e-6 and abs(dphi_rot) < 1e-6
+        terminated = bool(abs(err) < 0.01 and abs(th1) < 0.005 and abs(th2) < 0.005 and at_rest)
+        truncated = bool(t >= self.t_end and not terminated)
+        return obs, float(reward), terminated, truncated, {"t": t, "target": self._target}
+
+
+def register() -> None:
+    """Register ``cranepy/SlewSway-v0`` with Gymnasium (done when this module is imported)."""
+    if "cranepy/SlewSway-v0" not in gymnasium.registry:
+        gymnasium.register(id="cranepy/SlewSway-v0", entry_point="cranepy.envs:SlewSwayEnv",
+                           max_episode_steps=200)
+
+
+register()

@@ -1,0 +1,57 @@
+"""The Gymnasium environment cranepy/SlewSway-v0 (registered when cranepy.envs is imported):
+Gymnasium's own checks, seeds, an episode."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+gymnasium = pytest.importorskip("gymnasium")
+
+from cranepy.envs import SlewSwayEnv  # noqa: E402
+
+
+def test_passes_gymnasiums_env_checker():
+    from gymnasium.utils.env_checker import check_env
+
+    check_env(SlewSwayEnv(t_end=2.0), skip_render_check=True)
+
+
+def test_registered_and_seeded_reproducibly():
+    env = gymnasium.make("cranepy/SlewSway-v0")
+    a, ia = env.reset(seed=3)
+    b, ib = env.reset(seed=3)
+    assert np.array_equal(a, b) and ia == ib and a[0] == -ia["target"]
+    _, ic = env.reset(seed=4)
+    assert ic["target"] != ia["target"]
+
+
+def test_a_random_policy_episode():
+    def episode(seed: int) -> tuple[float, int, np.ndarray]:
+        env = gymnasium.make("cranepy/SlewSway-v0", t_end=5.0)
+        obs, info = env.reset(seed=seed)
+        env.action_space.seed(seed)
+        total, n = 0.0, 0
+        while True:
+            obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+            assert env.observation_space.contains(obs) and reward <= 0.0
+            total += reward
+            n += 1
+            if terminated or truncated:
+                return total, n, obs
+
+    total, n, obs = episode(7)
+    assert n == 50 and total < 0.0
+    again = episode(7)
+    assert again[0] == total and np.array_equal(again[2], obs)
+
+
+def test_the_slew_reaches_the_target_under_a_simple_policy():
+    env = SlewSwayEnv(t_end=20.0)
+    obs, info = env.reset(seed=0)
+    for _ in range(200):
+        # Toward the target, slower near it.
+        obs, reward, terminated, truncated, info = env.step(np.array([np.clip(-0.5 * obs[0], -0.3, 0.3), 0.0]))
+        if terminated or truncated:
+            break
+    assert abs(obs[0]) < 0.02

@@ -175,18 +175,20 @@ class Simulator:
         mapping or as keywords): ``slew``, a driven joint's name, the crane's ``rotation``.
         Each drive holds its command until the next one; a command equal to the one in effect
         changes nothing."""
-        items = {**commands, **by_name} if commands is not None else by_name
+        items = by_name if commands is None else ({**commands, **by_name} if by_name else commands)
+        index, engine = self._index, self._sim.command
         for name, value in items.items():
-            i = self._index.get(name)
+            i = index.get(name)
             if i is None:
                 allowed = ", ".join(self.drives) or "none: give a drive as a cranepy.Servo"
                 raise ScenarioError(f"command: {name!r} is not a commanded drive of this scenario; commanded "
                                     f"drives: {allowed}", field=name)
-            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)) \
-                    or not math.isfinite(value):
+            # A plain float goes straight through (the engine refuses a non-finite one too).
+            if type(value) is not float and (isinstance(value, bool) or not isinstance(
+                    value, (int, float, np.floating, np.integer))) or not math.isfinite(value):
                 raise ScenarioError(f"command: {name} = {value!r}: a finite velocity command [rad/s] expected",
                                     field=name, value=value)
-            self._sim.command(i, float(value))
+            engine(i, float(value))
 
     def result(self) -> Result:
         """The :class:`cranepy.Result` so far: the rows of the output grid up to now, the events,

@@ -143,7 +143,8 @@ class Servo:
         for name in ("times", "commands"):
             raw = getattr(self, name)
             items = tuple(raw) if _is_sequence(raw) else (raw,)
-            object.__setattr__(self, name, tuple(_as_float(x) for x in items))
+            # Floats as they are (a controller's run gives tens of thousands).
+            object.__setattr__(self, name, tuple(x if type(x) is float else _as_float(x) for x in items))
 
     @property
     def last_change(self) -> float:

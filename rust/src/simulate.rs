@@ -2,6 +2,11 @@
 //! ([`crate::hybrid`]), step the integrator ([`crate::integrate`]) from breakpoint to
 //! breakpoint, let the hybrid system handle each stop, and sample the output grid
 //! ([`crate::output`]).
+//!
+//! The loop is a stepping machine, [`Stepper`]: [`simulate`] advances it to the end at once;
+//! a caller in the loop (a controller, MODEL.md §10) advances it to a time, reads the state and
+//! commands the servos ([`crate::drive::Servo`]) from there on, with the same steps as a run
+//! that knew the commands in advance.
 
 use std::borrow::Cow;
 
@@ -529,7 +534,7 @@ impl<'a> Stepper<'a> {
         Ok(changed)
     }
 
-    /// Run to time `target` (≤ t_end; earlier than now: nothing happens), reporting to
+    /// Run to time `target` (at most t_end; earlier than now: nothing happens), reporting to
     /// `progress` as [`simulate_with_progress`] does. An error leaves the run at its last
     /// accepted step, before any look ahead.
     pub fn advance(
@@ -537,6 +542,7 @@ impl<'a> Stepper<'a> {
         target: f64,
         progress: &mut dyn FnMut(f64) -> Control,
     ) -> Result<(), SimError> {
+        let target = target.min(self.settings.t_end);
         if !(target > self.now) {
             return Ok(());
         }

@@ -37,3 +37,19 @@ def main(out: Path) -> float:
         print(e.field)
     print(tail, summary, paths, heavy == back, frame.height, cols.height, info["modes"], cranepy.sweep.METRICS)
     return float(r.table["theta1"][-1])
+
+
+def control() -> float:
+    servoed = cranepy.Scenario.paper(slew=cranepy.Servo(accel=0.25, lag=0.05))
+
+    def damp(t: float, state: cranepy.State) -> dict[str, float]:
+        return {"slew": (0.25 if 3.0 <= t < 6.0 else 0.0) + 0.8 * state["theta2"]}
+
+    damped: cranepy.Result = cranepy.simulate(servoed, controller=damp, control_period=0.01)
+    sim = cranepy.Simulator(servoed)
+    sim.advance(4.0)
+    sim.command(slew=0.1)
+    sim.advance(5.0)
+    modes: dict[str, str | None] = sim.state.modes
+    print(modes, sim.result().table.height, damped.events.height)
+    return sim.state["dphi"]

@@ -1,5 +1,8 @@
 //! Dense output: a Hermite interpolant of one step from its end values and slopes, and, for a
-//! step-doubling step, also the value and slope at its midpoint.
+//! step-doubling step, also the value and slope at its midpoint (RK4); or the method's own
+//! continuous extension from the step's stages ([`super::ContinuousExtension`]).
+
+use super::tableau::Interpolant;
 
 /// One accepted step, enough to interpolate the solution anywhere inside it.
 #[derive(Debug, Clone, Default)]
@@ -22,6 +25,12 @@ pub struct StepRecord {
     pub fm: Vec<f64>,
     /// Whether `ym` and `fm` belong to this step (step doubling computes them anyway).
     pub has_mid: bool,
+    /// Which interpolant the step holds: Hermite (RK4, from the values above) or the method's
+    /// continuous extension, whose coefficient vectors are `coef`.
+    pub form: Interpolant,
+    /// Coefficient vectors F₀, F₁, … of the continuous extension (see [`Interpolant`]); unused
+    /// for Hermite.
+    pub coef: Vec<Vec<f64>>,
 }
 
 impl StepRecord {
@@ -37,13 +46,17 @@ impl StepRecord {
             ym: vec![0.0; y0.len()],
             fm: vec![0.0; y0.len()],
             has_mid: false,
+            form: Interpolant::Hermite,
+            coef: Vec::new(),
         }
     }
 
     /// The state at `t ∈ [t0, t1]`, C¹ across steps. With midpoint values: the quintic Hermite
     /// interpolant of the values and slopes at t0, the midpoint and t1 (its error is that of
     /// the midpoint value, O(h⁵), below the step's own error budget at the steps step doubling
-    /// takes); without: the cubic Hermite of the end values and slopes (error O(h⁴)).
+    /// takes); without: the cubic Hermite of the end values and slopes (error O(h⁴)). With a
+    /// continuous extension: that polynomial, of the method's dense order (DOP853: 7,
+    /// Dormand–Prince: 4).
     pub fn interpolate(&self, t: f64, out: &mut [f64]) {
         let h = self.t1 - self.t0;
         if h == 0.0 {
@@ -51,6 +64,31 @@ impl StepRecord {
             return;
         }
         let s = (t - self.t0) / h;
+        match self.form {
+            Interpolant::Hermite => {}
+            Interpolant::Power => {
+                // Horner in θ; y0 + (…) keeps a constant component exact, as below.
+                for i in 0..out.len() {
+                    let mut acc = 0.0;
+                    for f in self.coef.iter().rev() {
+                        acc = (acc + f[i]) * s;
+                    }
+                    out[i] = self.y0[i] + acc;
+                }
+                return;
+            }
+            Interpolant::Alternating => {
+                let r = 1.0 - s;
+                for i in 0..out.len() {
+                    let mut acc = 0.0;
+                    for (k, f) in self.coef.iter().enumerate().rev() {
+                        acc = (acc + f[i]) * if k % 2 == 0 { s } else { r };
+                    }
+                    out[i] = self.y0[i] + acc;
+                }
+                return;
+            }
+        }
         let s2 = s * s;
         // y0 + Σ weights·(y − y0) + h·Σ weights·f rather than Σ weights·y + …: a component
         // that does not change in the step (a stuck joint) is reproduced exactly, not to the

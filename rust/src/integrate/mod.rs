@@ -1,4 +1,20 @@
-//! Classical RK4 with error control, stop times, dense output and event location.
+//! Runge–Kutta steps with error control, stop times, dense output and event location.
+//!
+//! # Methods
+//!
+//! [`Method::Rk4`] (the default) is the paper's classical RK4, with one of the two error
+//! estimates below. [`Method::Dop853`] and [`Method::Dp54`] are embedded pairs of higher
+//! order, each with its own error estimate and its own continuous extension
+//! ([`ContinuousExtension`]); for them [`StepSettings::estimate`] does not apply. Everything
+//! else (step-size control, stop times, event location on the step's dense output, the
+//! retaken step at an event) is the same for all: the tableau is data ([`Tableau`]) and the
+//! step's record ([`StepRecord`]) interpolates with the method's own interpolant.
+//!
+//! DOP853 (eighth order, 12 evaluations a step, the seventh-order dense output 3 more) needs
+//! far fewer steps than RK4 for the same accuracy: on the crane chain's 30 s free oscillation
+//! within 1e-8 rad about 200 steps instead of about 1100 (RK4, step doubling), a third of the
+//! evaluations of f. Dormand–Prince 5(4) (6 evaluations a step, fourth-order dense output from
+//! its stages) lies between them.
 //!
 //! # Error estimates
 //!
@@ -16,6 +32,11 @@
 //! stage (FSAL), so a step costs 4 evaluations. The fourth-order value is accepted, and the
 //! dense output is the cubic Hermite interpolant of the end values and slopes.
 //!
+//! The higher-order pairs accept their higher-order value with the embedded estimate of the
+//! same FSAL stage (Dormand–Prince: 6 new evaluations a step; DOP853: 12, the estimate being
+//! Hairer's fifth-order difference scaled by the third-order one, e²/√(e² + 0.01ê²), which
+//! behaves as O(h⁸)).
+//!
 //! The error norm is the largest component of the estimate scaled by
 //! `atol + rtol·max(|y|, |y_new|)`; a step with norm ≤ 1 is accepted. A trial state that is not
 //! finite counts as an infinite error, so the step is retried smaller instead of carrying NaN
@@ -25,7 +46,8 @@
 //!
 //! After an accepted step the next one is proposed by a PI controller (Gustafsson;
 //! Hairer–Wanner II §IV.2), `h·0.9·err^(−0.7/k)·err_prev^(0.4/k)` with k one more than the
-//! order of the estimated error term (5 for step doubling, 4 for the embedded estimate), the
+//! order of the estimated error term (5 for step doubling, 4 for the embedded estimate; 5 for
+//! Dormand–Prince and 8 for DOP853), the
 //! factor within [0.2, 5]: taking the previous error into account damps the oscillation of step
 //! sizes that plain control shows, so fewer steps are rejected. `err_prev` is kept at least
 //! 1e-4 so that one very accurate step does not hold the next ones back. A rejected step is
@@ -64,7 +86,7 @@ mod tableau;
 pub use dense::StepRecord;
 pub use events::EventLocator;
 use events::StepEvents;
-pub use tableau::{Tableau, RK4};
+pub use tableau::{ContinuousExtension, Interpolant, Tableau, DOP853, DP54, RK4};
 
 use crate::error::SimError;
 
@@ -99,6 +121,51 @@ pub enum ErrorEstimate {
     Embedded,
 }
 
+/// The Runge–Kutta method of the steps.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum Method {
+    /// Classical RK4, the paper's method (default: the defaults of the engine were chosen and
+    /// its statistics pinned with it), with the error estimate of [`StepSettings::estimate`];
+    /// dense output by Hermite interpolation.
+    #[default]
+    Rk4,
+    /// Dormand–Prince 5(4) ([`DP54`]): fifth order, its embedded fourth-order estimate, 6
+    /// evaluations a step, Shampine's fourth-order continuous extension.
+    Dp54,
+    /// DOP853 ([`DOP853`]): eighth order, Hairer's 5th/3rd-order error estimate, 12 evaluations a
+    /// step, plus 3 for the seventh-order continuous extension; the cheapest at tight
+    /// tolerances.
+    Dop853,
+}
+
+impl Method {
+    /// Every method, in the order of [`Method::name`]'s documentation.
+    pub const ALL: [Method; 3] = [Method::Rk4, Method::Dp54, Method::Dop853];
+
+    /// The method's tableau.
+    pub fn tableau(self) -> Tableau {
+        match self {
+            Method::Rk4 => RK4,
+            Method::Dp54 => DP54,
+            Method::Dop853 => DOP853,
+        }
+    }
+
+    /// The name scenario files use: `"rk4"`, `"dp54"`, `"dop853"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Rk4 => "rk4",
+            Method::Dp54 => "dp54",
+            Method::Dop853 => "dop853",
+        }
+    }
+
+    /// The method of that name ([`Method::name`]), if any.
+    pub fn from_name(name: &str) -> Option<Method> {
+        Method::ALL.into_iter().find(|m| m.name() == name)
+    }
+}
+
 /// Step-size control settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepSettings {
@@ -114,8 +181,11 @@ pub struct StepSettings {
     pub first_step: Option<f64>,
     /// Event location.
     pub locator: EventLocator,
-    /// Error estimate (default step doubling).
+    /// Error estimate of RK4 (default step doubling). It applies to [`Method::Rk4`] only: the
+    /// other methods always use their own embedded estimate, whatever this says.
     pub estimate: ErrorEstimate,
+    /// The method (default [`Method::Rk4`], the paper's).
+    pub method: Method,
 }
 
 impl Default for StepSettings {
@@ -128,6 +198,7 @@ impl Default for StepSettings {
             first_step: None,
             locator: EventLocator::default(),
             estimate: ErrorEstimate::StepDoubling,
+            method: Method::Rk4,
         }
     }
 }
@@ -187,6 +258,8 @@ pub struct Integrator {
     /// Work counters.
     pub stats: Stats,
     stages: Vec<Vec<f64>>,
+    /// The extra stages of the method's continuous extension (none for RK4).
+    extra: Vec<Vec<f64>>,
     tmp: Vec<f64>,
     y_full: Vec<f64>,
     y_half: Vec<f64>,
@@ -207,11 +280,16 @@ impl Integrator {
         sys: &mut impl System,
         t0: f64,
         y0: &[f64],
-        settings: StepSettings,
+        mut settings: StepSettings,
     ) -> Result<Self, SimError> {
         let n = sys.dim();
         let ne = sys.n_events();
-        let tableau = RK4;
+        let tableau = settings.method.tableau();
+        if settings.method != Method::Rk4 {
+            // The higher-order pairs carry their own estimate (`estimate` is RK4's choice).
+            settings.estimate = ErrorEstimate::Embedded;
+        }
+        let extras = tableau.dense.map_or(0, |d| d.c.len());
         let mut it = Integrator {
             settings,
             tableau,
@@ -230,6 +308,7 @@ impl Integrator {
             err_prev: 1.0,
             stats: Stats::default(),
             stages: vec![vec![0.0; n]; tableau.stages()],
+            extra: vec![vec![0.0; n]; extras],
             tmp: vec![0.0; n],
             y_full: vec![0.0; n],
             y_half: vec![0.0; n],
@@ -388,7 +467,28 @@ impl Integrator {
                 }
                 d[i] = h * acc;
             }
-            let err = self.error_norm(&y, &y_new, &d);
+            let mut err = self.error_norm(&y, &y_new, &d);
+            if let Some(b_low) = self.tableau.b_low {
+                // DOP853: the fifth-order estimate e scaled by the third-order one ê,
+                // e²/√(e² + 0.01ê²) (Hairer's dop853.f, with the max norm).
+                let mut d_low = std::mem::take(&mut self.y_full);
+                for i in 0..y.len() {
+                    let mut acc = -b_low[ns] * f_new[i];
+                    for j in 0..ns {
+                        acc += (b[j] - b_low[j]) * self.stages[j][i];
+                    }
+                    d_low[i] = h * acc;
+                }
+                let err_low = self.error_norm(&y, &y_new, &d_low);
+                self.y_full = d_low;
+                err = if !(err.is_finite() && err_low.is_finite()) {
+                    f64::INFINITY
+                } else if err == 0.0 {
+                    0.0
+                } else {
+                    err * err / (err * err + 0.01 * err_low * err_low).sqrt()
+                };
+            }
             self.tmp = d;
             Ok(err)
         })();
@@ -473,6 +573,12 @@ impl Integrator {
         }
         check_finite(t_new, &self.f_new, "derivative")?;
         self.record_attempt(t_new);
+        if self.tableau.dense.is_some() {
+            let mut record = std::mem::take(&mut self.pending);
+            let filled = self.fill_dense(sys, &mut record);
+            self.pending = record;
+            filled?;
+        }
         if let Some((te, index)) = self.first_event(sys, t_new)? {
             return self.retake_to_event(sys, te, index);
         }
@@ -494,6 +600,91 @@ impl Integrator {
             record.ym.copy_from_slice(&self.y_half);
             record.fm.copy_from_slice(&self.f_half);
         }
+    }
+
+    /// The method's continuous extension of the step just attempted from the current point to
+    /// `record.t1` (its stages in `stages`, its end in `y_new`, `f_new`) into `record`: the
+    /// extra stages, then the coefficient vectors of the interpolant.
+    fn fill_dense(
+        &mut self,
+        sys: &mut impl System,
+        record: &mut StepRecord,
+    ) -> Result<(), SimError> {
+        let Some(ext) = self.tableau.dense else {
+            record.form = Interpolant::Hermite;
+            return Ok(());
+        };
+        let (t, h) = (self.t, record.t1 - self.t);
+        let n = self.y.len();
+        // Stage j of the extended list: the stages, the FSAL stage f(t + h, y₁), the extras.
+        fn stage<'a>(
+            stages: &'a [Vec<f64>],
+            f_new: &'a [f64],
+            extra: &'a [Vec<f64>],
+            j: usize,
+        ) -> &'a [f64] {
+            match j.cmp(&stages.len()) {
+                std::cmp::Ordering::Less => &stages[j],
+                std::cmp::Ordering::Equal => f_new,
+                std::cmp::Ordering::Greater => &extra[j - stages.len() - 1],
+            }
+        }
+        // Inside the step the inputs are those of the piece it started on.
+        sys.begin_step(t);
+        for (e, (&c, row)) in ext.c.iter().zip(ext.a).enumerate() {
+            let (done, rest) = self.extra.split_at_mut(e);
+            let tmp = &mut self.tmp[..n];
+            tmp.fill(0.0);
+            for (j, &a) in row.iter().enumerate() {
+                if a != 0.0 {
+                    for (x, &k) in tmp
+                        .iter_mut()
+                        .zip(stage(&self.stages, &self.f_new, done, j))
+                    {
+                        *x += a * k;
+                    }
+                }
+            }
+            for (x, &y) in tmp.iter_mut().zip(&self.y) {
+                *x = y + h * *x;
+            }
+            sys.rhs(t + c * h, &self.tmp, &mut rest[0])?;
+            self.stats.rhs_evals += 1;
+        }
+        let offset = match ext.form {
+            Interpolant::Alternating => 3,
+            _ => 0,
+        };
+        let count = offset + ext.d.len();
+        record.coef.resize_with(count, Vec::new);
+        for f in &mut record.coef {
+            f.resize(n, 0.0);
+        }
+        if offset == 3 {
+            for i in 0..n {
+                let dy = self.y_new[i] - self.y[i];
+                record.coef[0][i] = dy;
+                record.coef[1][i] = h * self.f[i] - dy;
+                record.coef[2][i] = 2.0 * dy - h * (self.f_new[i] + self.f[i]);
+            }
+        }
+        for (k, row) in ext.d.iter().enumerate() {
+            let out = &mut record.coef[offset + k];
+            out.fill(0.0);
+            for (j, &d) in row.iter().enumerate() {
+                if d != 0.0 {
+                    for (x, &s) in
+                        out.iter_mut()
+                            .zip(stage(&self.stages, &self.f_new, &self.extra, j))
+                    {
+                        *x += d * s;
+                    }
+                }
+            }
+            out.iter_mut().for_each(|x| *x *= h);
+        }
+        record.form = ext.form;
+        Ok(())
     }
 
     /// The event functions at the end of the attempted step into `g_new`, and the earliest
@@ -598,6 +789,12 @@ impl Integrator {
             self.last.fm.copy_from_slice(&self.f_half);
             self.last.has_mid = true;
         }
+        if h > 0.0 && self.tableau.dense.is_some() {
+            let mut record = std::mem::take(&mut self.last);
+            let filled = self.fill_dense(sys, &mut record);
+            self.last = record;
+            filled?;
+        }
         self.t = te;
         // te is a located time, not a sum of steps: there is no rounding of `t` to carry on.
         self.t_comp = 0.0;
@@ -633,6 +830,7 @@ pub fn fixed_step(
         },
     )?;
     it.tableau = tableau;
+    it.stages = vec![vec![0.0; y0.len()]; tableau.stages()];
     let mut y_next = vec![0.0; y0.len()];
     for _ in 0..steps {
         sys.begin_step(it.t);

@@ -452,9 +452,17 @@ class Scenario:
       ``min_step`` [s], ``event_tolerance`` [s] (time tolerance of event location);
       ``max_rows``: a run whose output grid would have more rows is refused before it starts;
       ``max_steps``: a run stops with an ``IntegrationError`` after this many steps;
-      ``error_estimate``: ``"step-doubling"`` (each step against two half steps, 11 RHS
-      evaluations a step, the accepted value Richardson-extrapolated) or ``"embedded"`` (RK4's
-      third-order FSAL companion, 4 evaluations a step).
+      ``method``: the Runge–Kutta method, ``"rk4"`` (default: the paper's classical RK4) or
+      ``"dop853"`` (Hairer's eighth-order embedded pair with its seventh-order dense output, 12
+      RHS evaluations a step plus 3 for the dense output: far fewer steps at tight tolerances,
+      the fastest for smooth motion at ≤ 1e-8 rad) or ``"dp54"`` (Dormand–Prince 5(4), fourth-order
+      dense output, 6 evaluations a step; kept for comparison); events, stop times and stick/slip
+      are handled alike by all;
+      ``error_estimate``: RK4's error estimate, ``"step-doubling"`` (the default when None: each
+      step against two half steps, 11 RHS evaluations a step, the accepted value
+      Richardson-extrapolated) or ``"embedded"`` (RK4's third-order FSAL companion, 4 evaluations a
+      step); only with ``method="rk4"`` (the other methods bring their own estimate, and giving
+      one with them is an error).
     """
 
     bodies: tuple[Body, ...] = PAPER_BODIES
@@ -476,7 +484,8 @@ class Scenario:
     event_tolerance: float = 1e-12
     max_rows: int = 10_000_000
     max_steps: int = 100_000_000
-    error_estimate: str = "step-doubling"
+    error_estimate: str | None = None
+    method: str = "rk4"
 
     def __init__(self, _joints_given: bool | None = None, **values: Any) -> None:
         names = [f.name for f in dataclasses.fields(Scenario)]
@@ -671,8 +680,10 @@ class Scenario:
             "event_tolerance": _num(self.event_tolerance, "event_tolerance"),
             "max_rows": _num(self.max_rows, "max_rows"),
             "max_steps": _num(self.max_steps, "max_steps"),
-            "error_estimate": self.error_estimate if isinstance(self.error_estimate, str)
-            else _bad("error_estimate", self.error_estimate, '"step-doubling" or "embedded"'),
+            "error_estimate": self.error_estimate if self.error_estimate is None or isinstance(self.error_estimate, str)
+            else _bad("error_estimate", self.error_estimate, '"step-doubling" or "embedded" (or None)'),
+            "method": self.method if isinstance(self.method, str)
+            else _bad("method", self.method, '"rk4", "dop853" or "dp54"'),
         }
 
     def to_engine_json(self) -> str:

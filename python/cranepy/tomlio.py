@@ -43,7 +43,7 @@ from .scenario import ALIASES, CRANE_JOINTS, PROFILE_TYPES, PROFILES, Body, Join
 _PROFILE_KEYS = {kind: tuple(f.name for f in dataclasses.fields(cls)) for kind, cls in PROFILES.items()}
 _SCALARS = ("t_end", "output_step", "output_times", "rtol", "atol", "max_step", "min_step", "event_tolerance",
             "max_rows", "max_steps",
-            "error_estimate", "friction", "phi0", "Phi0", "boom_radius", "boom_height", "joint_p", "joint_q")
+            "error_estimate", "method", "friction", "phi0", "Phi0", "boom_radius", "boom_height", "joint_p", "joint_q")
 
 
 def _fmt(v: Any) -> str:
@@ -78,7 +78,9 @@ def dumps(sc: Scenario) -> str:
         lines.append(f"{name} = {int(getattr(sc, name))}")
     if sc.output_times is not None:
         lines.append(f"output_times = {_fmt(list(sc.output_times))}")
-    lines.append(f"error_estimate = {_fmt(sc.error_estimate)}")
+    lines.append(f"method = {_fmt(sc.method)}")
+    if sc.error_estimate is not None:
+        lines.append(f"error_estimate = {_fmt(sc.error_estimate)}")
     for name in ("boom_radius", "boom_height"):
         v = getattr(sc, name)
         if not isinstance(v, PROFILE_TYPES):

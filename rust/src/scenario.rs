@@ -15,7 +15,7 @@ use serde::{Deserialize, Deserializer};
 use crate::drive::{Input, Profile, ProfileData};
 use crate::error::{finite, ModelError};
 use crate::friction::JointFriction;
-use crate::integrate::{ErrorEstimate, EventLocator, StepSettings};
+use crate::integrate::{ErrorEstimate, EventLocator, Method, StepSettings};
 use crate::model::{Base, Body, Chain, Joint};
 use crate::passive::{AirDrag, ViscousDamping};
 use crate::simulate::{check_settings, Settings};
@@ -256,9 +256,13 @@ pub struct ScenarioData {
     /// Largest number of output rows (default 10 million).
     #[serde(default)]
     pub max_rows: Option<Num>,
-    /// Error estimate of the step control: `"step-doubling"` (default) or `"embedded"`.
+    /// Error estimate of RK4's step control: `"step-doubling"` (default) or `"embedded"`; only
+    /// with `method` `"rk4"` (the other methods have their own).
     #[serde(default)]
     pub error_estimate: Option<String>,
+    /// Runge–Kutta method: `"rk4"` (default), `"dop853"` or `"dp54"` ([`Method::name`]).
+    #[serde(default)]
+    pub method: Option<String>,
     /// Largest number of integration steps (default 100 million).
     #[serde(default)]
     pub max_steps: Option<Num>,
@@ -480,6 +484,33 @@ impl ScenarioData {
         };
         if let Some(m) = self.min_step {
             step.min_step = m.0;
+        }
+        step.method = match self.method.as_deref() {
+            None => Method::Rk4,
+            Some(name) => Method::from_name(name).ok_or_else(|| {
+                ModelError::structure(
+                    "method",
+                    format!(
+                        "{name:?}: must be one of {}",
+                        Method::ALL
+                            .iter()
+                            .map(|m| format!("{:?}", m.name()))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                )
+            })?,
+        };
+        if let (Some(estimate), true) = (&self.error_estimate, step.method != Method::Rk4) {
+            return Err(ModelError::structure(
+                "error_estimate",
+                format!(
+                    "{estimate:?} given with method {:?}: the error estimate is RK4's choice \
+                     (method \"rk4\"); {:?} has its own embedded estimate, leave error_estimate out",
+                    step.method.name(),
+                    step.method.name()
+                ),
+            ));
         }
         step.estimate = match self.error_estimate.as_deref() {
             None | Some("step-doubling") => ErrorEstimate::StepDoubling,

@@ -888,6 +888,12 @@ mod tests {
 
     #[test]
     fn oscillator_events_at_pi_multiples() {
+        for method in Method::ALL {
+            oscillator_events(method);
+        }
+    }
+
+    fn oscillator_events(method: Method) {
         // y = sin t: v = cos t falls through 0 at π/2 + 2πk.
         let mut sys = Osc;
         let mut it = Integrator::new(
@@ -898,6 +904,7 @@ mod tests {
                 max_step: 0.05,
                 rtol: 1e-12,
                 atol: 1e-14,
+                method,
                 ..Default::default()
             },
         )
@@ -911,7 +918,10 @@ mod tests {
         assert_eq!(found.len(), 3);
         for (k, t) in found.iter().enumerate() {
             let exact = std::f64::consts::FRAC_PI_2 + 2.0 * std::f64::consts::PI * k as f64;
-            assert!((t - exact).abs() < 2e-9, "event {k} at {t}, exact {exact}");
+            assert!(
+                (t - exact).abs() < 2e-9,
+                "{method:?}: event {k} at {t}, exact {exact}"
+            );
         }
         // Global error: roughly the local tolerance times the number of steps.
         assert!(
@@ -919,5 +929,107 @@ mod tests {
             "y(20) error {}",
             it.y[0] - 20f64.sin()
         );
+    }
+
+    /// Fixed steps on y'' = −y: halving h divides the error at t = 2 by 2ᵖ.
+    #[test]
+    fn methods_converge_with_their_orders() {
+        for (tableau, h) in [(RK4, 0.1), (DP54, 0.1), (DOP853, 0.25)] {
+            let err = |n: usize| {
+                let y = fixed_step(&mut Osc, tableau, 0.0, &[0.0, 1.0], 2.0 / n as f64, n).unwrap();
+                (y[0] - 2f64.sin()).abs().max((y[1] - 2f64.cos()).abs())
+            };
+            let n = (2.0 / h) as usize;
+            let measured = (err(n) / err(2 * n)).log2();
+            eprintln!("{}: order {measured:.2}", tableau.name);
+            assert!(
+                (measured - f64::from(tableau.order)).abs() < 0.3,
+                "{}: measured order {measured}",
+                tableau.name
+            );
+        }
+    }
+
+    /// One step of h on y'' = −y (sin t from 0.3), its dense output against the exact solution
+    /// inside: halving h divides the largest error by 2^(order + 1) (DOP853's seventh-order
+    /// extension: 2⁸; Dormand–Prince's fourth-order: 2⁵), and the ends are the step's.
+    #[test]
+    fn dense_output_has_its_order() {
+        for (method, h) in [(Method::Dp54, 0.2), (Method::Dop853, 0.8)] {
+            let err = |h: f64| {
+                let t0 = 0.3;
+                let mut it = Integrator::new(
+                    &mut Osc,
+                    t0,
+                    &[t0.sin(), t0.cos()],
+                    StepSettings {
+                        rtol: 1.0,
+                        atol: 1.0,
+                        max_step: h,
+                        method,
+                        ..Default::default()
+                    },
+                )
+                .unwrap();
+                it.step(&mut Osc, t0 + h).unwrap();
+                let rec = &it.last;
+                assert_eq!((rec.t0, rec.t1), (t0, t0 + h));
+                assert_ne!(rec.form, Interpolant::Hermite);
+                let mut y = [0.0; 2];
+                rec.interpolate(rec.t1, &mut y);
+                assert!((y[0] - rec.y1[0]).abs() < 1e-15 && (y[1] - rec.y1[1]).abs() < 1e-15);
+                (0..=40)
+                    .map(|k| {
+                        let t = t0 + h * f64::from(k) / 40.0;
+                        rec.interpolate(t, &mut y);
+                        (y[0] - t.sin()).abs()
+                    })
+                    .fold(0.0, f64::max)
+            };
+            let order = method.tableau().dense.unwrap().order;
+            let measured = (err(h) / err(0.5 * h)).log2();
+            eprintln!("{method:?}: dense output error ratio 2^{measured:.2}");
+            assert!(
+                (measured - f64::from(order + 1)).abs() < 0.5,
+                "{method:?}: 2^{measured}"
+            );
+        }
+    }
+
+    /// A component that does not change in a step (a stuck joint) is reproduced exactly inside
+    /// it by every interpolant.
+    #[test]
+    fn constant_component_stays_exact() {
+        struct Half;
+        impl System for Half {
+            fn dim(&self) -> usize {
+                2
+            }
+            fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), SimError> {
+                dy[0] = 0.0;
+                dy[1] = -y[1];
+                Ok(())
+            }
+        }
+        for method in Method::ALL {
+            let mut it = Integrator::new(
+                &mut Half,
+                0.0,
+                &[0.7, 1.0],
+                StepSettings {
+                    max_step: 0.3,
+                    method,
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            it.step(&mut Half, 1.0).unwrap();
+            let mut y = [0.0; 2];
+            for k in 0..=10 {
+                let t = it.last.t0 + (it.last.t1 - it.last.t0) * f64::from(k) / 10.0;
+                it.last.interpolate(t, &mut y);
+                assert_eq!(y[0], 0.7, "{method:?} at {t}");
+            }
+        }
     }
 }

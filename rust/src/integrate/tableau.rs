@@ -465,3 +465,97 @@ impl Tableau {
         self.b.len()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Σᵢ wᵢ·gᵢ over the stages (and, for a companion one longer, the FSAL stage with c = 1).
+    fn dot(w: &[f64], g: &[f64]) -> f64 {
+        w.iter().zip(g).map(|(a, b)| a * b).sum()
+    }
+
+    /// The order conditions up to order 4 (Butcher; Hairer–Nørsett–Wanner I §II.2) for the
+    /// weights `w` over the stages of `t`, the FSAL stage appended when `w` is one longer
+    /// (its row of a is b).
+    fn conditions(t: &Tableau, w: &[f64]) -> Vec<(&'static str, f64, f64)> {
+        let mut c = t.c.to_vec();
+        let mut a: Vec<Vec<f64>> = t.a.iter().map(|r| r.to_vec()).collect();
+        if w.len() == t.stages() + 1 {
+            c.push(1.0);
+            a.push(t.b.to_vec());
+        }
+        let s = c.len();
+        let row = |i: usize, v: &[f64]| (0..a[i].len()).map(|j| a[i][j] * v[j]).sum::<f64>();
+        let c2: Vec<f64> = c.iter().map(|x| x * x).collect();
+        let ac: Vec<f64> = (0..s).map(|i| row(i, &c)).collect();
+        let ac2: Vec<f64> = (0..s).map(|i| row(i, &c2)).collect();
+        let aac: Vec<f64> = (0..s).map(|i| row(i, &ac)).collect();
+        let cac: Vec<f64> = (0..s).map(|i| c[i] * ac[i]).collect();
+        let c3: Vec<f64> = c.iter().map(|x| x * x * x).collect();
+        vec![
+            ("Σb = 1", w.iter().sum(), 1.0),
+            ("Σbc = 1/2", dot(w, &c), 0.5),
+            ("Σbc² = 1/3", dot(w, &c2), 1.0 / 3.0),
+            ("ΣbAc = 1/6", dot(w, &ac), 1.0 / 6.0),
+            ("Σbc³ = 1/4", dot(w, &c3), 0.25),
+            ("ΣbcAc = 1/8", dot(w, &cac), 0.125),
+            ("ΣbAc² = 1/12", dot(w, &ac2), 1.0 / 12.0),
+            ("ΣbAAc = 1/24", dot(w, &aac), 1.0 / 24.0),
+        ]
+    }
+
+    #[test]
+    fn rows_sum_to_the_nodes() {
+        for t in [RK4, DP54, DOP853] {
+            assert_eq!(t.a.len(), t.stages(), "{}", t.name);
+            for (i, row) in t.a.iter().enumerate() {
+                let sum: f64 = row.iter().sum();
+                assert!(
+                    (sum - t.c[i]).abs() < 1e-14,
+                    "{} row {i}: {sum} vs {}",
+                    t.name,
+                    t.c[i]
+                );
+            }
+            if let Some(ext) = t.dense {
+                for (e, row) in ext.a.iter().enumerate() {
+                    assert_eq!(row.len(), t.stages() + 1 + e, "{} extra stage {e}", t.name);
+                    let sum: f64 = row.iter().sum();
+                    assert!((sum - ext.c[e]).abs() < 1e-14, "{} extra {e}", t.name);
+                }
+                for row in ext.d {
+                    assert_eq!(row.len(), t.stages() + 1 + ext.c.len(), "{}", t.name);
+                }
+            }
+        }
+    }
+
+    /// Every method and companion satisfies the conditions up to order 4 (RK4's companion up
+    /// to 3 and fails the fourth-order ones); the higher orders are measured by convergence
+    /// (`integrate::tests::methods_converge_with_their_orders`).
+    #[test]
+    fn order_conditions_up_to_four() {
+        for (t, w, order) in [
+            (RK4, RK4.b, 4),
+            (RK4, RK4.b_hat.unwrap(), 3),
+            (DP54, DP54.b, 4),
+            (DP54, DP54.b_hat.unwrap(), 4),
+            (DOP853, DOP853.b, 4),
+            (DOP853, DOP853.b_hat.unwrap(), 4),
+            (DOP853, DOP853.b_low.unwrap(), 3),
+        ] {
+            for (k, (name, got, want)) in conditions(&t, w).into_iter().enumerate() {
+                // Conditions 0..4 are orders 1–3, the rest order 4.
+                let holds = (got - want).abs() < 1e-13;
+                let needed = if k < 4 { 3 } else { 4 };
+                if needed <= order {
+                    assert!(holds, "{} weights of order {order}: {name}: {got}", t.name);
+                }
+            }
+        }
+        // RK4's companion is exactly third order: Σb̂Ac² = 1/12 fails.
+        let c = conditions(&RK4, RK4.b_hat.unwrap());
+        assert!((c[6].1 - c[6].2).abs() > 1e-3);
+    }
+}

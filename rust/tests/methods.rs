@@ -1,0 +1,131 @@
+//! The higher-order method (DOP853) against RK4 on the paper's run with friction and on the
+//! free oscillation: the same motion, the same events, the same energy balance, with the
+//! breakpoints, event location and stick/slip handling shared by every method.
+
+use cranepy::drive::Input;
+use cranepy::integrate::{Method, StepSettings};
+use cranepy::model::{Chain, CraneSpec};
+use cranepy::simulate::{simulate, Output, Settings};
+
+fn col<'a>(out: &'a Output, name: &str) -> &'a [f64] {
+    out.table
+        .column(name)
+        .unwrap_or_else(|| panic!("no column {name}"))
+}
+
+fn max_diff(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
+fn settings(method: Method, rtol: f64, atol: f64, max_step: f64) -> Settings {
+    Settings {
+        step: StepSettings {
+            rtol,
+            atol,
+            max_step,
+            method,
+            ..StepSettings::default()
+        },
+        ..Settings::default()
+    }
+}
+
+/// The paper run with friction (MODEL.md §8) at tight tolerances: DOP853 and RK4 agree on the
+/// 0.01 s grid and find the same 88 events (joint, kind, time within 1e-7 s), and the power
+/// balance E − E(0) = W_drive + W_friction holds on every row of DOP853's run as on RK4's.
+#[test]
+fn paper_run_dop853_agrees_with_rk4() {
+    let chain = Chain::crane(CraneSpec::paper(true)).unwrap();
+    let run = |s: &Settings| simulate(&chain, &[0.0, 0.0], &[0.0, 0.0], s).unwrap();
+    let rk4 = run(&settings(Method::Rk4, 1e-11, 1e-13, 1e-3));
+    let dop = run(&settings(Method::Dop853, 1e-12, 1e-15, 0.05));
+    assert_eq!(rk4.events.len(), 88);
+    assert_eq!(dop.events.len(), rk4.events.len());
+    let mut worst_dt: f64 = 0.0;
+    for (a, b) in dop.events.iter().zip(&rk4.events) {
+        assert_eq!((&a.joint, a.kind), (&b.joint, b.kind), "{a:?} vs {b:?}");
+        worst_dt = worst_dt.max((a.t - b.t).abs());
+        assert!((a.t - b.t).abs() < 1e-7, "{a:?} vs {b:?}");
+    }
+    assert_eq!(dop.breakpoints, 7);
+    let mut worst: f64 = 0.0;
+    for name in ["theta1", "theta2", "dtheta1", "dtheta2"] {
+        let d = max_diff(col(&dop, name), col(&rk4, name));
+        worst = worst.max(d);
+        assert!(d < 1e-8, "{name}: max difference {d:e}");
+    }
+    // The stick/slip modes agree row by row.
+    for name in ["mode1", "mode2"] {
+        assert_eq!(col(&dop, name), col(&rk4, name), "{name}");
+    }
+    // Power balance (the works are state components, integrated by the method like the motion).
+    let (e, wd, wf) = (col(&dop, "E"), col(&dop, "W_drive"), col(&dop, "W_friction"));
+    let scale = e.iter().map(|x| (x - e[0]).abs()).fold(0.0, f64::max);
+    let mut worst_balance: f64 = 0.0;
+    for i in 0..e.len() {
+        let r = (e[i] - e[0] - wd[i] - wf[i]).abs();
+        worst_balance = worst_balance.max(r / scale);
+        assert!(r <= 1e-8 * scale, "row {i}: balance off by {r:e} J");
+    }
+    // Friction only dissipates, and a stuck joint's rows are exactly constant (the interpolant
+    // reproduces a component that does not change).
+    let t = col(&dop, "t");
+    for i in 1..wf.len() {
+        assert!(wf[i] <= wf[i - 1], "row {i}: W_friction rose");
+    }
+    let th1 = col(&dop, "theta1");
+    let last_stick = dop
+        .events
+        .iter()
+        .rfind(|ev| ev.joint == "omega")
+        .map(|ev| ev.t)
+        .unwrap();
+    let stuck: Vec<f64> = (0..t.len())
+        .filter(|&i| t[i] > last_stick + 0.01)
+        .map(|i| th1[i])
+        .collect();
+    assert!(stuck.len() > 100 && stuck.iter().all(|&x| x == stuck[0]));
+    eprintln!(
+        "paper, DOP853 rtol 1e-12 vs RK4 rtol 1e-11: max |Δ| on the grid {worst:.2e}, events \
+         within {worst_dt:.2e} s, balance {worst_balance:.2e}; DOP853 {:?}; RK4 {:?}",
+        dop.stats, rk4.stats
+    );
+}
+
+/// The free oscillation (boom tip fixed, no friction, θ = (0.1, 0.2) rad, 30 s): DOP853 at
+/// rtol 1e-8 is within 1e-8 rad of a tight RK4 reference at the end in ~200 steps (RK4 with
+/// step doubling needs ~1300 at the same tolerance). Pinned statistics, observed when written.
+#[test]
+fn free_oscillation_dop853_takes_few_steps() {
+    let mut spec = CraneSpec::paper(false);
+    spec.slew = Input::fixed(0.0);
+    spec.rotation = Input::fixed(0.0);
+    let chain = Chain::crane(spec).unwrap();
+    let run = |s: Settings| {
+        let s = Settings {
+            output_step: 30.0,
+            ..s
+        };
+        simulate(&chain, &[0.1, 0.2], &[0.0, 0.0], &s).unwrap()
+    };
+    let reference = run(settings(Method::Rk4, 1e-13, 1e-16, 5e-4));
+    let dop = run(settings(Method::Dop853, 1e-8, 1e-11, 1.0));
+    let err = ["theta1", "theta2"]
+        .iter()
+        .map(|n| (col(&dop, n)[1] - col(&reference, n)[1]).abs())
+        .fold(0.0, f64::max);
+    eprintln!("free oscillation, DOP853 rtol 1e-8: error {err:.2e}, {:?}", dop.stats);
+    assert!(err < 1e-8, "error at 30 s {err:e}");
+    assert!(
+        (190..=210).contains(&dop.stats.steps),
+        "steps {}",
+        dop.stats.steps
+    );
+    assert!(dop.stats.rejected <= 5, "rejected {}", dop.stats.rejected);
+    // 12 evaluations a step, 3 more for the dense output of each step.
+    assert!(dop.stats.rhs_evals <= 16 * (dop.stats.steps + dop.stats.rejected));
+}

@@ -404,3 +404,36 @@ def test_replace_returns_a_new_scenario():
     assert other.slew == sc.slew and other.bodies == sc.bodies
     assert sc.replace() == sc and sc.replace() is not sc
     assert Scenario.paper(t_end=2.0) == sc.replace(t_end=2.0)
+
+
+def test_method_dop853_runs_like_rk4() -> None:
+    """``method="dop853"``: the same motion and events as RK4 (tight tolerances), in far fewer
+    steps; the method and the absent error estimate survive a TOML round trip."""
+    base = Scenario.paper(t_end=12.0)
+    rk4 = cranepy.simulate(base.replace(rtol=1e-11, atol=1e-13), progress=False)
+    dop = cranepy.simulate(base.replace(method="dop853", rtol=1e-12, atol=1e-15, max_step=0.05), progress=False)
+    assert dop.table.height == rk4.table.height
+    for name in ("theta1", "theta2"):
+        assert (dop.table[name] - rk4.table[name]).abs().max() < 1e-8
+    assert dop.events.height == rk4.events.height
+    assert dop.events["kind"].to_list() == rk4.events["kind"].to_list()
+    assert (dop.events["t"] - rk4.events["t"]).abs().max() < 1e-7
+    assert dop.stats["steps"] < rk4.stats["steps"] / 10
+    from cranepy import tomlio
+
+    sc = base.replace(method="dop853")
+    assert tomlio.loads(tomlio.dumps(sc)) == sc
+    assert tomlio.loads(tomlio.dumps(base)) == base
+
+
+@pytest.mark.parametrize("fields, field, needle", [
+    ({"method": "rk5"}, "method", '"rk4", "dp54", "dop853"'),
+    ({"method": 4}, "method", "rk4"),
+    ({"method": "dop853", "error_estimate": "embedded"}, "error_estimate", "rk4"),
+    ({"method": "dop853", "error_estimate": "step-doubling"}, "error_estimate", "rk4"),
+])
+def test_bad_method_names_the_field(fields: dict[str, Any], field: str, needle: str) -> None:
+    with pytest.raises(ScenarioError) as info:
+        Scenario(**fields).validate()
+    assert info.value.field == field, str(info.value)
+    assert needle in str(info.value)

@@ -418,7 +418,9 @@ def scenario_variants(cranepy: Any) -> list[tuple[str, dict[str, Any]]]:
     fields = {f.name: f for f in dataclasses.fields(cranepy.Scenario)}
     fallback = {"error_estimate": ["step-doubling", "embedded"],
                 "estimate": ["step_doubling", "embedded", "doubling", "richardson"],
-                "method": ["rk4", "dopri5", "dp5", "rk45", "dop853", "tsit5", "verner"]}
+                "method": ["rk4", "dopri5", "dp5", "dp54", "rk45", "dop853", "tsit5", "verner"]}
+    # What a field left at None means (RK4's error estimate is step doubling unless one is given).
+    effective = {"error_estimate": "step-doubling", "method": "rk4"}
     out: list[tuple[str, dict[str, Any]]] = []
     default_parts = []
     for name in ("error_estimate", "estimate", "method"):
@@ -426,6 +428,8 @@ def scenario_variants(cranepy: Any) -> list[tuple[str, dict[str, Any]]]:
         if f is None:
             continue
         default = f.default if f.default is not dataclasses.MISSING else None
+        if default is None:
+            default = effective.get(name)
         if default is not None:
             default_parts.append(f"{name}={default}")
         # Candidates: the annotation (a Literal[...]), the class docstring's lines on the
@@ -1162,6 +1166,9 @@ def main() -> int:
     report.append(f"- MuJoCo/cranepy = **{r_mj:.3g}** (target ≥ 5), SciPy/cranepy = **{r_sp:.3g}** with SciPy's fastest RHS "
                   f"(target ≥ 200; " + ", ".join(f"{f} RHS {v:.3g}" for f, v in r_sp_form.items()) + "); "
                   f"in CPU time: MuJoCo/cranepy {r_mj_cpu:.3g}, SciPy/cranepy {r_sp_cpu:.3g}")
+    report.append(f"- cranepy/MuJoCo = **{1 / r_mj:.3g}** (goal ≤ 0.05): the cheapest cranepy setting within "
+                  f"{TARGET:g} rad ({cp_best['label'] if cp_best else 'none'}) against MuJoCo RK4 at its largest step "
+                  f"reaching it")
     report.append(f"- MuJoCo at 1 ms step: {fmt_ms(mj_1ms['ms'])} ms, error {mj_1ms['err']:.1e} rad\n")
     report.append("## Cross-check: differences to the cranepy reference [rad]\n")
     report.append(md_table(cross_header, cross_rows) + "\n")

@@ -34,7 +34,7 @@
 //! [`dynamics`] (equations of motion, reactions, energy), [`sources`] (named generalized
 //! forces beyond gravity, inertia, drive and friction; [`passive`]: damping and air drag),
 //! [`friction`] (joint moments and link brakes),
-//! [`hybrid`] (stick/slip modes, their events and decisions), [`integrate`] (RK4, step
+//! [`hybrid`] (stick/slip modes, their events and decisions), [`integrate`] (RK4 and DOP853, step
 //! control, dense output, events), [`simulate`] (the loop that ties them together),
 //! [`output`] (the output columns as data, the table), [`summary`] (key figures of a run),
 //! [`info`] (masses, small oscillations, capacities at rest), [`scenario`] (a scenario as the

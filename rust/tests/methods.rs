@@ -63,7 +63,11 @@ fn paper_run_dop853_agrees_with_rk4() {
         assert_eq!(col(&dop, name), col(&rk4, name), "{name}");
     }
     // Power balance (the works are state components, integrated by the method like the motion).
-    let (e, wd, wf) = (col(&dop, "E"), col(&dop, "W_drive"), col(&dop, "W_friction"));
+    let (e, wd, wf) = (
+        col(&dop, "E"),
+        col(&dop, "W_drive"),
+        col(&dop, "W_friction"),
+    );
     let scale = e.iter().map(|x| (x - e[0]).abs()).fold(0.0, f64::max);
     let mut worst_balance: f64 = 0.0;
     for i in 0..e.len() {
@@ -118,7 +122,10 @@ fn free_oscillation_dop853_takes_few_steps() {
         .iter()
         .map(|n| (col(&dop, n)[1] - col(&reference, n)[1]).abs())
         .fold(0.0, f64::max);
-    eprintln!("free oscillation, DOP853 rtol 1e-8: error {err:.2e}, {:?}", dop.stats);
+    eprintln!(
+        "free oscillation, DOP853 rtol 1e-8: error {err:.2e}, {:?}",
+        dop.stats
+    );
     assert!(err < 1e-8, "error at 30 s {err:e}");
     assert!(
         (190..=210).contains(&dop.stats.steps),

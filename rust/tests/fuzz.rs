@@ -4,7 +4,7 @@
 
 use cranepy::drive::{Input, Profile};
 use cranepy::friction::JointFriction;
-use cranepy::integrate::StepSettings;
+use cranepy::integrate::{Method, StepSettings};
 use cranepy::model::{Base, Body, Chain, Joint};
 use cranepy::scenario::ScenarioData;
 use cranepy::simulate::{simulate, Settings};
@@ -129,6 +129,38 @@ proptest! {
             }
             Err(f) => {
                 // A clean failure: its partial rows are finite too.
+                for col in f.partial.table.columns() {
+                    prop_assert!(col.iter().all(|x| x.is_finite()));
+                }
+                prop_assert!(!f.error.to_string().is_empty());
+            }
+        }
+    }
+
+    /// The same with every method (events, stick/slip and breakpoints on DOP853's and
+    /// Dormand–Prince's dense output): a finite table or a clean error, never a panic.
+    #[test]
+    fn chains_never_panic_with_every_method(c in chain_case(), m in 0usize..Method::ALL.len()) {
+        let chain = build(&c);
+        let s = Settings {
+            t_end: 0.5,
+            output_step: 0.05,
+            step: StepSettings { max_step: 0.1, method: Method::ALL[m], ..StepSettings::default() },
+            max_steps: 200_000,
+            ..Settings::default()
+        };
+        match simulate(&chain, &c.q0, &c.qd0, &s) {
+            Ok(out) => {
+                prop_assert_eq!(out.table.rows(), 11);
+                for (name, col) in out.table.names.iter().zip(out.table.columns()) {
+                    prop_assert!(col.iter().all(|x| x.is_finite()), "{} not finite", name);
+                }
+                let t = out.table.column("t").unwrap();
+                prop_assert!(out.events.windows(2).all(|w| w[0].t <= w[1].t));
+                prop_assert!(out.events.iter().all(|e| e.t >= 0.0 && e.t <= 0.5));
+                prop_assert_eq!(t[10], 0.5);
+            }
+            Err(f) => {
                 for col in f.partial.table.columns() {
                     prop_assert!(col.iter().all(|x| x.is_finite()));
                 }

@@ -595,7 +595,9 @@ def main() -> int:
     rtols = [1e-6, 1e-8, 1e-10] if quick else [10.0 ** (-e / 2) for e in range(12, 25)]
     cp_rows: list[dict[str, Any]] = []
     log("[cranepy] free oscillation: tolerance sweep (max_step 1.0, atol = rtol·1e-3) and defaults")
-    settings = [("default (rtol 1e-9, atol 1e-12, max_step 1e-3)", {}, "default")]
+    dflt = {f.name: f.default for f in dataclasses.fields(cranepy.Scenario)}
+    settings = [(f"default (rtol {fmt_tol(dflt['rtol'])}, atol {fmt_tol(dflt['atol'])}, max_step {dflt['max_step']:g})",
+                 {}, "default")]
     for vlabel, vfields in variants:
         for rt in rtols:
             settings.append((f"rtol {fmt_tol(rt)}" + ("" if not vfields else f", {vlabel}"),
@@ -852,7 +854,8 @@ def main() -> int:
             return (np.column_stack([r.table["theta1"].to_numpy(), r.table["theta2"].to_numpy()]), r.events.height)
         return f
 
-    paper_settings: list[tuple[str, dict[str, Any]]] = [("default (rtol 1e-9, max_step 1e-3)", {})]
+    paper_settings: list[tuple[str, dict[str, Any]]] = [
+        (f"default (rtol {fmt_tol(dflt['rtol'])}, max_step {dflt['max_step']:g})", {})]
     p_rtols = [1e-6, 1e-9] if quick else [1e-6, 1e-7, 1e-8, 1e-9, 1e-10]
     p_steps = [0.05, 0.2] if quick else [0.01, 0.05, 0.2]
     for vlabel, vfields in variants:
@@ -1109,7 +1112,8 @@ def main() -> int:
             if pts:
                 ax.plot(*zip(*pts), "o-", label="cranepy, rtol sweep, max_step 1 s" + ("" if vlabel == "default" else f" ({vlabel})"))
         d = next(r for r in cp_rows if r["default"])
-        ax.plot([d["ms"]], [max(d["err"], floor)], "s", ms=9, label="cranepy default (max_step 1 ms)")
+        ax.plot([d["ms"]], [max(d["err"], floor)], "s", ms=9,
+                label=f"cranepy default (max_step {dflt['max_step']:g} s)")
         pts = [(r["ms_loop"], max(r["err"], floor)) for r in mj_rows]
         ax.plot(*zip(*pts), "v--", label="MuJoCo RK4, mj_step Python loop")
         if mj_rollout is not None:

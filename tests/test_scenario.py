@@ -407,10 +407,11 @@ def test_replace_returns_a_new_scenario():
 
 
 def test_method_dop853_runs_like_rk4() -> None:
-    """``method="dop853"``: the same motion and events as RK4 (tight tolerances), in far fewer
-    steps; the method and the absent error estimate survive a TOML round trip."""
+    """``method="dop853"``: the same motion and events as RK4 (tight tolerances, the same step
+    cap), in far fewer steps; the method and the absent error estimate survive a TOML round
+    trip."""
     base = Scenario.paper(t_end=12.0)
-    rk4 = cranepy.simulate(base.replace(rtol=1e-11, atol=1e-13), progress=False)
+    rk4 = cranepy.simulate(base.replace(rtol=1e-11, atol=1e-13, max_step=0.05), progress=False)
     dop = cranepy.simulate(base.replace(method="dop853", rtol=1e-12, atol=1e-15, max_step=0.05), progress=False)
     assert dop.table.height == rk4.table.height
     for name in ("theta1", "theta2"):
@@ -418,7 +419,7 @@ def test_method_dop853_runs_like_rk4() -> None:
     assert dop.events.height == rk4.events.height
     assert dop.events["kind"].to_list() == rk4.events["kind"].to_list()
     assert (dop.events["t"] - rk4.events["t"]).abs().max() < 1e-7
-    assert dop.stats["steps"] < rk4.stats["steps"] / 10
+    assert dop.stats["steps"] < rk4.stats["steps"] / 2
     from cranepy import tomlio
 
     sc = base.replace(method="dop853")

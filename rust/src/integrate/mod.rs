@@ -12,7 +12,7 @@
 //!
 //! DOP853 (eighth order, 12 evaluations a step, the seventh-order dense output 3 more) needs
 //! far fewer steps than RK4 for the same accuracy: on the crane chain's 30 s free oscillation
-//! within 1e-8 rad about 200 steps instead of about 1100 (RK4, step doubling), a third of the
+//! within 1e-8 rad about 140 steps instead of about 1100 (RK4, step doubling), a sixth of the
 //! evaluations of f. Dormand–Prince 5(4) (6 evaluations a step, fourth-order dense output from
 //! its stages) lies between them.
 //!

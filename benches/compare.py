@@ -418,7 +418,9 @@ def scenario_variants(cranepy: Any) -> list[tuple[str, dict[str, Any]]]:
     fields = {f.name: f for f in dataclasses.fields(cranepy.Scenario)}
     fallback = {"error_estimate": ["step-doubling", "embedded"],
                 "estimate": ["step_doubling", "embedded", "doubling", "richardson"],
-                "method": ["rk4", "dopri5", "dp5", "rk45", "dop853", "tsit5", "verner"]}
+                "method": ["rk4", "dopri5", "dp5", "dp54", "rk45", "dop853", "tsit5", "verner"]}
+    # What a field left at None means (RK4's error estimate is step doubling unless one is given).
+    effective = {"error_estimate": "step-doubling", "method": "rk4"}
     out: list[tuple[str, dict[str, Any]]] = []
     default_parts = []
     for name in ("error_estimate", "estimate", "method"):
@@ -426,6 +428,8 @@ def scenario_variants(cranepy: Any) -> list[tuple[str, dict[str, Any]]]:
         if f is None:
             continue
         default = f.default if f.default is not dataclasses.MISSING else None
+        if default is None:
+            default = effective.get(name)
         if default is not None:
             default_parts.append(f"{name}={default}")
         # Candidates: the annotation (a Literal[...]), the class docstring's lines on the
@@ -591,7 +595,9 @@ def main() -> int:
     rtols = [1e-6, 1e-8, 1e-10] if quick else [10.0 ** (-e / 2) for e in range(12, 25)]
     cp_rows: list[dict[str, Any]] = []
     log("[cranepy] free oscillation: tolerance sweep (max_step 1.0, atol = rtol·1e-3) and defaults")
-    settings = [("default (rtol 1e-9, atol 1e-12, max_step 1e-3)", {}, "default")]
+    dflt = {f.name: f.default for f in dataclasses.fields(cranepy.Scenario)}
+    settings = [(f"default (rtol {fmt_tol(dflt['rtol'])}, atol {fmt_tol(dflt['atol'])}, max_step {dflt['max_step']:g})",
+                 {}, "default")]
     for vlabel, vfields in variants:
         for rt in rtols:
             settings.append((f"rtol {fmt_tol(rt)}" + ("" if not vfields else f", {vlabel}"),
@@ -848,7 +854,8 @@ def main() -> int:
             return (np.column_stack([r.table["theta1"].to_numpy(), r.table["theta2"].to_numpy()]), r.events.height)
         return f
 
-    paper_settings: list[tuple[str, dict[str, Any]]] = [("default (rtol 1e-9, max_step 1e-3)", {})]
+    paper_settings: list[tuple[str, dict[str, Any]]] = [
+        (f"default (rtol {fmt_tol(dflt['rtol'])}, max_step {dflt['max_step']:g})", {})]
     p_rtols = [1e-6, 1e-9] if quick else [1e-6, 1e-7, 1e-8, 1e-9, 1e-10]
     p_steps = [0.05, 0.2] if quick else [0.01, 0.05, 0.2]
     for vlabel, vfields in variants:
@@ -1105,7 +1112,8 @@ def main() -> int:
             if pts:
                 ax.plot(*zip(*pts), "o-", label="cranepy, rtol sweep, max_step 1 s" + ("" if vlabel == "default" else f" ({vlabel})"))
         d = next(r for r in cp_rows if r["default"])
-        ax.plot([d["ms"]], [max(d["err"], floor)], "s", ms=9, label="cranepy default (max_step 1 ms)")
+        ax.plot([d["ms"]], [max(d["err"], floor)], "s", ms=9,
+                label=f"cranepy default (max_step {dflt['max_step']:g} s)")
         pts = [(r["ms_loop"], max(r["err"], floor)) for r in mj_rows]
         ax.plot(*zip(*pts), "v--", label="MuJoCo RK4, mj_step Python loop")
         if mj_rollout is not None:
@@ -1162,6 +1170,9 @@ def main() -> int:
     report.append(f"- MuJoCo/cranepy = **{r_mj:.3g}** (target ≥ 5), SciPy/cranepy = **{r_sp:.3g}** with SciPy's fastest RHS "
                   f"(target ≥ 200; " + ", ".join(f"{f} RHS {v:.3g}" for f, v in r_sp_form.items()) + "); "
                   f"in CPU time: MuJoCo/cranepy {r_mj_cpu:.3g}, SciPy/cranepy {r_sp_cpu:.3g}")
+    report.append(f"- cranepy/MuJoCo = **{1 / r_mj:.3g}** (goal ≤ 0.05): the cheapest cranepy setting within "
+                  f"{TARGET:g} rad ({cp_best['label'] if cp_best else 'none'}) against MuJoCo RK4 at its largest step "
+                  f"reaching it")
     report.append(f"- MuJoCo at 1 ms step: {fmt_ms(mj_1ms['ms'])} ms, error {mj_1ms['err']:.1e} rad\n")
     report.append("## Cross-check: differences to the cranepy reference [rad]\n")
     report.append(md_table(cross_header, cross_rows) + "\n")

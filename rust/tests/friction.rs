@@ -750,7 +750,10 @@ fn defaults_reproduce_the_paper_setting() {
     let out = simulate(&chain, &[0.0, 0.0], &[0.0, 0.0], &Settings::default()).unwrap();
     assert_eq!(out.events.len(), fine.events.len());
     for (a, b) in out.events.iter().zip(&fine.events) {
-        assert_eq!((&a.joint, a.kind, a.from, a.to), (&b.joint, b.kind, b.from, b.to));
+        assert_eq!(
+            (&a.joint, a.kind, a.from, a.to),
+            (&b.joint, b.kind, b.from, b.to)
+        );
         assert!((a.t - b.t).abs() < 1e-8, "{a:?} vs {b:?}");
     }
     for name in ["theta1", "theta2"] {

@@ -8,6 +8,7 @@ import pytest
 
 gymnasium = pytest.importorskip("gymnasium")
 
+import cranepy  # noqa: E402
 from cranepy.envs import SlewSwayEnv  # noqa: E402
 
 
@@ -55,3 +56,33 @@ def test_the_slew_reaches_the_target_under_a_simple_policy():
         if terminated or truncated:
             break
     assert abs(obs[0]) < 0.02
+
+
+def test_an_episode_is_the_engines_run():
+    """The episode as a Result: its scenario holds the commands; simulating it gives its table."""
+    env = SlewSwayEnv(t_end=5.0)
+    obs, info = env.reset(seed=4, options={"target": 0.8})
+    assert info["target"] == 0.8
+    env.action_space.seed(4)
+    done = False
+    while not done:
+        obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        done = terminated or truncated
+    r = env.result()
+    assert r.table["t"][-1] == pytest.approx(5.0)
+    assert cranepy.simulate(r.scenario).table.equals(r.table)
+    assert obs[0] == pytest.approx(r.table["phi"][-1] - 0.8, abs=1e-12)
+
+
+def test_bad_arguments_name_the_field():
+    for kwargs, field in (({"control_period": 0.0}, "control_period"), ({"t_end": float("nan")}, "t_end"),
+                          ({"t_end": 0.05}, "t_end")):
+        with pytest.raises(cranepy.ScenarioError) as e:
+            SlewSwayEnv(**kwargs)
+        assert e.value.field == field
+    env = SlewSwayEnv()
+    env.reset(seed=0)
+    with pytest.raises(cranepy.ScenarioError, match="action"):
+        env.step(np.array([0.1]))
+    with pytest.raises(cranepy.ScenarioError, match="target"):
+        env.reset(options={"target": float("nan")})

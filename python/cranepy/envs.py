@@ -17,7 +17,8 @@ reaching a target slew angle with little residual sway.
 - **reward** per step: −Δt·((φ − φ_target)² + 10·(θ₁² + θ₂²) + 0.1·(θ̇₁² + θ̇₂²)) [rad²·s]
   (0 is the best).
 - **episode**: from rest at φ = 0; the target φ_target drawn uniformly from [0.3, 1.2] rad by
-  the seed; truncated after ``t_end`` (20 s); terminated early when |φ − φ_target| < 0.01 rad,
+  the seed (or given: ``reset(options={"target": φ_target})``); truncated after ``t_end``
+  (20 s); terminated early when |φ − φ_target| < 0.01 rad,
   |θ₁|, |θ₂| < 0.005 rad and both drives at rest. ``info``: ``t`` [s], ``target`` [rad].
 
 The run behind it is a :class:`cranepy.Simulator` (friction of Table II on): every step is
@@ -26,6 +27,7 @@ exact, and a seed gives the same episode.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import gymnasium
@@ -33,6 +35,8 @@ import numpy as np
 from gymnasium import spaces
 
 from .control import Simulator
+from .exceptions import ScenarioError
+from .results import Result
 from .scenario import Scenario, Servo
 
 SLEW_V_MAX = 0.3      # [rad/s]
@@ -49,6 +53,13 @@ class SlewSwayEnv(gymnasium.Env[np.ndarray, np.ndarray]):
     metadata: dict[str, Any] = {"render_modes": []}
 
     def __init__(self, control_period: float = 0.1, t_end: float = 20.0, friction: bool = True) -> None:
+        for name, value in (("control_period", control_period), ("t_end", t_end)):
+            if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                    or not (math.isfinite(value) and value > 0):
+                raise ScenarioError(f"{name} = {value!r}: a finite time > 0 s expected", field=name, value=value)
+        if t_end < control_period:
+            raise ScenarioError(f"t_end = {t_end!r}: at least one control period ({control_period} s) expected",
+                                field="t_end", value=t_end)
         self.control_period = float(control_period)
         self.t_end = float(t_end)
         self.scenario = Scenario.paper(
@@ -74,15 +85,32 @@ class SlewSwayEnv(gymnasium.Env[np.ndarray, np.ndarray]):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
               ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
-        self._target = float(self.np_random.uniform(0.3, 1.2))
+        target = (options or {}).get("target")
+        if target is None:
+            target = self.np_random.uniform(0.3, 1.2)
+        elif isinstance(target, bool) or not isinstance(target, (int, float)) or not math.isfinite(target):
+            raise ScenarioError(f"options['target'] = {target!r}: a finite slew angle [rad] expected",
+                                field="target", value=target)
+        self._target = float(target)
         self._sim = Simulator(self.scenario)
         self._step = 0
         return self._observe(), {"t": 0.0, "target": self._target}
 
+    def result(self) -> Result:
+        """The episode so far as a :class:`cranepy.Result`; its scenario holds the commands
+        given, so that simulating it again gives the same run."""
+        if self._sim is None:
+            raise RuntimeError("call reset() before result()")
+        return self._sim.result()
+
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self._sim is None:
             raise RuntimeError("call reset() before step()")
-        a = np.clip(np.asarray(action, dtype=np.float64), -self._v_max, self._v_max)
+        a = np.asarray(action, dtype=np.float64).reshape(-1)
+        if a.shape != (2,) or not np.all(np.isfinite(a)):
+            raise ScenarioError(f"action = {action!r}: two finite velocity commands [rad/s] (slew, rotator) expected",
+                                field="action", value=action)
+        a = np.clip(a, -self._v_max, self._v_max)
         self._sim.command(slew=float(a[0]), rotation=float(a[1]))
         self._step += 1
         t = min(self._step * self.control_period, self.t_end)

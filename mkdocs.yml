@@ -79,6 +79,8 @@ nav:
       - cranepy.sweep: generated/api/sweep.md
       - cranepy.fit: generated/api/fit.md
       - cranepy.shaping: generated/api/shaping.md
+      - cranepy.control: generated/api/control.md
+      - cranepy.envs: generated/api/envs.md
       - cranepy.plot: generated/api/plot.md
       - cranepy.view3d: generated/api/view3d.md
       - cranepy.tomlio: generated/api/tomlio.md
@@ -88,5 +90,6 @@ nav:
   - Performance: performance.md
   - Robustness: robustness.md
   - Brakes, damping and side wind: brake_study.md
+  - Anti-sway, input shaping: input_shaping.md
   - Commanded drives and control: control.md
   - Identifying friction and the log's mass: identify_friction.md

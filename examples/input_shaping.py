@@ -187,16 +187,24 @@ def figures(rows: list[Row], robust: dict[str, dict[str, np.ndarray]]) -> None:
 
 def report(rows: list[Row], robust: dict[str, dict[str, np.ndarray]],
            linear: list[tuple[str, list[float], list[float]]]) -> str:
-    lines = ["# Input shaping on the paper's cycle (`examples/input_shaping.py`)", "",
-             "| shaper | friction | residual θ₁ [rad] | residual θ₂ [rad] | θ₂ vs unshaped | extra time [s] |",
+    lines = ["# Anti-sway: input shaping on the paper's cycle", "",
+             "*Written by `python examples/input_shaping.py` (about 10 s); the README's account of it is "
+             "checked against these numbers by `tests/test_input_shaping_study.py`.*", "",
+             "The paper's cycle (slew 3–7 s, rotator 7–10 s) unshaped and with both commands shaped by ZV, ZVD "
+             "and EI (`cranepy.shaping`) designed on the modes `cranepy.modes` computes: on the sway mode "
+             "(gripper and log about P, T₂ = 2.19765 s) and on both modes. Residual swing: half the "
+             "peak-to-peak swing after the drives stop (`residual_theta1`, `residual_theta2` of the summary).",
+             "", "![θ₂ and θ₁ against time, unshaped and shaped](input_shaping.png)", "",
+             "| shaper | friction | residual θ₁ [rad] | residual θ₂ [rad] | θ₂ cut against unshaped | extra time [s] |",
              "|---|---|---|---|---|---|"]
     unshaped = {r.friction: r.residual_theta2 for r in rows if r.name == "unshaped"}
     for r in rows:
-        cut = "—" if r.name == "unshaped" else f"{100 * (1 - r.residual_theta2 / unshaped[r.friction]):+.1f} %"
+        cut = "—" if r.name == "unshaped" else f"{100 * (1 - r.residual_theta2 / unshaped[r.friction]):.1f} %"
         lines.append(f"| {r.name} | {'on' if r.friction else 'off'} | {r.residual_theta1:.4g} | "
                      f"{r.residual_theta2:.4g} | {cut} | {r.extra_time:.3f} |")
     band = np.abs(ERRORS) <= 0.15 + 1e-12
-    lines += ["", "Residual θ₂ relative to the unshaped one, worst case over the model error (frictionless):", "",
+    lines += ["", "![Residual swing against model error, simulated and V(ω)](shaper_robustness.png)", "",
+              "Residual θ₂ relative to the unshaped one, worst case over the model error (frictionless):", "",
               "| model error | shaper | worst within ±15 % (simulated) | V(ω) theory "
               "| worst within ±30 % (simulated) |",
               "|---|---|---|---|---|"]

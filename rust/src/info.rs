@@ -21,19 +21,6 @@ use crate::error::{ModelError, SimError};
 use crate::friction::Mode;
 use crate::model::{Body, Chain};
 
-/// One small-oscillation mode.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ModeInfo {
-    /// Angular frequency ω [rad/s] (0 for a mode without restoring force).
-    pub omega: f64,
-    /// Frequency f = ω/2π [Hz].
-    pub frequency: f64,
-    /// Period T = 2π/ω [s] (infinite for ω = 0).
-    pub period: f64,
-    /// Mode shape δq over the free joints, scaled so that its largest component is +1.
-    pub shape: Vec<f64>,
-}
-
 /// The static friction capacity of a joint at rest.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CapacityInfo {
@@ -60,8 +47,8 @@ pub struct ChainInfo {
     pub stiffness: DMatrix<f64>,
     /// h at q₀, velocities zero [N·m] (zero where q₀ is an equilibrium).
     pub bias: DVector<f64>,
-    /// Modes, slowest first.
-    pub modes: Vec<ModeInfo>,
+    /// Modes, slowest first (undamped: ζ = 0, the damped period the period).
+    pub modes: Vec<DampedMode>,
     /// Per free joint with friction.
     pub capacities: Vec<CapacityInfo>,
 }
@@ -133,7 +120,7 @@ pub fn chain_info(chain: &Chain, t: f64, q0: &[f64]) -> Result<ChainInfo, SimErr
 }
 
 /// The modes of `M δq̈ + K δq = 0`, slowest first; `None` if M is not positive definite.
-fn modes(mass: &DMatrix<f64>, stiffness: &DMatrix<f64>) -> Option<Vec<ModeInfo>> {
+fn modes(mass: &DMatrix<f64>, stiffness: &DMatrix<f64>) -> Option<Vec<DampedMode>> {
     if mass.nrows() == 0 {
         // No free joint: a chain that only follows its drives has no modes.
         return Some(Vec::new());
@@ -159,14 +146,17 @@ fn modes(mass: &DMatrix<f64>, stiffness: &DMatrix<f64>) -> Option<Vec<ModeInfo>>
                     .iter()
                     .map(|x| if big != 0.0 { x / big } else { *x })
                     .collect();
-                ModeInfo {
+                let period = if omega > 0.0 {
+                    2.0 * std::f64::consts::PI / omega
+                } else {
+                    f64::INFINITY
+                };
+                DampedMode {
                     omega,
                     frequency: omega / (2.0 * std::f64::consts::PI),
-                    period: if omega > 0.0 {
-                        2.0 * std::f64::consts::PI / omega
-                    } else {
-                        f64::INFINITY
-                    },
+                    period,
+                    damping_ratio: 0.0,
+                    damped_period: period,
                     shape,
                 }
             })

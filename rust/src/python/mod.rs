@@ -445,6 +445,13 @@ fn summary_metrics(py: Python<'_>, scenario_json: &str) -> PyResult<Described> {
         .collect())
 }
 
+/// A matrix as a list of rows.
+fn rows(m: &nalgebra::DMatrix<f64>) -> Vec<Vec<f64>> {
+    (0..m.nrows())
+        .map(|r| (0..m.ncols()).map(|c| m[(r, c)]).collect())
+        .collect()
+}
+
 /// Masses, matrices, small-oscillation modes and static capacities of the scenario's chain at
 /// rest about q = 0 (the chain hanging straight down), inputs at t = 0 (see `crate::info`).
 #[pyfunction]
@@ -472,13 +479,8 @@ fn info<'py>(py: Python<'py>, scenario_json: &str) -> PyResult<Bound<'py, PyDict
     }
     d.set_item("bodies", bodies)?;
     d.set_item("coordinates", i.coordinates.clone())?;
-    let matrix = |m: &nalgebra::DMatrix<f64>| -> Vec<Vec<f64>> {
-        (0..m.nrows())
-            .map(|r| (0..m.ncols()).map(|c| m[(r, c)]).collect())
-            .collect()
-    };
-    d.set_item("mass_matrix", matrix(&i.mass_matrix))?;
-    d.set_item("stiffness", matrix(&i.stiffness))?;
+    d.set_item("mass_matrix", rows(&i.mass_matrix))?;
+    d.set_item("stiffness", rows(&i.stiffness))?;
     d.set_item("h_at_rest", i.bias.iter().copied().collect::<Vec<_>>())?;
     let modes = PyList::empty(py);
     for m in &i.modes {
@@ -540,17 +542,12 @@ fn modes<'py>(
     }))
     .map_err(|payload| errors::internal_error(py, &errors::panic_text(payload.as_ref())))?
     .map_err(|e| errors::sim_error(py, &e, None, None))?;
-    let matrix = |m: &nalgebra::DMatrix<f64>| -> Vec<Vec<f64>> {
-        (0..m.nrows())
-            .map(|r| (0..m.ncols()).map(|c| m[(r, c)]).collect())
-            .collect()
-    };
     let d = PyDict::new(py);
     d.set_item("coordinates", o.coordinates.clone())?;
     d.set_item("equilibrium", o.equilibrium.clone())?;
-    d.set_item("mass_matrix", matrix(&o.mass_matrix))?;
-    d.set_item("damping", matrix(&o.damping))?;
-    d.set_item("stiffness", matrix(&o.stiffness))?;
+    d.set_item("mass_matrix", rows(&o.mass_matrix))?;
+    d.set_item("damping", rows(&o.damping))?;
+    d.set_item("stiffness", rows(&o.stiffness))?;
     let list = PyList::empty(py);
     for m in &o.modes {
         let e = PyDict::new(py);

@@ -125,6 +125,12 @@ pub struct Dynamics {
     free_frames: Vec<(Vector3<f64>, Vector3<f64>)>,
     /// A[j·dof + k] = Σ_{i≥j} m_i Jv_ik: ∂F_j/∂q̈_k, how joint j's force depends on q̈_k.
     force_jac: Vec<Vector3<f64>>,
+    /// F⁰_j = Σ_{i≥j} (m_i (a⁰_i − g) − F_i): joint j's force at q̈ = 0, so that
+    /// `F_j = F⁰_j + Σ_k A_jk q̈_k` (with friction only).
+    force_bias: Vec<Vector3<f64>>,
+    /// Take the general path even for a chain of ≤ 4 free joints (tests hold the two against
+    /// each other).
+    general_only: bool,
     /// Mass matrix M.
     pub mass: DMatrix<f64>,
     /// Bias forces h.
@@ -171,6 +177,9 @@ struct Scratch {
     minv_cols: Vec<f64>,
     jac: Vec<f64>,
     resid: Vec<f64>,
+    /// Per slipping joint r: its force at τ = 0, and ∂F/∂τ_c (row-major ns × ns).
+    force0: Vec<Vector3<f64>>,
+    force_tau: Vec<Vector3<f64>>,
 }
 
 impl Dynamics {
@@ -194,6 +203,8 @@ impl Dynamics {
             inertia_axis: vec![Vector3::zeros(); dof],
             free_frames: vec![(Vector3::zeros(), Vector3::zeros()); dof],
             force_jac: vec![Vector3::zeros(); n * dof],
+            force_bias: vec![Vector3::zeros(); n],
+            general_only: false,
             mass: DMatrix::zeros(dof, dof),
             bias: DVector::zeros(dof),
             time: 0.0,
@@ -220,6 +231,8 @@ impl Dynamics {
                 minv_cols: vec![0.0; dof * dof],
                 jac: vec![0.0; dof * dof],
                 resid: vec![0.0; dof],
+                force0: vec![Vector3::zeros(); dof],
+                force_tau: vec![Vector3::zeros(); dof * dof],
             },
             sol: Solution {
                 qdd: vec![0.0; dof],
@@ -244,15 +257,58 @@ impl Dynamics {
         self.kin.update(chain, t, anchor, q, qd);
         let dof = self.free.len();
         let g = chain.gravity;
+        // Axis and point of each free joint.
+        let kin = &self.kin;
+        for (frame, &i) in self.free_frames.iter_mut().zip(&self.free) {
+            *frame = (kin.bodies[i].axis, kin.bodies[i].origin);
+        }
+        match (dof, self.general_only) {
+            (1, false) => self.accumulate_fixed::<1>(chain),
+            (2, false) => self.accumulate_fixed::<2>(chain),
+            (3, false) => self.accumulate_fixed::<3>(chain),
+            (4, false) => self.accumulate_fixed::<4>(chain),
+            _ => self.accumulate(chain),
+        }
+        if !chain.sources.is_empty() {
+            self.apply_sources(chain, t, qd);
+        }
+        if !self.has_friction {
+            return;
+        }
+        let n = chain.bodies.len();
+        for j in (0..n).rev() {
+            for k in 0..dof {
+                let below = if j + 1 < n {
+                    self.force_jac[(j + 1) * dof + k]
+                } else {
+                    Vector3::zeros()
+                };
+                self.force_jac[j * dof + k] = below + self.jv[j * dof + k] * chain.bodies[j].mass;
+            }
+            // F⁰_j: the force of joint j at q̈ = 0 (MODEL.md §4, §9).
+            let bk = &self.kin.bodies[j];
+            let mut f = (bk.com_acceleration - g) * chain.bodies[j].mass;
+            if let Some(external) = self.applied.body.get(j) {
+                f -= external;
+            }
+            self.force_bias[j] = f + if j + 1 < n {
+                self.force_bias[j + 1]
+            } else {
+                Vector3::zeros()
+            };
+        }
+    }
+
+    /// M and h of any chain (module docs), body by body: the Jacobian columns of the free
+    /// joints that move body j (`jv`), and its bias force and moment projected on them.
+    fn accumulate(&mut self, chain: &Chain) {
+        let dof = self.free.len();
+        let g = chain.gravity;
         self.mass.fill(0.0);
         self.bias.fill(0.0);
         let mass = self.mass.as_mut_slice();
         let bias = self.bias.as_mut_slice();
         let kin = &self.kin;
-        // Axis and point of each free joint.
-        for (frame, &i) in self.free_frames.iter_mut().zip(&self.free) {
-            *frame = (kin.bodies[i].axis, kin.bodies[i].origin);
-        }
         let frames = &self.free_frames;
         for (j, (bk, body)) in kin.bodies.iter().zip(&chain.bodies).enumerate() {
             let m = body.mass;
@@ -281,23 +337,55 @@ impl Dynamics {
                 }
             }
         }
-        if !chain.sources.is_empty() {
-            self.apply_sources(chain, t, qd);
+    }
+
+    /// [`Dynamics::accumulate`] for a chain of `D` free joints (the crane's 2, any chain of up
+    /// to 4): the same sums in the same order, on the stack and unrolled. Tests hold the two
+    /// against each other.
+    fn accumulate_fixed<const D: usize>(&mut self, chain: &Chain) {
+        let g = chain.gravity;
+        debug_assert_eq!(self.free.len(), D);
+        let kin = &self.kin;
+        let mut frames = [(Vector3::zeros(), Vector3::zeros()); D];
+        frames.copy_from_slice(&self.free_frames[..D]);
+        let mut mass = [[0.0; D]; D];
+        let mut bias = [0.0; D];
+        for (j, (bk, body)) in kin.bodies.iter().zip(&chain.bodies).enumerate() {
+            let m = body.mass;
+            let reach = self.reach[j];
+            if reach == 0 {
+                continue;
+            }
+            let force = (bk.com_acceleration - g) * m;
+            let moment = bk.inertia * bk.alpha + bk.omega.cross(&(bk.inertia * bk.omega));
+            let mut jv = [Vector3::zeros(); D];
+            let mut inertia_axis = [Vector3::zeros(); D];
+            for k in 0..D {
+                if k < reach {
+                    let (z, o) = frames[k];
+                    jv[k] = z.cross(&(bk.com - o));
+                    bias[k] += jv[k].dot(&force) + z.dot(&moment);
+                    inertia_axis[k] = bk.inertia * z;
+                }
+            }
+            for k in 0..D {
+                for l in 0..=k {
+                    if k < reach {
+                        mass[k][l] += m * jv[k].dot(&jv[l]) + inertia_axis[k].dot(&frames[l].0);
+                    }
+                }
+            }
+            self.jv[j * D..(j + 1) * D].copy_from_slice(&jv);
         }
-        if !self.has_friction {
-            return;
-        }
-        let n = chain.bodies.len();
-        for j in (0..n).rev() {
-            for k in 0..dof {
-                let below = if j + 1 < n {
-                    self.force_jac[(j + 1) * dof + k]
-                } else {
-                    Vector3::zeros()
-                };
-                self.force_jac[j * dof + k] = below + self.jv[j * dof + k] * chain.bodies[j].mass;
+        let out = self.mass.as_mut_slice();
+        for k in 0..D {
+            for l in 0..=k {
+                // Column-major: (k, l) at k + l·D.
+                out[k + l * D] = mass[k][l];
+                out[l + k * D] = mass[k][l];
             }
         }
+        self.bias.as_mut_slice().copy_from_slice(&bias);
     }
 
     /// The sources' moments, body forces, generalized forces and powers at the state of the
@@ -400,8 +488,10 @@ impl Dynamics {
     /// The loop is solved by Newton's method on the slipping joints' friction moments τ:
     /// `g(τ) = τ − φ(τ) = 0` with φ the friction moments that the reactions of q̈(τ) produce.
     /// The reactions are affine in q̈ (`F_j = F⁰_j + Σ_k A_jk q̈_k`, `A_jk = Σ_{i≥j} m_i Jv_ik`)
-    /// and q̈ is affine in τ, so the Jacobian of φ is exact and cheap; it converges in two or
-    /// three iterations (the map contracts by about r₁μ/L ≈ 0.01 besides).
+    /// and q̈ is affine in τ, so each slipping joint's force is affine in τ: it is set up once,
+    /// the iterations need neither a solve nor a reaction pass, and the Jacobian of φ is exact
+    /// and cheap; it converges in two or three iterations (the map contracts by about
+    /// r₁μ/L ≈ 0.01 besides). The full reaction pass runs once, on the converged q̈.
     pub fn solve(
         &mut self,
         chain: &Chain,
@@ -438,6 +528,8 @@ impl Dynamics {
             minv_cols,
             jac,
             resid,
+            force0,
+            force_tau,
         } = scratch;
         // Factor M restricted to the moving (not stuck) joints once.
         moving.clear();
@@ -464,84 +556,117 @@ impl Dynamics {
             col[a] = 1.0;
             cholesky_solve(&self.factor[..nm * nm], nm, col);
         }
-        loop {
-            iterations += 1;
+        // q̈ of the moving joints is affine in the slipping joints' moments:
+        // q̈ = q̈⁰ + Σ_c (M_FF⁻¹)_c τ_c with q̈⁰ = M_FF⁻¹(Q − h), and so is each joint's force,
+        // F_i = F⁰_i + Σ_m A_im q̈_m (MODEL.md §4). So the force of slipping joint r is
+        // `F_r = F_r(0) + Σ_c (∂F_r/∂τ_c) τ_c`, set up once: the iterations need neither a
+        // solve nor a reaction pass, and the full pass runs once, on the converged q̈.
+        for (a, &k) in moving.iter().enumerate() {
+            self.rhs[a] = -self.bias[k];
+        }
+        if !self.applied.generalized.is_empty() {
             for (a, &k) in moving.iter().enumerate() {
-                self.rhs[a] = sol.tau[k] - self.bias[k];
+                self.rhs[a] += self.applied.generalized[k];
             }
-            if !self.applied.generalized.is_empty() {
-                for (a, &k) in moving.iter().enumerate() {
-                    self.rhs[a] += self.applied.generalized[k];
+        }
+        cholesky_solve(&self.factor[..nm * nm], nm, &mut self.rhs[..nm]);
+        for (r, &a) in slipping.iter().enumerate() {
+            let i = self.free[moving[a]];
+            let jac_i = &self.force_jac[i * dof..(i + 1) * dof];
+            let mut f = self.force_bias[i];
+            for (b, &m) in moving.iter().enumerate() {
+                f += jac_i[m] * self.rhs[b];
+            }
+            force0[r] = f;
+            for c in 0..ns {
+                let col = &minv_cols[c * nm..(c + 1) * nm];
+                let mut d = Vector3::zeros();
+                for (b, &m) in moving.iter().enumerate() {
+                    d += jac_i[m] * col[b];
+                }
+                force_tau[r * ns + c] = d;
+            }
+        }
+        // (Without slipping joints with friction there is nothing to iterate.)
+        if ns > 0 {
+            loop {
+                iterations += 1;
+                // Residual g = τ − φ(τ) and its Jacobian I − ∂φ/∂τ.
+                let mut change: f64 = 0.0;
+                let mut scale: f64 = 1.0;
+                for (r, &a) in slipping.iter().enumerate() {
+                    let k = moving[a];
+                    let i = self.free[k];
+                    let fr = chain.joints[i]
+                        .friction
+                        .as_ref()
+                        .expect("slipping joints have friction");
+                    let Mode::Slip { dir, in_band } = modes[k] else {
+                        unreachable!("moving joints slip")
+                    };
+                    let level = if in_band {
+                        Level::Static
+                    } else {
+                        Level::Kinetic
+                    };
+                    let mu = fr.mu_at(level);
+                    let dforce = &force_tau[r * ns..(r + 1) * ns];
+                    let mut force = force0[r];
+                    for (c, &b) in slipping.iter().enumerate() {
+                        force += dforce[c] * sol.tau[moving[b]];
+                    }
+                    let load = JointLoad {
+                        force,
+                        moment: Vector3::zeros(),
+                        axis: self.kin.bodies[i].axis,
+                    };
+                    let phi = -dir.sign() * fr.capacity_at(level, load.radial(), load.axial());
+                    resid[r] = sol.tau[k] - phi;
+                    change = change.max(resid[r].abs());
+                    scale = scale.max(phi.abs());
+                    // ∂M_T/∂F, then through F_r(τ) above.
+                    let grad = -dir.sign() * fr.capacity_gradient(mu, &load.force, &load.axis);
+                    for c in 0..ns {
+                        jac[r * ns + c] = if r == c { 1.0 } else { 0.0 } - grad.dot(&dforce[c]);
+                    }
+                }
+                if change <= settings.tol * scale {
+                    break;
+                }
+                if iterations >= settings.max_iterations
+                    || !lu_solve(&mut jac[..ns * ns], ns, &mut resid[..ns])
+                {
+                    return Err(SimError::FrictionLoop {
+                        time: self.time,
+                        iterations,
+                        residual: change,
+                    });
+                }
+                for (r, &a) in slipping.iter().enumerate() {
+                    sol.tau[moving[a]] -= resid[r];
                 }
             }
-            cholesky_solve(&self.factor[..nm * nm], nm, &mut self.rhs[..nm]);
-            sol.qdd.iter_mut().for_each(|x| *x = 0.0);
-            for (a, &k) in moving.iter().enumerate() {
-                sol.qdd[k] = self.rhs[a];
+        }
+        iterations = iterations.max(1);
+        // q̈ at the converged moments.
+        sol.qdd.iter_mut().for_each(|x| *x = 0.0);
+        for (b, &k) in moving.iter().enumerate() {
+            let mut x = self.rhs[b];
+            for (c, &a) in slipping.iter().enumerate() {
+                x += minv_cols[c * nm + b] * sol.tau[moving[a]];
             }
-            self.loads_into(chain, &sol.qdd, &mut sol.loads);
-            for k in 0..dof {
-                let joint = &chain.joints[self.free[k]];
-                sol.static_capacity[k] = match &joint.friction {
-                    Some(fr) => {
-                        let load = &sol.loads[self.free[k]];
-                        fr.capacity_at(Level::Static, load.radial(), load.axial())
-                    }
-                    None => 0.0,
-                };
-            }
-            if ns == 0 {
-                break;
-            }
-            // Residual g = τ − φ(τ) and its Jacobian I − ∂φ/∂τ.
-            let mut change: f64 = 0.0;
-            let mut scale: f64 = 1.0;
-            for (r, &a) in slipping.iter().enumerate() {
-                let k = moving[a];
-                let i = self.free[k];
-                let fr = chain.joints[i]
-                    .friction
-                    .as_ref()
-                    .expect("slipping joints have friction");
-                let Mode::Slip { dir, in_band } = modes[k] else {
-                    unreachable!("moving joints slip")
-                };
-                let level = if in_band {
-                    Level::Static
-                } else {
-                    Level::Kinetic
-                };
-                let mu = fr.mu_at(level);
-                let load = &sol.loads[i];
-                let phi = -dir.sign() * fr.capacity_at(level, load.radial(), load.axial());
-                resid[r] = sol.tau[k] - phi;
-                change = change.max(resid[r].abs());
-                scale = scale.max(phi.abs());
-                // ∂M_T/∂F, then through F_i = F⁰ + Σ A_im q̈_m and q̈ = M_FF⁻¹(τ − h).
-                let grad = -dir.sign() * fr.capacity_gradient(mu, &load.force, &load.axis);
-                for c in 0..ns {
-                    let mut dphi = 0.0;
-                    for (b, &m) in moving.iter().enumerate() {
-                        dphi += grad.dot(&self.force_jac[i * dof + m]) * minv_cols[c * nm + b];
-                    }
-                    jac[r * ns + c] = if r == c { 1.0 } else { 0.0 } - dphi;
+            sol.qdd[k] = x;
+        }
+        self.loads_into(chain, &sol.qdd, &mut sol.loads);
+        for k in 0..dof {
+            let joint = &chain.joints[self.free[k]];
+            sol.static_capacity[k] = match &joint.friction {
+                Some(fr) => {
+                    let load = &sol.loads[self.free[k]];
+                    fr.capacity_at(Level::Static, load.radial(), load.axial())
                 }
-            }
-            if change <= settings.tol * scale {
-                break;
-            }
-            if iterations >= settings.max_iterations
-                || !lu_solve(&mut jac[..ns * ns], ns, &mut resid[..ns])
-            {
-                return Err(SimError::FrictionLoop {
-                    time: self.time,
-                    iterations,
-                    residual: change,
-                });
-            }
-            for (r, &a) in slipping.iter().enumerate() {
-                sol.tau[moving[a]] -= resid[r];
-            }
+                None => 0.0,
+            };
         }
         // Stuck joints carry τ* = (M q̈ + h − Q)_k: the joint's moment e·N (which is
         // (M q̈ + h)_k − Σ F_j·Jv_jk) less what the sources apply in the joint itself (a
@@ -607,7 +732,23 @@ impl Dynamics {
 
     /// [`Dynamics::solve`] without friction, drive power or reactions: `q̈ = −M⁻¹h`.
     fn solve_free(&mut self) -> Result<(), SimError> {
-        let dof = self.free.len();
+        match (self.free.len(), self.general_only) {
+            (1, false) => self.solve_free_n::<1>(),
+            (2, false) => self.solve_free_n::<2>(),
+            (3, false) => self.solve_free_n::<3>(),
+            (4, false) => self.solve_free_n::<4>(),
+            (dof, _) => self.solve_free_dyn(dof),
+        }
+    }
+
+    /// [`Dynamics::solve_free`] for `D` free joints: the size known to the compiler.
+    fn solve_free_n<const D: usize>(&mut self) -> Result<(), SimError> {
+        self.solve_free_dyn(D)
+    }
+
+    /// `q̈ = −M⁻¹h` for `dof` free joints (inlined: a constant `dof` unrolls the factor).
+    #[inline(always)]
+    fn solve_free_dyn(&mut self, dof: usize) -> Result<(), SimError> {
         let mass = self.mass.as_slice();
         // M is symmetric: its column-major storage is also its row-major one.
         self.factor[..dof * dof].copy_from_slice(&mass[..dof * dof]);
@@ -615,13 +756,14 @@ impl Dynamics {
             return Err(SimError::SingularMassMatrix { time: self.time });
         }
         let sol = &mut self.sol;
+        let qdd = &mut sol.qdd[..dof];
         for k in 0..dof {
-            sol.qdd[k] = -self.bias[k];
+            qdd[k] = -self.bias[k];
         }
-        for (x, q) in sol.qdd.iter_mut().zip(&self.applied.generalized) {
+        for (x, q) in qdd.iter_mut().zip(&self.applied.generalized) {
             *x += q;
         }
-        cholesky_solve(&self.factor[..dof * dof], dof, &mut sol.qdd);
+        cholesky_solve(&self.factor[..dof * dof], dof, qdd);
         if !self.free_cleared {
             // Nothing but q̈ changes from one frictionless evaluation to the next.
             sol.tau.iter_mut().for_each(|x| *x = 0.0);
@@ -693,6 +835,7 @@ fn lu_solve(a: &mut [f64], n: usize, b: &mut [f64]) -> bool {
 }
 
 /// In-place Cholesky factor (lower triangle, row-major n×n). False if not positive definite.
+#[inline(always)]
 fn cholesky(a: &mut [f64], n: usize) -> bool {
     for j in 0..n {
         let mut d = a[j * n + j];
@@ -716,6 +859,7 @@ fn cholesky(a: &mut [f64], n: usize) -> bool {
 }
 
 /// Solve L Lᵀ x = b in place with the factor from [`cholesky`].
+#[inline(always)]
 fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
     for i in 0..n {
         let mut s = b[i];
@@ -730,5 +874,249 @@ fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
             s -= l[k * n + i] * b[k];
         }
         b[i] = s / l[i * n + i];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::drive::{Input, Profile};
+    use crate::friction::{Direction, JointFriction};
+    use crate::model::{Base, Body, CraneSpec, Joint};
+    use crate::passive::{AirDrag, ViscousDamping};
+    use nalgebra::Matrix3;
+
+    /// A small deterministic generator (the tests need no crate for it).
+    struct Lcg(u64);
+
+    impl Lcg {
+        /// Uniform in [lo, hi).
+        fn next(&mut self, lo: f64, hi: f64) -> f64 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            lo + (hi - lo) * ((self.0 >> 11) as f64 / (1u64 << 53) as f64)
+        }
+    }
+
+    /// A chain of `n` bodies on a slewing boom tip, joints about x, y, z and a general axis
+    /// in turn, off-axis offsets and centres, full inertia tensors; every joint free (with
+    /// friction and a brake) but one driven joint when `n ≥ 3`; a damper and air drag.
+    fn random_chain(n: usize, rng: &mut Lcg) -> Chain {
+        let axes = [
+            Vector3::x(),
+            Vector3::y(),
+            Vector3::z(),
+            Vector3::new(0.3, -0.5, 0.8),
+        ];
+        let mut joints = Vec::new();
+        let mut bodies = Vec::new();
+        for i in 0..n {
+            let offset = if i == 0 {
+                Vector3::zeros()
+            } else {
+                Vector3::new(
+                    rng.next(-0.2, 0.2),
+                    rng.next(-0.2, 0.2),
+                    -rng.next(0.5, 1.0),
+                )
+            };
+            let mut joint = if n >= 3 && i == 1 {
+                Joint::driven(
+                    &format!("j{i}"),
+                    &format!("q{i}"),
+                    axes[i % 4],
+                    offset,
+                    Input::Rate {
+                        initial: 0.3,
+                        rate: Profile::Trapezoid {
+                            start: 1.0,
+                            end: 9.0,
+                            peak: 0.7,
+                            ramp: 1.0,
+                        },
+                    },
+                )
+            } else {
+                Joint::free(&format!("j{i}"), &format!("q{i}"), axes[i % 4], offset)
+            };
+            if joint.is_free() {
+                joint.friction = Some(JointFriction {
+                    brake_static: rng.next(0.0, 20.0),
+                    brake_kinetic: 0.0,
+                    ..JointFriction::PAPER_P
+                });
+            }
+            joints.push(joint);
+            let m = rng.next(20.0, 200.0);
+            let (a, b, c) = (rng.next(1.0, 3.0), rng.next(1.0, 3.0), rng.next(1.0, 3.0));
+            let off = 0.1 * rng.next(-1.0, 1.0);
+            let inertia = Matrix3::new(a + b, off, 0.0, off, b + c, 0.0, 0.0, 0.0, a + c);
+            let com = Vector3::new(rng.next(-0.1, 0.1), rng.next(-0.1, 0.1), -0.4);
+            bodies.push(Body::from_mass("bodies", m, com, inertia, 0.8).unwrap());
+        }
+        let base = Base::BoomTip {
+            slew: Input::Rate {
+                initial: 0.1,
+                rate: Profile::Trapezoid {
+                    start: 0.0,
+                    end: 10.0,
+                    peak: 0.25,
+                    ramp: 2.0,
+                },
+            },
+            radius: Input::fixed(2.9),
+            height: Input::fixed(5.3),
+        };
+        let mut chain = Chain::new(base, joints, bodies).unwrap();
+        chain.sources.push(ViscousDamping {
+            coefficients: vec![30.0; chain.dof()],
+        });
+        let wind = [2.0, -4.0, 1.0].map(Profile::Constant);
+        let areas = vec![Some(Vector3::new(0.3, 0.4, 0.5)); n];
+        chain.sources.push(
+            AirDrag::new(wind, AirDrag::AIR_DENSITY, AirDrag::DRAG_COEFFICIENT, areas).unwrap(),
+        );
+        chain
+    }
+
+    fn close(a: f64, b: f64, scale: f64) -> bool {
+        (a - b).abs() <= 1e-13 * scale.max(a.abs()).max(b.abs())
+    }
+
+    /// Random states and modes on chains of 1–4 bodies (the crane's too, with and without
+    /// friction): q̈, the friction moments, the capacities and the reactions of the fixed-size
+    /// path agree with those of the general path.
+    #[test]
+    fn fixed_size_path_matches_general_path() {
+        let mut rng = Lcg(7);
+        let mut chains: Vec<Chain> = (1..=5).map(|n| random_chain(n, &mut rng)).collect();
+        chains.push(Chain::crane(CraneSpec::paper(true)).unwrap());
+        chains.push(Chain::crane(CraneSpec::paper(false)).unwrap());
+        chains.push(Chain::planar_rods(4, 3.0, 0.7).unwrap());
+        for chain in &chains {
+            let dof = chain.dof();
+            let mut fast = Dynamics::new(chain);
+            let mut general = Dynamics::new(chain);
+            general.general_only = true;
+            for trial in 0..40 {
+                let t = rng.next(0.0, 12.0);
+                let q: Vec<f64> = (0..dof).map(|_| rng.next(-1.5, 1.5)).collect();
+                let qd: Vec<f64> = (0..dof).map(|_| rng.next(-2.0, 2.0)).collect();
+                let modes: Vec<Mode> = (0..dof)
+                    .map(
+                        |_| match (rng.next(0.0, 3.0) as usize, rng.next(0.0, 1.0) < 0.3) {
+                            (0, _) => Mode::Stick,
+                            (1, in_band) => Mode::Slip {
+                                dir: Direction::Forward,
+                                in_band,
+                            },
+                            (_, in_band) => Mode::Slip {
+                                dir: Direction::Backward,
+                                in_band,
+                            },
+                        },
+                    )
+                    .collect();
+                let outputs = trial % 2 == 0;
+                for d in [&mut fast, &mut general] {
+                    d.outputs_wanted = outputs;
+                    d.update(chain, t, t, &q, &qd);
+                }
+                let scale = fast.mass.abs().max();
+                for (a, b) in fast.mass.iter().zip(general.mass.iter()) {
+                    assert!(close(*a, *b, scale), "M: {a} vs {b}");
+                }
+                let scale = fast.bias.abs().max();
+                for (a, b) in fast.bias.iter().zip(general.bias.iter()) {
+                    assert!(close(*a, *b, scale), "h: {a} vs {b}");
+                }
+                let settings = LoopSettings::default();
+                let a = fast.solve(chain, &modes, &settings).unwrap().clone();
+                let b = general.solve(chain, &modes, &settings).unwrap().clone();
+                let scale = b.qdd.iter().fold(1.0, |m: f64, x| m.max(x.abs()));
+                for (x, y) in a.qdd.iter().zip(&b.qdd) {
+                    assert!(close(*x, *y, scale), "q̈: {x} vs {y} ({chain:?})");
+                }
+                let scale = b.tau.iter().fold(1.0, |m: f64, x| m.max(x.abs()));
+                for (x, y) in a
+                    .tau
+                    .iter()
+                    .zip(&b.tau)
+                    .chain(a.static_capacity.iter().zip(&b.static_capacity))
+                {
+                    assert!(close(*x, *y, scale), "τ: {x} vs {y}");
+                }
+                let scale = b.loads.iter().fold(1.0, |m: f64, l| m.max(l.force.norm()));
+                for (x, y) in a.loads.iter().zip(&b.loads) {
+                    for i in 0..3 {
+                        assert!(close(x.force[i], y.force[i], scale), "F: {x:?} vs {y:?}");
+                        assert!(close(x.moment[i], y.moment[i], scale), "N: {x:?} vs {y:?}");
+                    }
+                }
+            }
+        }
+    }
+
+    /// The solution of the friction loop satisfies what it solves: `M q̈ + h = τ + Q` on the
+    /// moving joints, q̈ = 0 on the stuck ones, and each slipping joint with friction carries
+    /// `−sgn·M_T(μ)` of the reactions its own q̈ produces (the affine update of the reactions
+    /// against a full reaction pass).
+    #[test]
+    fn friction_loop_solution_is_consistent() {
+        let mut rng = Lcg(11);
+        for n in 1..=5 {
+            let chain = random_chain(n, &mut rng);
+            let dof = chain.dof();
+            let free = chain.free_joints();
+            let mut d = Dynamics::new(&chain);
+            for _ in 0..40 {
+                let t = rng.next(0.0, 12.0);
+                let q: Vec<f64> = (0..dof).map(|_| rng.next(-1.5, 1.5)).collect();
+                let qd: Vec<f64> = (0..dof).map(|_| rng.next(-2.0, 2.0)).collect();
+                let modes: Vec<Mode> = (0..dof)
+                    .map(|k| {
+                        if k % 3 == 2 {
+                            Mode::Stick
+                        } else {
+                            Mode::slipping(rng.next(-1.0, 1.0), 1e-6)
+                        }
+                    })
+                    .collect();
+                d.update(&chain, t, t, &q, &qd);
+                let sol = d
+                    .solve(&chain, &modes, &LoopSettings::default())
+                    .unwrap()
+                    .clone();
+                let generalized = d.applied.generalized.clone();
+                let mq = &d.mass * DVector::from_column_slice(&sol.qdd);
+                let scale = d.bias.abs().max().max(1.0);
+                for k in 0..dof {
+                    if modes[k] == Mode::Stick {
+                        assert_eq!(sol.qdd[k], 0.0);
+                        continue;
+                    }
+                    let r = mq[k] + d.bias[k] - sol.tau[k] - generalized[k];
+                    assert!(r.abs() < 1e-11 * scale, "equation {k}: residual {r}");
+                    let Mode::Slip { dir, in_band } = modes[k] else {
+                        unreachable!()
+                    };
+                    let fr = chain.joints[free[k]].friction.unwrap();
+                    let level = if in_band {
+                        Level::Static
+                    } else {
+                        Level::Kinetic
+                    };
+                    let load = &sol.loads[free[k]];
+                    let phi = -dir.sign() * fr.capacity_at(level, load.radial(), load.axial());
+                    assert!(
+                        (sol.tau[k] - phi).abs() <= 1e-12 * phi.abs().max(1.0),
+                        "joint {k}: τ = {} against −sgn·M_T = {phi}",
+                        sol.tau[k]
+                    );
+                }
+            }
+        }
     }
 }

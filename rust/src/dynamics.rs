@@ -434,37 +434,16 @@ impl Dynamics {
     /// MODEL.md §4 (paper eq. 4–5), F_j = Σ_{i≥j} m_i (a_i − g) and the moments about o_j, with
     /// a_i, α_i the bias accelerations of the last update plus the Jacobians times `qdd`.
     pub fn loads_into(&self, chain: &Chain, qdd: &[f64], loads: &mut [JointLoad]) {
-        let (kin, dof) = (&self.kin, self.free.len());
-        let g = chain.gravity;
-        let n = chain.bodies.len();
-        let mut f_next = Vector3::zeros();
-        let mut n_next = Vector3::zeros();
-        for j in (0..n).rev() {
-            let bk = &kin.bodies[j];
-            let mut a = bk.com_acceleration;
-            let mut alpha = bk.alpha;
-            for k in 0..self.reach[j] {
-                a += self.jv[j * dof + k] * qdd[k];
-                alpha += kin.bodies[self.free[k]].axis * qdd[k];
-            }
-            let mut f = (a - g) * chain.bodies[j].mass;
-            if let Some(external) = self.applied.body.get(j) {
-                f -= external;
-            }
-            let mut moment = bk.inertia * alpha
-                + bk.omega.cross(&(bk.inertia * bk.omega))
-                + (bk.com - bk.origin).cross(&f);
-            if j + 1 < n {
-                moment += n_next + (kin.bodies[j + 1].origin - bk.origin).cross(&f_next);
-            }
-            f_next += f;
-            n_next = moment;
-            loads[j] = JointLoad {
-                force: f_next,
-                moment: n_next,
-                axis: bk.axis,
-            };
-        }
+        reaction_pass(
+            &self.kin,
+            &self.free,
+            &self.reach,
+            &self.jv,
+            &self.applied.body,
+            chain,
+            qdd,
+            loads,
+        );
     }
 
     /// Kinetic and potential energy [J] at the last update.
@@ -504,12 +483,7 @@ impl Dynamics {
             return self.solve_free().map(|()| &self.sol);
         }
         self.free_cleared = false;
-        let mut sol = std::mem::replace(&mut self.sol, empty_solution());
-        let mut scratch = std::mem::take(&mut self.scratch);
-        let result = self.solve_with(chain, modes, settings, &mut sol, &mut scratch);
-        self.sol = sol;
-        self.scratch = scratch;
-        result.map(|()| &self.sol)
+        self.solve_with(chain, modes, settings).map(|()| &self.sol)
     }
 
     /// [`Dynamics::solve`] with the reactions (friction, drive power or output rows want them).
@@ -518,10 +492,29 @@ impl Dynamics {
         chain: &Chain,
         modes: &[Mode],
         settings: &LoopSettings,
-        sol: &mut Solution,
-        scratch: &mut Scratch,
     ) -> Result<(), SimError> {
-        let dof = self.free.len();
+        // The fields one by one: the solution and the scratch are written while the rest is
+        // read (no moving them out and back).
+        let Dynamics {
+            kin,
+            free,
+            jv,
+            reach,
+            force_jac,
+            force_bias,
+            mass,
+            bias,
+            time,
+            factor,
+            rhs,
+            sol,
+            scratch,
+            has_brake,
+            applied,
+            ..
+        } = self;
+        let (free, force_jac, force_bias, time) = (&*free, &*force_jac, &*force_bias, *time);
+        let dof = free.len();
         let Scratch {
             moving,
             slipping,
@@ -537,15 +530,15 @@ impl Dynamics {
         let nm = moving.len();
         for (a, &k) in moving.iter().enumerate() {
             for (b, &l) in moving.iter().enumerate() {
-                self.factor[a * nm + b] = self.mass[(k, l)];
+                factor[a * nm + b] = mass[(k, l)];
             }
         }
-        if !cholesky(&mut self.factor[..nm * nm], nm) {
-            return Err(SimError::SingularMassMatrix { time: self.time });
+        if !cholesky(&mut factor[..nm * nm], nm) {
+            return Err(SimError::SingularMassMatrix { time });
         }
         // Slipping joints with friction: the unknowns of the loop (positions in `moving`).
         slipping.clear();
-        slipping.extend((0..nm).filter(|&a| chain.joints[self.free[moving[a]]].friction.is_some()));
+        slipping.extend((0..nm).filter(|&a| chain.joints[free[moving[a]]].friction.is_some()));
         let ns = slipping.len();
         sol.tau.iter_mut().for_each(|x| *x = 0.0);
         let mut iterations = 0;
@@ -554,7 +547,7 @@ impl Dynamics {
         for (c, &a) in slipping.iter().enumerate() {
             let col = &mut minv_cols[c * nm..(c + 1) * nm];
             col[a] = 1.0;
-            cholesky_solve(&self.factor[..nm * nm], nm, col);
+            cholesky_solve(&factor[..nm * nm], nm, col);
         }
         // q̈ of the moving joints is affine in the slipping joints' moments:
         // q̈ = q̈⁰ + Σ_c (M_FF⁻¹)_c τ_c with q̈⁰ = M_FF⁻¹(Q − h), and so is each joint's force,
@@ -562,20 +555,20 @@ impl Dynamics {
         // `F_r = F_r(0) + Σ_c (∂F_r/∂τ_c) τ_c`, set up once: the iterations need neither a
         // solve nor a reaction pass, and the full pass runs once, on the converged q̈.
         for (a, &k) in moving.iter().enumerate() {
-            self.rhs[a] = -self.bias[k];
+            rhs[a] = -bias[k];
         }
-        if !self.applied.generalized.is_empty() {
+        if !applied.generalized.is_empty() {
             for (a, &k) in moving.iter().enumerate() {
-                self.rhs[a] += self.applied.generalized[k];
+                rhs[a] += applied.generalized[k];
             }
         }
-        cholesky_solve(&self.factor[..nm * nm], nm, &mut self.rhs[..nm]);
+        cholesky_solve(&factor[..nm * nm], nm, &mut rhs[..nm]);
         for (r, &a) in slipping.iter().enumerate() {
-            let i = self.free[moving[a]];
-            let jac_i = &self.force_jac[i * dof..(i + 1) * dof];
-            let mut f = self.force_bias[i];
+            let i = free[moving[a]];
+            let jac_i = &force_jac[i * dof..(i + 1) * dof];
+            let mut f = force_bias[i];
             for (b, &m) in moving.iter().enumerate() {
-                f += jac_i[m] * self.rhs[b];
+                f += jac_i[m] * rhs[b];
             }
             force0[r] = f;
             for c in 0..ns {
@@ -596,7 +589,7 @@ impl Dynamics {
                 let mut scale: f64 = 1.0;
                 for (r, &a) in slipping.iter().enumerate() {
                     let k = moving[a];
-                    let i = self.free[k];
+                    let i = free[k];
                     let fr = chain.joints[i]
                         .friction
                         .as_ref()
@@ -609,23 +602,19 @@ impl Dynamics {
                     } else {
                         Level::Kinetic
                     };
-                    let mu = fr.mu_at(level);
                     let dforce = &force_tau[r * ns..(r + 1) * ns];
                     let mut force = force0[r];
                     for (c, &b) in slipping.iter().enumerate() {
                         force += dforce[c] * sol.tau[moving[b]];
                     }
-                    let load = JointLoad {
-                        force,
-                        moment: Vector3::zeros(),
-                        axis: self.kin.bodies[i].axis,
-                    };
-                    let phi = -dir.sign() * fr.capacity_at(level, load.radial(), load.axial());
+                    let (capacity, gradient) =
+                        fr.capacity_and_gradient(level, &force, &kin.bodies[i].axis);
+                    let phi = -dir.sign() * capacity;
                     resid[r] = sol.tau[k] - phi;
                     change = change.max(resid[r].abs());
                     scale = scale.max(phi.abs());
                     // ∂M_T/∂F, then through F_r(τ) above.
-                    let grad = -dir.sign() * fr.capacity_gradient(mu, &load.force, &load.axis);
+                    let grad = -dir.sign() * gradient;
                     for c in 0..ns {
                         jac[r * ns + c] = if r == c { 1.0 } else { 0.0 } - grad.dot(&dforce[c]);
                     }
@@ -637,7 +626,7 @@ impl Dynamics {
                     || !lu_solve(&mut jac[..ns * ns], ns, &mut resid[..ns])
                 {
                     return Err(SimError::FrictionLoop {
-                        time: self.time,
+                        time,
                         iterations,
                         residual: change,
                     });
@@ -651,18 +640,27 @@ impl Dynamics {
         // q̈ at the converged moments.
         sol.qdd.iter_mut().for_each(|x| *x = 0.0);
         for (b, &k) in moving.iter().enumerate() {
-            let mut x = self.rhs[b];
+            let mut x = rhs[b];
             for (c, &a) in slipping.iter().enumerate() {
                 x += minv_cols[c * nm + b] * sol.tau[moving[a]];
             }
             sol.qdd[k] = x;
         }
-        self.loads_into(chain, &sol.qdd, &mut sol.loads);
+        reaction_pass(
+            kin,
+            free,
+            reach,
+            jv,
+            &applied.body,
+            chain,
+            &sol.qdd,
+            &mut sol.loads,
+        );
         for k in 0..dof {
-            let joint = &chain.joints[self.free[k]];
+            let joint = &chain.joints[free[k]];
             sol.static_capacity[k] = match &joint.friction {
                 Some(fr) => {
-                    let load = &sol.loads[self.free[k]];
+                    let load = &sol.loads[free[k]];
                     fr.capacity_at(Level::Static, load.radial(), load.axial())
                 }
                 None => 0.0,
@@ -673,13 +671,12 @@ impl Dynamics {
         // damper's moment is not friction's).
         for k in 0..dof {
             if modes[k] == Mode::Stick {
-                sol.tau[k] = sol.loads[self.free[k]].torque()
-                    - self.applied.joint.get(k).copied().unwrap_or(0.0);
+                sol.tau[k] =
+                    sol.loads[free[k]].torque() - applied.joint.get(k).copied().unwrap_or(0.0);
             }
         }
         sol.iterations = iterations;
         // Power: the base's wrench on body 0 plus the driven joints (MODEL.md §3).
-        let kin = &self.kin;
         let l0 = &sol.loads[0];
         let mut p_drive =
             l0.force.dot(&kin.bodies[0].origin_velocity) + l0.moment.dot(&kin.base.omega);
@@ -689,13 +686,13 @@ impl Dynamics {
             }
         }
         sol.p_drive = p_drive;
-        sol.p_friction = (0..dof).map(|k| sol.tau[k] * kin.rate[self.free[k]]).sum();
-        if self.has_brake {
+        sol.p_friction = (0..dof).map(|k| sol.tau[k] * kin.rate[free[k]]).sum();
+        if *has_brake {
             // The brakes' share of P_friction: −M_b·|θ̇| on each slipping joint (MODEL.md §9).
             sol.p_brake = 0.0;
             for k in 0..dof {
                 if let (Some(fr), Mode::Slip { in_band, .. }) =
-                    (&chain.joints[self.free[k]].friction, modes[k])
+                    (&chain.joints[free[k]].friction, modes[k])
                 {
                     let level = if in_band {
                         Level::Static
@@ -703,10 +700,10 @@ impl Dynamics {
                         Level::Kinetic
                     };
                     sol.brake[k] = fr.brake_at(level);
-                    sol.p_brake -= sol.brake[k] * kin.rate[self.free[k]].abs();
+                    sol.p_brake -= sol.brake[k] * kin.rate[free[k]].abs();
                 } else if modes[k] == Mode::Stick {
                     // Stuck: the brake holds what it can of the moment friction holds.
-                    let held = chain.joints[self.free[k]]
+                    let held = chain.joints[free[k]]
                         .friction
                         .map_or(0.0, |fr| fr.brake_static);
                     sol.brake[k] = held.min(sol.tau[k].abs());
@@ -783,20 +780,49 @@ impl Dynamics {
     }
 }
 
-fn empty_solution() -> Solution {
-    Solution {
-        qdd: vec![],
-        tau: vec![],
-        static_capacity: vec![],
-        loads: vec![],
-        p_drive: 0.0,
-        p_friction: 0.0,
-        p_sources: vec![],
-        p_brake: 0.0,
-        brake: vec![],
-        source_joint: vec![],
-        source_body: vec![],
-        iterations: 0,
+/// [`Dynamics::loads_into`] on the workspace's parts (so that [`Dynamics::solve`] can write the
+/// solution while it reads them).
+#[allow(clippy::too_many_arguments)]
+fn reaction_pass(
+    kin: &Kinematics,
+    free: &[usize],
+    reach: &[usize],
+    jv: &[Vector3<f64>],
+    external: &[Vector3<f64>],
+    chain: &Chain,
+    qdd: &[f64],
+    loads: &mut [JointLoad],
+) {
+    let dof = free.len();
+    let g = chain.gravity;
+    let n = chain.bodies.len();
+    let mut f_next = Vector3::zeros();
+    let mut n_next = Vector3::zeros();
+    for j in (0..n).rev() {
+        let bk = &kin.bodies[j];
+        let mut a = bk.com_acceleration;
+        let mut alpha = bk.alpha;
+        for k in 0..reach[j] {
+            a += jv[j * dof + k] * qdd[k];
+            alpha += kin.bodies[free[k]].axis * qdd[k];
+        }
+        let mut f = (a - g) * chain.bodies[j].mass;
+        if let Some(external) = external.get(j) {
+            f -= external;
+        }
+        let mut moment = bk.inertia * alpha
+            + bk.omega.cross(&(bk.inertia * bk.omega))
+            + (bk.com - bk.origin).cross(&f);
+        if j + 1 < n {
+            moment += n_next + (kin.bodies[j + 1].origin - bk.origin).cross(&f_next);
+        }
+        f_next += f;
+        n_next = moment;
+        loads[j] = JointLoad {
+            force: f_next,
+            moment: n_next,
+            axis: bk.axis,
+        };
     }
 }
 

@@ -234,6 +234,50 @@ impl JointFriction {
     }
 }
 
+impl JointFriction {
+    /// [`JointFriction::capacity_at`] and [`JointFriction::capacity_gradient`] at once, from
+    /// the joint's force vector F and axis e (world frame): the capacity `M_T(μ) + M_b` [N·m]
+    /// and `∂M_T/∂F` [m] at a friction level, sharing the split of F into its axial and radial
+    /// parts (the friction loop of [`crate::dynamics::Dynamics::solve`] needs both).
+    pub fn capacity_and_gradient(
+        &self,
+        level: Level,
+        force: &nalgebra::Vector3<f64>,
+        axis: &nalgebra::Vector3<f64>,
+    ) -> (f64, nalgebra::Vector3<f64>) {
+        let (mu, brake) = match level {
+            Level::Static => (self.static_friction, self.brake_static),
+            Level::Kinetic => (self.kinetic_friction, self.brake_kinetic),
+        };
+        if mu == 0.0 {
+            return (brake, nalgebra::Vector3::zeros());
+        }
+        let axial = force.dot(axis);
+        let radial = force - axis * axial;
+        let norm = radial.norm();
+        // Eq. 8–9: M_T1 = r₁μ|N|, |N| = |R⊥|/√(1+μ²) (or |R⊥| without the friction circle).
+        let normal = if self.friction_circle {
+            norm / (1.0 + mu * mu).sqrt()
+        } else {
+            norm
+        };
+        let mut capacity = self.journal_radius * mu * normal;
+        let mut gradient = if norm > 0.0 {
+            radial * (self.journal_radius * mu * normal / (norm * norm))
+        } else {
+            nalgebra::Vector3::zeros()
+        };
+        if self.ring {
+            // Eq. 10 (corrected, MODEL.md §5).
+            let (r1, r2) = (self.journal_radius, self.ring_outer_radius);
+            let c = 2.0 / 3.0 * mu * (r1 * r1 + r1 * r2 + r2 * r2) / (r1 + r2);
+            capacity += c * axial.abs();
+            gradient += axis * (c * axial.signum());
+        }
+        (capacity + brake, gradient)
+    }
+}
+
 /// Direction of slip: the sign of θ̇.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Direction {
@@ -330,6 +374,53 @@ mod tests {
         assert!(
             (g.capacity(mu, 100.0, fax) - r1 * mu * 100.0 / (1.0 + mu * mu).sqrt()).abs() < 1e-12
         );
+    }
+
+    /// The capacity and its gradient at once agree with the two apart.
+    #[test]
+    fn capacity_and_gradient_together() {
+        let axis = nalgebra::Vector3::new(0.3, -0.4, 0.5).normalize();
+        for (i, fr) in [
+            JointFriction::PAPER_OMEGA,
+            JointFriction {
+                brake_static: 30.0,
+                brake_kinetic: 20.0,
+                friction_circle: false,
+                ..JointFriction::PAPER_P
+            },
+            JointFriction {
+                ring: false,
+                ..JointFriction::PAPER_P
+            },
+            JointFriction {
+                static_friction: 0.0,
+                kinetic_friction: 0.0,
+                brake_static: 5.0,
+                ..JointFriction::PAPER_P
+            },
+        ]
+        .iter()
+        .enumerate()
+        {
+            for force in [
+                nalgebra::Vector3::new(1000.0, -200.0, 3000.0 + i as f64),
+                nalgebra::Vector3::new(-10.0, 5.0, 0.25),
+                axis * 700.0,
+            ] {
+                for level in [Level::Static, Level::Kinetic] {
+                    let (m, g) = fr.capacity_and_gradient(level, &force, &axis);
+                    let axial = force.dot(&axis);
+                    let radial = (force - axis * axial).norm();
+                    let expected = fr.capacity_at(level, radial, axial);
+                    assert!((m - expected).abs() <= 1e-14 * expected.abs().max(1.0));
+                    let grad = fr.capacity_gradient(fr.mu_at(level), &force, &axis);
+                    assert!(
+                        (g - grad).norm() <= 1e-14 * grad.norm().max(1e-3),
+                        "{g} vs {grad}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]

@@ -352,6 +352,11 @@ impl Columns {
         self.0.iter()
     }
 
+    /// Keep only the columns whose quantity `keep` accepts (in order).
+    pub fn retain(&mut self, keep: impl Fn(Quantity) -> bool) {
+        self.0.retain(|c| keep(c.quantity));
+    }
+
     /// Number of columns.
     pub fn len(&self) -> usize {
         self.0.len()
@@ -517,6 +522,9 @@ pub(crate) struct Sampler {
     /// Rows at these times instead of `i·dt`.
     times: Option<Vec<f64>>,
     row: Vec<f64>,
+    /// Whether a column needs the slewing angle, the energies (computed for a row only then).
+    needs_slew: bool,
+    needs_energy: bool,
 }
 
 impl Sampler {
@@ -531,7 +539,26 @@ impl Sampler {
             count,
             dt,
             times,
+            needs_slew: true,
+            needs_energy: true,
         }
+    }
+
+    /// Sample only the columns whose quantity `keep` accepts (a run that keeps its summary
+    /// only: [`crate::summary::reads`]); call before the first row.
+    pub fn keep_only(&mut self, keep: impl Fn(Quantity) -> bool) {
+        debug_assert_eq!(self.table.rows(), 0, "columns chosen before the first row");
+        self.columns.retain(keep);
+        self.table = Table::with_capacity(self.columns.names(), self.count);
+        self.row = Vec::with_capacity(self.columns.len());
+        let any = |f: fn(&Quantity) -> bool| self.columns.iter().any(|c| f(&c.quantity));
+        self.needs_slew = any(|q| matches!(q, Quantity::Slew | Quantity::SlewRate));
+        self.needs_energy = any(|q| {
+            matches!(
+                q,
+                Quantity::KineticEnergy | Quantity::PotentialEnergy | Quantity::Energy
+            )
+        });
     }
 
     /// Time of grid row i [s].
@@ -553,10 +580,14 @@ impl Sampler {
         let sol = dynamics.solution();
         let kin = &dynamics.kin;
         let slew = match &chain.base {
-            Base::BoomTip { slew, .. } => slew.eval_at(s.t, s.anchor),
-            Base::Fixed { .. } => (0.0, 0.0, 0.0),
+            Base::BoomTip { slew, .. } if self.needs_slew => slew.eval_at(s.t, s.anchor),
+            _ => (0.0, 0.0, 0.0),
         };
-        let (ek, ep) = dynamics.energy(chain);
+        let (ek, ep) = if self.needs_energy {
+            dynamics.energy(chain)
+        } else {
+            (0.0, 0.0)
+        };
         let free = &dynamics.free;
         self.row.clear();
         for c in self.columns.iter() {

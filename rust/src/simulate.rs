@@ -36,6 +36,9 @@ pub struct Settings {
     /// Largest number of output rows; a run that would make more is refused before it starts
     /// (default 10 million).
     pub max_rows: usize,
+    /// Sample only the columns the run's summary reads ([`crate::summary::reads`]): the same
+    /// rows, a narrower table (a sweep that keeps summaries only). Default false.
+    pub summary_only: bool,
 }
 
 impl Default for Settings {
@@ -49,6 +52,7 @@ impl Default for Settings {
             max_events_at_instant: 20,
             max_steps: 100_000_000,
             max_rows: 10_000_000,
+            summary_only: false,
         }
     }
 }
@@ -245,6 +249,9 @@ pub fn simulate_with_progress(
         settings.output_step,
         settings.output_times.clone(),
     );
+    if settings.summary_only {
+        sampler.keep_only(crate::summary::reads);
+    }
     let mut events: Vec<Event> = Vec::new();
     let record = |events: &mut Vec<Event>, t: f64, changes: Vec<Change>| {
         events.extend(changes.into_iter().map(|c| Event {

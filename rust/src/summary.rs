@@ -170,15 +170,40 @@ impl Summary {
     }
 }
 
-/// Summarise `out`, a run of `chain`.
+/// Whether [`summarize`] reads the column of quantity `q`: a run that keeps only its summary
+/// (a sweep's, [`crate::simulate::Settings::summary_only`]) samples these and no others.
+pub fn reads(q: Quantity) -> bool {
+    matches!(
+        q,
+        Quantity::Time
+            | Quantity::Angle(_)
+            | Quantity::RadialForce(_)
+            | Quantity::AxialForce(_)
+            | Quantity::FrictionMoment(_)
+            | Quantity::FrictionWork
+            | Quantity::Mode(_)
+            | Quantity::BrakeWork
+            | Quantity::BrakeMoment(_)
+            | Quantity::SourceWork(_)
+    )
+}
+
+/// Summarise `out`, a run of `chain` (its table has every column, or at least those that
+/// [`reads`] accepts).
 pub fn summarize(chain: &Chain, out: &Output) -> Summary {
     let columns = Columns::new(chain);
     let table = &out.table;
+    let full = table.names.len() == columns.len();
     let col = |q: Quantity| -> &[f64] {
-        columns
-            .index(q)
-            .filter(|&i| i < table.names.len())
-            .map_or(&[], |i| table.column_at(i))
+        debug_assert!(reads(q), "summarize reads {q:?}: add it to `reads`");
+        let i = columns.index(q);
+        if full {
+            return i.map_or(&[], |i| table.column_at(i));
+        }
+        // A summary-only table: the column by its name.
+        i.and_then(|i| columns.iter().nth(i))
+            .and_then(|c| table.column(&c.name))
+            .unwrap_or(&[])
     };
     let t = col(Quantity::Time);
     let drive_end = chain
@@ -254,4 +279,48 @@ pub fn summarize(chain: &Chain, out: &Output) -> Summary {
         s.time_to_rest = Some(out.events.last().map_or(0.0, |e| e.t));
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::friction::JointFriction;
+    use crate::model::CraneSpec;
+    use crate::passive::ViscousDamping;
+    use crate::simulate::{simulate, Settings};
+
+    /// A run that samples only what the summary reads has the same summary, bit for bit, and
+    /// the same values in the columns it keeps.
+    #[test]
+    fn summary_only_run_has_the_same_summary() {
+        let mut spec = CraneSpec::paper(true);
+        spec.friction[1] = Some(JointFriction {
+            brake_static: 30.0,
+            brake_kinetic: 20.0,
+            ..JointFriction::PAPER_P
+        });
+        let mut chain = Chain::crane(spec).unwrap();
+        chain.sources.push(ViscousDamping {
+            coefficients: vec![5.0; chain.dof()],
+        });
+        let mut s = Settings {
+            t_end: 30.0,
+            output_step: 0.05,
+            ..Settings::default()
+        };
+        s.step.rtol = 1e-6;
+        s.step.max_step = 0.2;
+        let full = simulate(&chain, &[0.0, 0.0], &[0.0, 0.0], &s).unwrap();
+        s.summary_only = true;
+        let short = simulate(&chain, &[0.0, 0.0], &[0.0, 0.0], &s).unwrap();
+        assert!(short.table.names.len() < full.table.names.len());
+        assert_eq!(short.table.rows(), full.table.rows());
+        for name in &short.table.names {
+            assert_eq!(short.table.column(name), full.table.column(name), "{name}");
+        }
+        assert_eq!(short.events, full.events);
+        let (a, b) = (summarize(&chain, &full), summarize(&chain, &short));
+        assert_eq!(a, b);
+        assert!(a.brake.is_some() && a.source_work.len() == 1 && a.time_to_rest.is_some());
+    }
 }

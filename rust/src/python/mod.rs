@@ -211,7 +211,7 @@ enum SweepItem {
 
 fn sweep_one(json: &str, keep: bool, cancel: &AtomicBool) -> SweepItem {
     let prepared = ScenarioData::from_json(json).and_then(|s| s.prepare());
-    let p = match prepared {
+    let mut p = match prepared {
         Ok(p) => p,
         Err(e) => {
             return SweepItem::Failed {
@@ -221,6 +221,8 @@ fn sweep_one(json: &str, keep: bool, cancel: &AtomicBool) -> SweepItem {
             }
         }
     };
+    // Without its table a run samples only what its summary reads (the same summary).
+    p.settings.summary_only = !keep;
     let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         simulate_with_progress(&p.chain, &p.q0, &p.qd0, &p.settings, &mut |_| {
             if cancel.load(Ordering::Relaxed) {

@@ -354,6 +354,10 @@ def fit(base: Scenario, data: pl.DataFrame | str | Path, params: Mapping[str, tu
     with np.errstate(all="ignore"):
         corr = cov / np.outer(sd, sd)
     corr = np.where(np.isfinite(corr), corr, np.nan)
+    # A correlation's diagonal is 1 by definition; cov/(sd·sd) with sd = √cov can miss it by an
+    # ulp (√c·√c ≠ c).
+    determined = np.flatnonzero((sd > 0) & np.isfinite(sd))
+    corr[determined, determined] = 1.0
     for a in range(n):
         for b in range(a + 1, n):
             if abs(corr[a, b]) > CORRELATION_LIMIT or (singular and not np.isfinite(corr[a, b])):

@@ -493,13 +493,31 @@ impl Dynamics {
         modes: &[Mode],
         settings: &LoopSettings,
     ) -> Result<(), SimError> {
+        let all_moving = !modes.contains(&Mode::Stick);
+        let iterations = match (self.free.len(), all_moving && !self.general_only) {
+            (1, true) => self.moving_loop::<1>(chain, modes, settings)?,
+            (2, true) => self.moving_loop::<2>(chain, modes, settings)?,
+            (3, true) => self.moving_loop::<3>(chain, modes, settings)?,
+            (4, true) => self.moving_loop::<4>(chain, modes, settings)?,
+            _ => self.friction_loop(chain, modes, settings)?,
+        };
+        self.finish(chain, modes, iterations);
+        Ok(())
+    }
+
+    /// q̈ and the friction moments of any chain in any modes (the loop of
+    /// [`Dynamics::solve`]); returns the iterations it took.
+    fn friction_loop(
+        &mut self,
+        chain: &Chain,
+        modes: &[Mode],
+        settings: &LoopSettings,
+    ) -> Result<usize, SimError> {
         // The fields one by one: the solution and the scratch are written while the rest is
         // read (no moving them out and back).
         let Dynamics {
             kin,
             free,
-            jv,
-            reach,
             force_jac,
             force_bias,
             mass,
@@ -509,7 +527,6 @@ impl Dynamics {
             rhs,
             sol,
             scratch,
-            has_brake,
             applied,
             ..
         } = self;
@@ -646,6 +663,160 @@ impl Dynamics {
             }
             sol.qdd[k] = x;
         }
+        Ok(iterations)
+    }
+
+    /// [`Dynamics::friction_loop`] for `D` free joints none of which is stuck (the common case:
+    /// a swinging chain), on the stack: the same steps, without the index lists of the general
+    /// loop. Tests hold the two against each other.
+    fn moving_loop<const D: usize>(
+        &mut self,
+        chain: &Chain,
+        modes: &[Mode],
+        settings: &LoopSettings,
+    ) -> Result<usize, SimError> {
+        let Dynamics {
+            kin,
+            free,
+            force_jac,
+            force_bias,
+            mass,
+            bias,
+            time,
+            sol,
+            applied,
+            ..
+        } = self;
+        let (free, mass) = (&free[..D], mass.as_slice());
+        // M is symmetric: its column-major storage is also its row-major one.
+        let mut factor = [[0.0; D]; D];
+        factor.as_flattened_mut().copy_from_slice(&mass[..D * D]);
+        let factor = factor.as_flattened_mut();
+        if !cholesky(factor, D) {
+            return Err(SimError::SingularMassMatrix { time: *time });
+        }
+        let mut qdd0 = [0.0; D];
+        for k in 0..D {
+            qdd0[k] = -bias[k] + applied.generalized.get(k).copied().unwrap_or(0.0);
+        }
+        cholesky_solve(factor, D, &mut qdd0);
+        // The joints with friction (all slipping) and, for each, M⁻¹ e_k and its force as an
+        // affine function of their moments (see `friction_loop`).
+        let mut slipping = [0usize; D];
+        let mut ns = 0;
+        for k in 0..D {
+            if chain.joints[free[k]].friction.is_some() {
+                slipping[ns] = k;
+                ns += 1;
+            }
+        }
+        let mut minv = [[0.0; D]; D];
+        for c in 0..ns {
+            minv[c][slipping[c]] = 1.0;
+            cholesky_solve(factor, D, &mut minv[c]);
+        }
+        let mut force0 = [Vector3::zeros(); D];
+        let mut force_tau = [[Vector3::zeros(); D]; D];
+        for r in 0..ns {
+            let i = free[slipping[r]];
+            let jac_i = &force_jac[i * D..(i + 1) * D];
+            let mut f = force_bias[i];
+            for m in 0..D {
+                f += jac_i[m] * qdd0[m];
+            }
+            force0[r] = f;
+            for c in 0..ns {
+                let mut d = Vector3::zeros();
+                for m in 0..D {
+                    d += jac_i[m] * minv[c][m];
+                }
+                force_tau[r][c] = d;
+            }
+        }
+        let mut tau = [0.0; D];
+        let mut iterations = 0;
+        loop {
+            if ns == 0 {
+                break; // no joint with friction: nothing to iterate
+            }
+            iterations += 1;
+            let mut jac = [0.0; 16];
+            let mut resid = [0.0; D];
+            let mut change: f64 = 0.0;
+            let mut scale: f64 = 1.0;
+            for r in 0..ns {
+                let k = slipping[r];
+                let fr = chain.joints[free[k]]
+                    .friction
+                    .as_ref()
+                    .expect("slipping joints have friction");
+                let Mode::Slip { dir, in_band } = modes[k] else {
+                    unreachable!("no joint is stuck")
+                };
+                let level = if in_band {
+                    Level::Static
+                } else {
+                    Level::Kinetic
+                };
+                let mut force = force0[r];
+                for c in 0..ns {
+                    force += force_tau[r][c] * tau[c];
+                }
+                let (capacity, gradient) =
+                    fr.capacity_and_gradient(level, &force, &kin.bodies[free[k]].axis);
+                let phi = -dir.sign() * capacity;
+                resid[r] = tau[r] - phi;
+                change = change.max(resid[r].abs());
+                scale = scale.max(phi.abs());
+                let grad = -dir.sign() * gradient;
+                for c in 0..ns {
+                    jac[r * ns + c] = if r == c { 1.0 } else { 0.0 } - grad.dot(&force_tau[r][c]);
+                }
+            }
+            if change <= settings.tol * scale {
+                break;
+            }
+            if iterations >= settings.max_iterations
+                || !lu_solve(&mut jac[..ns * ns], ns, &mut resid[..ns])
+            {
+                return Err(SimError::FrictionLoop {
+                    time: *time,
+                    iterations,
+                    residual: change,
+                });
+            }
+            for r in 0..ns {
+                tau[r] -= resid[r];
+            }
+        }
+        sol.tau.iter_mut().for_each(|x| *x = 0.0);
+        for (r, &k) in slipping[..ns].iter().enumerate() {
+            sol.tau[k] = tau[r];
+        }
+        for k in 0..D {
+            let mut x = qdd0[k];
+            for c in 0..ns {
+                x += minv[c][k] * tau[c];
+            }
+            sol.qdd[k] = x;
+        }
+        Ok(iterations.max(1))
+    }
+
+    /// What follows q̈ and the slipping joints' moments: the reactions, the capacities, the
+    /// stuck joints' τ*, the powers.
+    fn finish(&mut self, chain: &Chain, modes: &[Mode], iterations: usize) {
+        let Dynamics {
+            kin,
+            free,
+            jv,
+            reach,
+            sol,
+            has_brake,
+            applied,
+            ..
+        } = self;
+        let dof = free.len();
         reaction_pass(
             kin,
             free,
@@ -712,7 +883,6 @@ impl Dynamics {
                 }
             }
         }
-        Ok(())
     }
 
     /// Whether the drive can do work now: the base moves or a driven joint turns.

@@ -999,10 +999,35 @@ fn reaction_pass(
 /// Solve A x = b in place by Gaussian elimination with partial pivoting (row-major n×n, `a`
 /// is destroyed). False if A is singular.
 fn lu_solve(a: &mut [f64], n: usize, b: &mut [f64]) -> bool {
+    if let (2, [a00, a01, a10, a11], [b0, b1]) = (n, &mut a[..], &mut b[..]) {
+        // The steps below for n = 2, written out (the friction loop of two slipping joints).
+        if a10.abs() >= a00.abs() {
+            std::mem::swap(a00, a10);
+            std::mem::swap(a01, a11);
+            std::mem::swap(b0, b1);
+        }
+        if !(a00.abs() > 0.0) {
+            return false;
+        }
+        let f = *a10 / *a00;
+        *a11 -= f * *a01;
+        *b1 -= f * *b0;
+        if !(a11.abs() > 0.0) {
+            return false;
+        }
+        *b1 /= *a11;
+        *b0 = (*b0 - *a01 * *b1) / *a00;
+        return true;
+    }
+    let (a, b) = (&mut a[..n * n], &mut b[..n]);
     for c in 0..n {
-        let p = (c..n)
-            .max_by(|&i, &j| a[i * n + c].abs().total_cmp(&a[j * n + c].abs()))
-            .unwrap_or(c);
+        // The pivot: the largest |a_ic| at or below the diagonal (the last of equals).
+        let mut p = c;
+        for i in c + 1..n {
+            if a[i * n + c].abs() >= a[p * n + c].abs() {
+                p = i;
+            }
+        }
         if !(a[p * n + c].abs() > 0.0) {
             return false;
         }
@@ -1253,6 +1278,34 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// Gaussian elimination (written out for n = 2) solves its systems, pivoting where the
+    /// diagonal is small, and refuses a singular one.
+    #[test]
+    fn lu_solves_small_systems() {
+        let mut rng = Lcg(3);
+        for n in 1..=4 {
+            for trial in 0..50 {
+                let mut a: Vec<f64> = (0..n * n).map(|_| rng.next(-1.0, 1.0)).collect();
+                if trial % 5 == 0 && n > 1 {
+                    a[0] = 0.0; // a zero first pivot: the rows must be swapped
+                }
+                let x: Vec<f64> = (0..n).map(|_| rng.next(-2.0, 2.0)).collect();
+                let mut b: Vec<f64> = (0..n)
+                    .map(|i| (0..n).map(|k| a[i * n + k] * x[k]).sum())
+                    .collect();
+                let mut lu = a.clone();
+                assert!(lu_solve(&mut lu, n, &mut b));
+                for i in 0..n {
+                    let r: f64 = (0..n).map(|k| a[i * n + k] * b[k]).sum::<f64>()
+                        - (0..n).map(|k| a[i * n + k] * x[k]).sum::<f64>();
+                    assert!(r.abs() < 1e-12, "n = {n}: residual {r}");
+                }
+            }
+        }
+        assert!(!lu_solve(&mut [1.0, 2.0, 2.0, 4.0], 2, &mut [1.0, 1.0]));
+        assert!(!lu_solve(&mut [0.0], 1, &mut [1.0]));
     }
 
     /// The solution of the friction loop satisfies what it solves: `M q̈ + h = τ + Q` on the

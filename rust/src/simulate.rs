@@ -44,6 +44,9 @@ pub struct Settings {
     /// Largest number of output rows; a run that would make more is refused before it starts
     /// (default 10 million).
     pub max_rows: usize,
+    /// Sample only the columns the run's summary reads ([`crate::summary::reads`]): the same
+    /// rows, a narrower table (a sweep that keeps summaries only). Default false.
+    pub summary_only: bool,
 }
 
 impl Default for Settings {
@@ -57,6 +60,7 @@ impl Default for Settings {
             max_events_at_instant: 20,
             max_steps: 100_000_000,
             max_rows: 10_000_000,
+            summary_only: false,
         }
     }
 }
@@ -459,12 +463,15 @@ impl<'a> Stepper<'a> {
         let dof = chain.dof();
         let mut y: Vec<f64> = q0.iter().chain(qd0).copied().collect();
         y.resize(Hybrid::state_len(&chain), 0.0);
-        let sampler = Sampler::new(
+        let mut sampler = Sampler::new(
             &chain,
             row_count(settings),
             settings.output_step,
             settings.output_times.clone(),
         );
+        if settings.summary_only {
+            sampler.keep_only(crate::summary::reads);
+        }
         let stops = chain.breakpoints(0.0, settings.t_end);
         let servos = servo_drives(&chain);
         let fixed_stops = fixed_breakpoints(&chain, &servos, settings.t_end);

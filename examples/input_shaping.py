@@ -66,16 +66,20 @@ def with_log(sc: Scenario, length: float = 1.0, mass: float = 1.0) -> Scenario:
 @dataclass
 class Row:
     name: str
-    friction: bool
+    friction: bool | None    # None: the slew alone, frictionless
     residual_theta1: float
     residual_theta2: float
     extra_time: float
 
 
 def residual_table() -> list[Row]:
+    """The paper's cycle frictionless and with friction, and its slew alone (the rotator at
+    rest, frictionless: ``friction`` None in the rows)."""
+    from cranepy import Constant
+
     rows = []
-    for friction in (False, True):
-        sc = base(friction)
+    for friction in (False, True, None):
+        sc = base(bool(friction)) if friction is not None else base(False).replace(rotation=Constant(0.0))
         modes = cranepy.modes(sc)
         sway = modes.row(1, named=True)
         r1, r2 = residual(sc)
@@ -200,7 +204,8 @@ def report(rows: list[Row], robust: dict[str, dict[str, np.ndarray]],
     unshaped = {r.friction: r.residual_theta2 for r in rows if r.name == "unshaped"}
     for r in rows:
         cut = "—" if r.name == "unshaped" else f"{100 * (1 - r.residual_theta2 / unshaped[r.friction]):.1f} %"
-        lines.append(f"| {r.name} | {'on' if r.friction else 'off'} | {r.residual_theta1:.4g} | "
+        case = "off, slew alone" if r.friction is None else ("on" if r.friction else "off")
+        lines.append(f"| {r.name} | {case} | {r.residual_theta1:.4g} | "
                      f"{r.residual_theta2:.4g} | {cut} | {r.extra_time:.3f} |")
     band = np.abs(ERRORS) <= 0.15 + 1e-12
     lines += ["", "![Residual swing against model error, simulated and V(ω)](shaper_robustness.png)", "",

@@ -48,6 +48,11 @@ def test_residuals_and_extra_times_are_the_readmes(study):
     for name in ("ZV", "ZVD", "EI"):
         for design in ("sway mode", "both modes"):
             assert rows[(f"{name}, {design}", True)].residual_theta2 == 0.0
+    slew = rows[("unshaped", None)].residual_theta2
+    cuts = {n: 1 - rows[(f"{n}, sway mode", None)].residual_theta2 / slew for n in ("ZV", "ZVD", "EI")}
+    assert cuts["ZV"] >= 0.95        # the goal, on the paper's slew
+    assert (f"ZV cuts its {slew:.4f} rad by {100 * cuts['ZV']:.1f} %, ZVD by\n{100 * cuts['ZVD']:.1f} %, EI by "
+            f"{100 * cuts['EI']:.1f} %") in README
 
 
 def test_robustness_numbers_are_the_readmes(study):

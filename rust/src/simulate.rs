@@ -617,8 +617,6 @@ impl<'a> Stepper<'a> {
         self.settle()?;
         let settings = &self.settings;
         let (t_end, dof) = (settings.t_end, self.sys.dof);
-        // No step is longer than max_step, so none can land on the target from farther away.
-        let reach = settings.step.max_step * (1.0 + 1e-9);
         while self.it.t < target {
             if self.it.stats.steps >= self.settings.max_steps {
                 return Err(SimError::StepLimit {
@@ -627,7 +625,12 @@ impl<'a> Stepper<'a> {
                 });
             }
             let bp = self.stops.get(self.next_stop).copied().unwrap_or(t_end);
-            let ahead = target < bp && target - self.it.t <= reach;
+            // A step toward bp is the same as one toward the target unless its first try could
+            // land on the target (tries only shrink): look ahead from there on, not before, so
+            // that a call costs about one step whatever max_step is.
+            let ahead = target < bp
+                && (self.ahead.is_some()
+                    || self.it.first_try() >= (target - self.it.t) * (1.0 - 1e-12));
             if ahead && self.ahead.is_none() {
                 self.ahead = Some(Box::new(self.snapshot()));
             }

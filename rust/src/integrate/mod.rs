@@ -374,6 +374,12 @@ impl Integrator {
         &self.f
     }
 
+    /// The length of the next step's first try [s] (before it is shortened to land on its stop
+    /// time): no step from here reaches farther.
+    pub fn first_try(&self) -> f64 {
+        self.h.min(self.settings.max_step)
+    }
+
     /// Take one step, never past `t_stop`.
     pub fn step(&mut self, sys: &mut impl System, t_stop: f64) -> Result<StopReason, SimError> {
         let s = self.settings;

@@ -247,3 +247,50 @@ def test_controller_errors(servo_paper):
 def test_trapezoid_and_servo_profiles_listed():
     assert cranepy.scenario.PROFILES["servo"] is Servo
     assert isinstance(Trapezoid(start=0.0, end=1.0, peak=1.0, ramp=0.5), cranepy.scenario.PROFILE_TYPES)
+
+
+# --- The boom tip's radius and height commanded (ρ̇, ḣ as servos, MODEL.md §10) -------------
+
+
+def test_boom_tip_servos_move_the_tip_by_the_integral_of_the_trapezoid(tmp_path):
+    """ρ̇ and ḣ commanded 0 → V → 0 at accel = V/ramp: the boom tip's radius and height are
+    start + ∫ of the trapezoid (closed form), the power balance holds with the moving tip."""
+    from test_chains import power_balance_error, trapezoid_integral
+
+    rho = cranepy.Servo(accel=0.2 / 0.5, times=(1.0, 3.0), commands=(0.2, 0.0), start=2.898)
+    h = cranepy.Servo(accel=0.1 / 0.25, times=(2.0, 4.0), commands=(-0.1, 0.0), start=5.298)
+    sc = cranepy.Scenario(boom_radius=rho, boom_height=h, t_end=8.0, friction=False,
+                          initial={"theta1": 0.02})
+    r = cranepy.simulate(sc)
+    t = r.table["t"].to_numpy()
+    expected_rho = 2.898 + trapezoid_integral(cranepy.Trapezoid(start=1.0, end=3.5, peak=0.2, ramp=0.5), t)
+    expected_h = 5.298 + trapezoid_integral(cranepy.Trapezoid(start=2.0, end=4.25, peak=-0.1, ramp=0.25), t)
+    np.testing.assert_allclose(r.table["Omega_x"].to_numpy(), expected_rho, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(r.table["Omega_z"].to_numpy(), expected_h, rtol=0, atol=1e-12)
+    assert power_balance_error(r) < 1e-8
+    sc.to_toml(tmp_path / "luff.toml")
+    assert cranepy.Scenario.from_toml(tmp_path / "luff.toml") == sc
+
+
+def test_boom_tip_servos_commanded_while_running():
+    base = cranepy.Scenario(boom_radius=cranepy.Servo(accel=0.4, start=2.898),
+                            boom_height=cranepy.Servo(accel=0.3, start=5.298), t_end=6.0)
+    sim = cranepy.Simulator(base)
+    assert sim.drives == ("boom_radius", "boom_height")
+    sim.advance(1.0)
+    sim.command(boom_radius=0.2, boom_height=-0.1)
+    sim.advance(3.0)
+    sim.command({"boom_radius": 0.0, "boom_height": 0.0})
+    sim.advance(6.0)
+    r = sim.result()
+    assert r.scenario.boom_radius.commands == (0.2, 0.0) and r.scenario.boom_height.times == (1.0, 3.0)
+    assert cranepy.simulate(r.scenario).table.equals(r.table)
+
+
+def test_boom_tip_servo_needs_its_start_and_only_there():
+    with pytest.raises(cranepy.ScenarioError) as e:
+        cranepy.Scenario(boom_radius=cranepy.Servo(accel=0.4)).validate()
+    assert e.value.field == "boom_radius.start"
+    with pytest.raises(cranepy.ScenarioError) as e:
+        cranepy.Scenario.paper(slew=cranepy.Servo(accel=0.25, start=1.0)).validate()
+    assert e.value.field == "slew.start" and "phi0" in str(e.value)

@@ -133,8 +133,10 @@ class Simulator:
 
     - :meth:`advance` ``(t)``: run to time t [s] (from now to ``t_end``), events and stick/slip
       exact inside; Ctrl-C stops it (:class:`cranepy.Interrupted`; the run stays usable).
-    - :meth:`command` ``(slew=..., rotation=...)``: velocity commands [rad/s] from now on, by
-      drive name: ``slew``, a driven joint's name, the crane's ``rotation`` (joint ``Q``).
+    - :meth:`command` ``(slew=..., rotation=...)``: velocity commands [rad/s; m/s for the boom
+      tip's ``boom_radius``, ``boom_height``] from now on, by drive name: ``slew``,
+      ``boom_radius``, ``boom_height``, a driven joint's name, the crane's ``rotation`` (joint
+      ``Q``).
     - :attr:`state`: the :class:`State` at the time advanced to; :attr:`t` that time [s].
     - :meth:`result`: the :class:`cranepy.Result` so far (the table up to now, the events).
     """
@@ -202,11 +204,12 @@ class Simulator:
         joints = dict(self.scenario.joints)
         for i, name in enumerate(self._engine_drives):
             times, commands = self._sim.history(i)
-            servo = self.scenario.slew if name == "slew" else joints[name].drive
+            base = name in ("slew", "boom_radius", "boom_height")   # the boom tip's drives
+            servo = getattr(self.scenario, name) if base else joints[name].drive
             assert isinstance(servo, Servo)
             new = dataclasses.replace(servo, times=tuple(times), commands=tuple(commands))
-            if name == "slew":
-                changes["slew"] = new
+            if base:
+                changes[name] = new
             else:
                 joints[name] = dataclasses.replace(joints[name], drive=new)
         return self.scenario.replace(joints=joints, **changes)

@@ -125,6 +125,9 @@ class Servo:
       advance; a :class:`cranepy.Simulator` or a controller (``cranepy.simulate(...,
       controller=fn)``) adds more while the run goes on.
     - ``initial`` [rad/s or m/s] (default 0): the velocity before the first command.
+    - ``start`` [m]: for a servo of a boom-tip position (``boom_radius=Servo(...)``, ρ̇ or ḣ
+      commanded), the position at t = 0; required there, not given elsewhere (the slew starts at
+      ``phi0``, a driven joint at its ``angle0``).
 
     The motion between command instants is in closed form (ramp, hold, exponential approach);
     every instant where a command changes it and every end of a ramp is a breakpoint. A command
@@ -138,6 +141,7 @@ class Servo:
     times: tuple[float, ...] = ()
     commands: tuple[float, ...] = ()
     initial: float = 0.0
+    start: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("times", "commands"):
@@ -163,7 +167,8 @@ class Servo:
                 "v_max": None if self.v_max is None else _num(self.v_max, f"{path}.v_max"),
                 "times": [_num(t, f"{path}.times[{i}]") for i, t in enumerate(self.times)],
                 "commands": [_num(u, f"{path}.commands[{i}]") for i, u in enumerate(self.commands)],
-                "initial": _num(self.initial, f"{path}.initial")}
+                "initial": _num(self.initial, f"{path}.initial"),
+                "start": None if self.start is None else _num(self.start, f"{path}.start")}
 
 
 Profile: TypeAlias = Trapezoid | Constant | Tabulated | Linear | Servo
@@ -492,7 +497,8 @@ class Scenario:
       :meth:`replace`, of the scenario's joints of those names); ``friction``: whether joint
       friction acts.
     - ``boom_radius`` ρ [m], ``boom_height`` h [m]: the boom tip, a number or a
-      :class:`Tabulated` ρ(t), h(t) (positions must be smooth: no :class:`Trapezoid`).
+      :class:`Tabulated` ρ(t), h(t) (positions must be smooth: no :class:`Trapezoid`), or a
+      :class:`Servo` commanding ρ̇, ḣ [m/s] from its ``start`` [m].
     - ``slew``: φ̇(t) [rad/s], a profile; ``phi0``: φ(0) [rad].
     - ``initial``: the free joints' angles ``<coordinate>`` [rad] and rates ``d<coordinate>``
       [rad/s] at t = 0 (the crane's ``theta1``, ``theta2``, ``dtheta1``, ``dtheta2``); missing: 0.

@@ -742,6 +742,11 @@ pub enum ProfileData {
         /// Velocity before the first command [rad/s or m/s] (default 0).
         #[serde(default)]
         initial: Option<Num>,
+        /// Position at t = 0 [m] when the servo commands the rate of a boom-tip position
+        /// (`boom_radius`, `boom_height`); none elsewhere (the slew starts at `phi0`, a joint
+        /// at its `angle0`).
+        #[serde(default)]
+        start: Option<Num>,
     },
 }
 
@@ -775,7 +780,16 @@ impl ProfileData {
                 times,
                 commands,
                 initial,
+                start,
             } => {
+                if let Some(x) = start {
+                    return Err(ModelError::invalid(
+                        format!("{field}.start"),
+                        x.0,
+                        "given only for a servo of boom_radius or boom_height (the slew starts \
+                         at phi0, a driven joint at its angle0)",
+                    ));
+                }
                 let t: Vec<f64> = times.iter().map(|x| x.0).collect();
                 let u: Vec<f64> = commands.iter().map(|x| x.0).collect();
                 Ok(Profile::Servo(Servo::new(

@@ -361,8 +361,26 @@ impl ScenarioData {
                 PositionData::Number(x) => return Ok(Input::Value(Profile::constant(field, x.0)?)),
                 PositionData::Profile(p) => p,
             };
-            if let ProfileData::Trapezoid { .. } | ProfileData::Servo { .. } = p {
-                return Err(ModelError::structure(field, "a position must be a number or a Tabulated profile (a Trapezoid or a Servo is a velocity shape and would make the boom tip jump in velocity)"));
+            if let ProfileData::Servo { start, .. } = p {
+                // A commanded rate of the position: ρ = start + ∫ρ̇ (MODEL.md §10).
+                let Some(start) = start else {
+                    return Err(ModelError::structure(
+                        format!("{field}.start"),
+                        "a servo of a boom-tip position needs the position at t = 0 [m] (start)",
+                    ));
+                };
+                let initial = crate::error::finite(format!("{field}.start"), start.0)?;
+                let mut rate = p.clone();
+                if let ProfileData::Servo { start, .. } = &mut rate {
+                    *start = None;
+                }
+                return Ok(Input::Rate {
+                    initial,
+                    rate: rate.build(field)?,
+                });
+            }
+            if let ProfileData::Trapezoid { .. } = p {
+                return Err(ModelError::structure(field, "a position must be a number, a Tabulated profile or a Servo of its rate (a Trapezoid is a velocity shape and would make the boom tip jump in velocity)"));
             }
             Ok(Input::Value(p.build(field)?))
         };

@@ -300,6 +300,10 @@ pub fn simulate_with_progress(
 pub enum DriveRef {
     /// The slewing rate φ̇ of a boom-tip base.
     Slew,
+    /// The rate ρ̇ of the boom tip's radius.
+    Radius,
+    /// The rate ḣ of the boom tip's height.
+    Height,
     /// The rate of driven joint i.
     Joint(usize),
 }
@@ -317,9 +321,20 @@ pub fn servo_drives(chain: &Chain) -> Vec<(String, DriveRef)> {
         )
     };
     let mut out = Vec::new();
-    if let Base::BoomTip { slew, .. } = &chain.base {
-        if is_servo(slew) {
-            out.push(("slew".to_string(), DriveRef::Slew));
+    if let Base::BoomTip {
+        slew,
+        radius,
+        height,
+    } = &chain.base
+    {
+        for (name, input, drive) in [
+            ("slew", slew, DriveRef::Slew),
+            ("boom_radius", radius, DriveRef::Radius),
+            ("boom_height", height, DriveRef::Height),
+        ] {
+            if is_servo(input) {
+                out.push((name.to_string(), drive));
+            }
         }
     }
     for (i, j) in chain.joints.iter().enumerate() {
@@ -334,12 +349,12 @@ pub fn servo_drives(chain: &Chain) -> Vec<(String, DriveRef)> {
 
 /// The servo of `drive`, if it is one.
 pub fn servo_of(chain: &Chain, drive: DriveRef) -> Option<&Servo> {
-    let input = match drive {
-        DriveRef::Slew => match &chain.base {
-            Base::BoomTip { slew, .. } => slew,
-            Base::Fixed { .. } => return None,
-        },
-        DriveRef::Joint(i) => match &chain.joints.get(i)?.kind {
+    let input = match (drive, &chain.base) {
+        (DriveRef::Slew, Base::BoomTip { slew, .. }) => slew,
+        (DriveRef::Radius, Base::BoomTip { radius, .. }) => radius,
+        (DriveRef::Height, Base::BoomTip { height, .. }) => height,
+        (DriveRef::Slew | DriveRef::Radius | DriveRef::Height, Base::Fixed { .. }) => return None,
+        (DriveRef::Joint(i), _) => match &chain.joints.get(i)?.kind {
             JointKind::Driven(input) => input,
             JointKind::Free => return None,
         },
@@ -354,12 +369,12 @@ pub fn servo_of(chain: &Chain, drive: DriveRef) -> Option<&Servo> {
 }
 
 fn input_mut(chain: &mut Chain, drive: DriveRef) -> Option<&mut Input> {
-    match drive {
-        DriveRef::Slew => match &mut chain.base {
-            Base::BoomTip { slew, .. } => Some(slew),
-            Base::Fixed { .. } => None,
-        },
-        DriveRef::Joint(i) => match &mut chain.joints.get_mut(i)?.kind {
+    match (drive, &mut chain.base) {
+        (DriveRef::Slew, Base::BoomTip { slew, .. }) => Some(slew),
+        (DriveRef::Radius, Base::BoomTip { radius, .. }) => Some(radius),
+        (DriveRef::Height, Base::BoomTip { height, .. }) => Some(height),
+        (DriveRef::Slew | DriveRef::Radius | DriveRef::Height, Base::Fixed { .. }) => None,
+        (DriveRef::Joint(i), _) => match &mut chain.joints.get_mut(i)?.kind {
             JointKind::Driven(input) => Some(input),
             JointKind::Free => None,
         },

@@ -351,31 +351,28 @@ def output_columns_page() -> str:
         "`cranepy.sweep`, as the engine defines them; the tables below are those lists for "
         "three scenarios. Units are SI; `-` marks a column without a unit (a mode).\n"]
     scenarios = _example_scenarios()
-    base_cols = set(cranepy.columns(scenarios[0][2])["name"])
-    base_metrics = set(cranepy.metrics(scenarios[0][2])["name"])
+
+    def sections(table: Any, noun: str, in_order: str) -> None:
+        """One section per example scenario; the passive one lists only what it adds."""
+        base = set(table(scenarios[0][2])["name"])
+        for key, title, sc in scenarios:
+            rows = table(sc)
+            out.append(f"### {title}\n")
+            if key == "passive":
+                extra = set(rows["name"]) - base
+                out.append(f"The {noun} it adds to the paper's ({len(extra)} of {rows.height}):\n")
+                out.append(_described(rows, extra))
+            else:
+                if in_order:
+                    out.append(in_order.format(n=rows.height))
+                out.append(_described(rows))
+
     out.append("## Table columns\n")
-    for key, title, sc in scenarios:
-        cols = cranepy.columns(sc)
-        out.append(f"### {title}\n")
-        if key == "passive":
-            extra = set(cols["name"]) - base_cols
-            out.append(f"The columns it adds to the paper's ({len(extra)} of {cols.height}):\n")
-            out.append(_described(cols, extra))
-        else:
-            out.append(f"{cols.height} columns, in table order:\n")
-            out.append(_described(cols))
+    sections(cranepy.columns, "columns", "{n} columns, in table order:\n")
     out.append("\n## Summary metrics\n")
     out.append("`Result.summary()` and the metric columns of `cranepy.sweep` "
                f"(`cranepy.sweep.METRICS` holds the crane's names: {len(cranepy.sweep.METRICS)}).\n")
-    for key, title, sc in scenarios:
-        mets = cranepy.metrics(sc)
-        out.append(f"### {title}\n")
-        if key == "passive":
-            extra = set(mets["name"]) - base_metrics
-            out.append(f"The metrics it adds to the paper's ({len(extra)} of {mets.height}):\n")
-            out.append(_described(mets, extra))
-        else:
-            out.append(_described(mets))
+    sections(cranepy.metrics, "metrics", "")
     return "\n".join(out)
 
 

@@ -265,7 +265,7 @@ pub fn small_oscillations(
     let zeros = vec![0.0; dof];
     let mut converged = dof == 0;
     for _ in 0..50 {
-        let (f, _) = lin.accel(&q, &zeros)?;
+        let f = lin.accel(&q, &zeros)?;
         if f.amax() < 1e-12 {
             converged = true;
             break;
@@ -291,7 +291,8 @@ pub fn small_oscillations(
         .into());
     }
     let (a, b) = lin.jacobians(&q)?;
-    let (_, mass) = lin.accel(&q, &zeros)?;
+    lin.dynamics.update(&c, t, t, &q, &zeros);
+    let mass = lin.dynamics.mass.clone();
     let stiffness = -(&mass * &a);
     let damping = -(&mass * &b);
     let kept: Vec<usize> = (0..dof).filter(|k| !locked.contains(k)).collect();
@@ -320,14 +321,13 @@ impl Linearisation<'_> {
     /// ~1e-10 relative.
     const STEP: f64 = 1e-6;
 
-    /// q̈ and M at (q, q̇).
-    fn accel(&mut self, q: &[f64], qd: &[f64]) -> Result<(DVector<f64>, DMatrix<f64>), SimError> {
+    /// q̈ at (q, q̇).
+    fn accel(&mut self, q: &[f64], qd: &[f64]) -> Result<DVector<f64>, SimError> {
         self.dynamics.update(self.chain, self.t, self.t, q, qd);
-        let mass = self.dynamics.mass.clone();
         let sol = self
             .dynamics
             .solve(self.chain, &self.slip, &LoopSettings::default())?;
-        Ok((DVector::from_column_slice(&sol.qdd), mass))
+        Ok(DVector::from_column_slice(&sol.qdd))
     }
 
     /// ∂q̈/∂q and ∂q̈/∂q̇ at (q, 0).
@@ -342,7 +342,7 @@ impl Linearisation<'_> {
             let mut minus = q.to_vec();
             plus[j] += h;
             minus[j] -= h;
-            let d = (self.accel(&plus, &zeros)?.0 - self.accel(&minus, &zeros)?.0) / (2.0 * h);
+            let d = (self.accel(&plus, &zeros)? - self.accel(&minus, &zeros)?) / (2.0 * h);
             a.set_column(j, &d);
             // In still air the drag is homogeneous of degree 2 in q̇ (½ρC_d Σ A|e·v| v): a
             // central difference of step h sees it as k·h, not as its derivative 0. The
@@ -354,7 +354,7 @@ impl Linearisation<'_> {
                 let mut minus = zeros.clone();
                 plus[j] = s;
                 minus[j] = -s;
-                d += (self.accel(q, &plus)?.0 - self.accel(q, &minus)?.0) * (weight / (2.0 * s));
+                d += (self.accel(q, &plus)? - self.accel(q, &minus)?) * (weight / (2.0 * s));
             }
             b.set_column(j, &d);
         }

@@ -15,7 +15,7 @@ use crate::dynamics::LoopSettings;
 use crate::error::SimError;
 use crate::hybrid::{Change, Hybrid};
 use crate::integrate::System;
-use crate::integrate::{Integrator, Stats, StepRecord, StepSettings};
+use crate::integrate::{Integrator, Stats, StepSettings};
 use crate::model::{Base, Chain, JointKind};
 use crate::output::{RowState, Sampler};
 
@@ -664,7 +664,7 @@ impl<'a> Stepper<'a> {
             sample_step(
                 &mut self.sampler,
                 &mut self.sys,
-                &self.it.last,
+                &mut self.it,
                 &mut self.buf,
             )?;
             let lands = matches!(reason, crate::integrate::StopReason::StopTime);
@@ -748,7 +748,7 @@ impl<'a> Stepper<'a> {
                     sample_step(
                         &mut self.sampler,
                         &mut self.sys,
-                        &self.it.last,
+                        &mut self.it,
                         &mut self.buf,
                     )?;
                     let lands = matches!(reason, crate::integrate::StopReason::StopTime);
@@ -816,7 +816,7 @@ impl<'a> Stepper<'a> {
 
     /// The row at `now` from the last step's dense output, with the modes of that step.
     fn observe(&mut self) -> Result<(), SimError> {
-        let rec = &self.it.last;
+        let rec = self.it.dense_last(&mut self.sys)?;
         let t = self.now.min(rec.t1).max(rec.t0);
         rec.interpolate(t, &mut self.buf);
         self.sys.begin_step(rec.t0);
@@ -909,11 +909,18 @@ fn sample(
 fn sample_step(
     sampler: &mut Sampler,
     sys: &mut Hybrid,
-    rec: &StepRecord,
+    it: &mut Integrator,
     buf: &mut [f64],
 ) -> Result<(), SimError> {
-    while sampler.pending() && sampler.time(sampler.next) <= rec.t1 + 1e-12 * rec.t1.abs().max(1.0)
-    {
+    let due = |sampler: &Sampler, t1: f64| {
+        sampler.pending() && sampler.time(sampler.next) <= t1 + 1e-12 * t1.abs().max(1.0)
+    };
+    // A step without a row costs no interpolant (DOP853's extension is computed on demand).
+    if !due(sampler, it.last_span().1) {
+        return Ok(());
+    }
+    let rec = it.dense_last(sys)?;
+    while due(sampler, rec.t1) {
         let t = sampler.time(sampler.next).min(rec.t1).max(rec.t0);
         rec.interpolate(t, buf);
         sample(sampler, sys, t, buf, rec.t0)?;

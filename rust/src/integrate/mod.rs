@@ -259,8 +259,14 @@ pub struct Integrator {
     /// Whether each event can fire (false after it fired, until it is seen > 0).
     armed: Vec<bool>,
     h: f64,
-    /// The last accepted step (for dense output).
-    pub last: StepRecord,
+    /// The last accepted step (for dense output: [`Integrator::dense_last`]).
+    last: StepRecord,
+    /// Whether `last` still lacks its continuous extension (the method has one, and nothing
+    /// has asked for it yet): its stages are still in `stages`, untouched until the next
+    /// attempt.
+    last_lacks_dense: bool,
+    /// Whether `pending` has its continuous extension (always for RK4's Hermite forms).
+    pending_has_dense: bool,
     /// The step being accepted (swapped with `last`, so that no step allocates).
     pending: StepRecord,
     /// Error norm of the last accepted step (for the PI step-size controller).
@@ -316,6 +322,8 @@ impl Integrator {
                 .unwrap_or(settings.max_step)
                 .min(settings.max_step),
             last: StepRecord::default(),
+            last_lacks_dense: false,
+            pending_has_dense: true,
             pending: StepRecord::new(t0, t0, y0, &vec![0.0; n], y0, &vec![0.0; n]),
             t_comp: 0.0,
             err_prev: 1.0,
@@ -352,6 +360,7 @@ impl Integrator {
         }
         self.armed.iter_mut().for_each(|a| *a = true);
         self.last = StepRecord::new(t, t, y, &self.f, y, &self.f);
+        self.last_lacks_dense = false;
         Ok(())
     }
 
@@ -372,6 +381,26 @@ impl Integrator {
     /// The current derivative f(t, y).
     pub fn derivative(&self) -> &[f64] {
         &self.f
+    }
+
+    /// The last accepted step, with its interpolant (a point after [`Integrator::reset`]). For
+    /// a method with a continuous extension of its own (DOP853) the extension's extra stages
+    /// are evaluated here, the first time the step is asked for, not with every step: a step
+    /// nobody interpolates (no output row, no event inside it) costs none of them.
+    pub fn dense_last(&mut self, sys: &mut impl System) -> Result<&StepRecord, SimError> {
+        if self.last_lacks_dense {
+            let mut record = std::mem::take(&mut self.last);
+            let filled = self.fill_dense(sys, &mut record);
+            self.last = record;
+            filled?;
+            self.last_lacks_dense = false;
+        }
+        Ok(&self.last)
+    }
+
+    /// Start and end [s] of the last accepted step (without computing its interpolant).
+    pub fn last_span(&self) -> (f64, f64) {
+        (self.last.t0, self.last.t1)
     }
 
     /// The length of the next step's first try [s] (before it is shortened to land on its stop
@@ -606,12 +635,6 @@ impl Integrator {
         }
         check_finite(t_new, &self.f_new, "derivative")?;
         self.record_attempt(t_new);
-        if self.tableau.dense.is_some() {
-            let mut record = std::mem::take(&mut self.pending);
-            let filled = self.fill_dense(sys, &mut record);
-            self.pending = record;
-            filled?;
-        }
         if let Some((te, index)) = self.first_event(sys, t_new)? {
             return self.retake_to_event(sys, te, index);
         }
@@ -633,11 +656,16 @@ impl Integrator {
             record.ym.copy_from_slice(&self.y_half);
             record.fm.copy_from_slice(&self.f_half);
         }
+        // RK4's interpolant is complete with the ends (and midpoint); a method with its own
+        // continuous extension fills it when the step is interpolated (`fill_dense`).
+        record.form = Interpolant::Hermite;
+        self.pending_has_dense = self.tableau.dense.is_none();
     }
 
-    /// The method's continuous extension of the step just attempted from the current point to
-    /// `record.t1` (its stages in `stages`, its end in `y_new`, `f_new`) into `record`: the
-    /// extra stages, then the coefficient vectors of the interpolant.
+    /// The method's continuous extension of the step `record` (the last attempt's: its stages
+    /// are in `stages`; its ends, the FSAL stage f(t₁, y₁) among them, in `record`) into
+    /// `record`: the extra stages, then the coefficient vectors of the interpolant. It reads
+    /// nothing else of the integrator's state, so it can run after the step was committed.
     fn fill_dense(
         &mut self,
         sys: &mut impl System,
@@ -647,8 +675,19 @@ impl Integrator {
             record.form = Interpolant::Hermite;
             return Ok(());
         };
-        let (t, h) = (self.t, record.t1 - self.t);
-        let n = self.y.len();
+        let StepRecord {
+            t0,
+            t1,
+            y0,
+            f0,
+            y1,
+            f1,
+            coef,
+            form,
+            ..
+        } = record;
+        let (t, h) = (*t0, *t1 - *t0);
+        let n = y0.len();
         // Stage j of the extended list: the stages, the FSAL stage f(t + h, y₁), the extras.
         fn stage<'a>(
             stages: &'a [Vec<f64>],
@@ -670,15 +709,12 @@ impl Integrator {
             tmp.fill(0.0);
             for (j, &a) in row.iter().enumerate() {
                 if a != 0.0 {
-                    for (x, &k) in tmp
-                        .iter_mut()
-                        .zip(stage(&self.stages, &self.f_new, done, j))
-                    {
+                    for (x, &k) in tmp.iter_mut().zip(stage(&self.stages, f1, done, j)) {
                         *x += a * k;
                     }
                 }
             }
-            for (x, &y) in tmp.iter_mut().zip(&self.y) {
+            for (x, &y) in tmp.iter_mut().zip(y0.iter()) {
                 *x = y + h * *x;
             }
             sys.rhs(t + c * h, &self.tmp, &mut rest[0])?;
@@ -689,34 +725,31 @@ impl Integrator {
             _ => 0,
         };
         let count = offset + ext.d.len();
-        record.coef.resize_with(count, Vec::new);
-        for f in &mut record.coef {
+        coef.resize_with(count, Vec::new);
+        for f in coef.iter_mut() {
             f.resize(n, 0.0);
         }
         if offset == 3 {
             for i in 0..n {
-                let dy = self.y_new[i] - self.y[i];
-                record.coef[0][i] = dy;
-                record.coef[1][i] = h * self.f[i] - dy;
-                record.coef[2][i] = 2.0 * dy - h * (self.f_new[i] + self.f[i]);
+                let dy = y1[i] - y0[i];
+                coef[0][i] = dy;
+                coef[1][i] = h * f0[i] - dy;
+                coef[2][i] = 2.0 * dy - h * (f1[i] + f0[i]);
             }
         }
         for (k, row) in ext.d.iter().enumerate() {
-            let out = &mut record.coef[offset + k];
+            let out = &mut coef[offset + k];
             out.fill(0.0);
             for (j, &d) in row.iter().enumerate() {
                 if d != 0.0 {
-                    for (x, &s) in
-                        out.iter_mut()
-                            .zip(stage(&self.stages, &self.f_new, &self.extra, j))
-                    {
+                    for (x, &s) in out.iter_mut().zip(stage(&self.stages, f1, &self.extra, j)) {
                         *x += d * s;
                     }
                 }
             }
             out.iter_mut().for_each(|x| *x *= h);
         }
-        record.form = ext.form;
+        *form = ext.form;
         Ok(())
     }
 
@@ -732,6 +765,19 @@ impl Integrator {
         }
         sys.events(t_new, &self.y_new, &mut self.g_new)?;
         self.stats.event_evals += 1;
+        let fires =
+            (0..self.g.len()).any(|i| self.armed[i] && self.g[i] >= 0.0 && self.g_new[i] < 0.0);
+        if !fires {
+            return Ok(None);
+        }
+        if !self.pending_has_dense {
+            // Events are located on the interpolant: the step's continuous extension now.
+            let mut record = std::mem::take(&mut self.pending);
+            let filled = self.fill_dense(sys, &mut record);
+            self.pending = record;
+            filled?;
+            self.pending_has_dense = true;
+        }
         let step = StepEvents {
             record: &self.pending,
             g0: &self.g,
@@ -762,6 +808,7 @@ impl Integrator {
             *a |= g > 0.0;
         }
         std::mem::swap(&mut self.pending, &mut self.last);
+        self.last_lacks_dense = !self.pending_has_dense;
         // `last` is public and may have been replaced by one that does not fit the state; the
         // spare must fit it.
         if self.pending.y0.len() != self.y.len() {
@@ -822,12 +869,8 @@ impl Integrator {
             self.last.fm.copy_from_slice(&self.f_half);
             self.last.has_mid = true;
         }
-        if h > 0.0 && self.tableau.dense.is_some() {
-            let mut record = std::mem::take(&mut self.last);
-            let filled = self.fill_dense(sys, &mut record);
-            self.last = record;
-            filled?;
-        }
+        // The retaken step's stages are in `stages`: its extension when it is interpolated.
+        self.last_lacks_dense = h > 0.0 && self.tableau.dense.is_some();
         self.t = te;
         // te is a located time, not a sum of steps: there is no rounding of `t` to carry on.
         self.t_comp = 0.0;
@@ -1005,7 +1048,7 @@ mod tests {
                 )
                 .unwrap();
                 it.step(&mut Osc, t0 + h).unwrap();
-                let rec = &it.last;
+                let rec = it.dense_last(&mut Osc).unwrap();
                 assert_eq!((rec.t0, rec.t1), (t0, t0 + h));
                 assert_ne!(rec.form, Interpolant::Hermite);
                 let mut y = [0.0; 2];
@@ -1059,8 +1102,9 @@ mod tests {
             it.step(&mut Half, 1.0).unwrap();
             let mut y = [0.0; 2];
             for k in 0..=10 {
-                let t = it.last.t0 + (it.last.t1 - it.last.t0) * f64::from(k) / 10.0;
-                it.last.interpolate(t, &mut y);
+                let rec = it.dense_last(&mut Half).unwrap();
+                let t = rec.t0 + (rec.t1 - rec.t0) * f64::from(k) / 10.0;
+                rec.interpolate(t, &mut y);
                 assert_eq!(y[0], 0.7, "{method:?} at {t}");
             }
         }

@@ -338,15 +338,18 @@ impl<'a> Hybrid<'a> {
     /// against its slip direction → settled at rest; in/out of the band on the wrong side →
     /// band change. Returns whether anything changed (`y` may be changed: velocities set to 0).
     ///
-    /// `just`: the joint whose event was handled at this instant. Its band state flips only
-    /// when clearly on the wrong side (a band event located within its time tolerance may leave
-    /// |θ̇| a hair on either side of ε); every other joint is held to the exact edge.
+    /// `just`: the joint whose event was handled at this instant, and its margin [rad/s]. Its
+    /// band state flips only when its |θ̇| is farther than that from ε on the wrong side: the
+    /// event was located on the step's interpolant and the step retaken to end there, and the
+    /// two agree only within the step's error (within its time tolerance, and within what the
+    /// error control allows the velocity: at loose tolerances more than ε itself). Every other
+    /// joint is held to the exact edge.
     fn normalize(
         &mut self,
         t: f64,
         y: &mut [f64],
         changed: &mut Vec<Change>,
-        just: Option<usize>,
+        just: Option<(usize, f64)>,
     ) -> Result<bool, SimError> {
         let d = self.dof;
         for k in 0..d {
@@ -354,7 +357,10 @@ impl<'a> Hybrid<'a> {
                 continue;
             };
             let s = dir.sign() * y[d + k];
-            let margin = if just == Some(k) { 1e-3 * eps } else { 0.0 };
+            let margin = match just {
+                Some((j, m)) if j == k => m.max(1e-3 * eps),
+                _ => 0.0,
+            };
             let (kind, to_band) = if s < 0.0 {
                 self.settle(t, y, k, false, changed)?;
                 return Ok(true);
@@ -385,6 +391,16 @@ impl<'a> Hybrid<'a> {
     ) -> Result<Vec<Change>, SimError> {
         let t = it.t;
         let mut changed: Vec<Change> = Vec::new();
+        // The event's joint's margin [rad/s]: the error the step that ended at the event was
+        // allowed in its velocity (taken before the restart below makes that step a point).
+        let just = match reason {
+            StopReason::Event { index } => {
+                let k = Slot::of(index).0;
+                let eps = self.bands[k].unwrap_or(0.0);
+                Some((k, it.error_scale(self.dof + k).max(1e-3 * eps)))
+            }
+            _ => None,
+        };
         match reason {
             StopReason::InternalStep => {}
             StopReason::StopTime => {
@@ -394,8 +410,15 @@ impl<'a> Hybrid<'a> {
             }
             StopReason::Event { index } => {
                 let (k, slot) = Slot::of(index);
+                let margin = just.map_or(0.0, |(_, m)| m);
                 let mut yy = it.y.clone();
                 self.begin_step(t);
+                // A band edge located on the step's interpolant that the retaken step puts
+                // clearly on the old side (farther than the step's error: at loose tolerances,
+                // with a high-order method's interpolant) has not been crossed yet: no change,
+                // and the restart re-arms the edge, which the next step locates again from here.
+                let s = |dir: Direction| dir.sign() * yy[self.dof + k];
+                let eps = self.bands[k].unwrap_or(0.0);
                 match (self.modes[k], slot) {
                     (
                         Mode::Slip {
@@ -403,9 +426,15 @@ impl<'a> Hybrid<'a> {
                             in_band: false,
                         },
                         _,
-                    ) => self.set_mode(k, EventKind::EnterBand, dir, true, &mut changed),
+                    ) => {
+                        if s(dir) < eps + margin {
+                            self.set_mode(k, EventKind::EnterBand, dir, true, &mut changed)
+                        }
+                    }
                     (Mode::Slip { dir, in_band: true }, Slot::Threshold) => {
-                        self.set_mode(k, EventKind::LeaveBand, dir, false, &mut changed)
+                        if s(dir) >= eps - margin {
+                            self.set_mode(k, EventKind::LeaveBand, dir, false, &mut changed)
+                        }
                     }
                     (old, _) => {
                         // Velocity zero (slip) or breakaway (stick): decide the joints at rest.
@@ -421,10 +450,6 @@ impl<'a> Hybrid<'a> {
             // velocity passed zero or the band edge within the location tolerance of this
             // event, or it broke away on a round-off τ* the wrong way. Bring every mode in
             // line with its velocity before going on (bounded like any other instant).
-            let just = match reason {
-                StopReason::Event { index } => Some(Slot::of(index).0),
-                _ => None,
-            };
             for _ in 0..=max_rounds {
                 let mut yy = it.y.clone();
                 self.begin_step(t);

@@ -136,3 +136,33 @@ fn free_oscillation_dop853_takes_few_steps() {
     // 12 evaluations a step, 3 more for the dense output of each step.
     assert!(dop.stats.rhs_evals <= 16 * (dop.stats.steps + dop.stats.rejected));
 }
+
+/// At loose tolerances every method finds the paper run's 88 events, no more: a band edge that
+/// the step's interpolant puts past ε but the retaken step does not (at rtol 1e-6 DOP853's
+/// interpolant and its retaken step differ by 2e-7 rad/s in the velocity, a fifth of the
+/// band's 1e-6 rad/s) is located again from there, instead of entering the band and leaving it
+/// at the same instant (90 events with DOP853 and 106 with Dormand–Prince before).
+#[test]
+fn loose_tolerances_find_every_event_once() {
+    let chain = Chain::crane(CraneSpec::paper(true)).unwrap();
+    let run = |s: &Settings| simulate(&chain, &[0.0, 0.0], &[0.0, 0.0], s).unwrap();
+    let reference = run(&settings(Method::Rk4, 1e-11, 1e-13, 1e-3));
+    assert_eq!(reference.events.len(), 88);
+    for method in Method::ALL {
+        for rtol in [1e-4, 1e-6, 1e-7] {
+            let out = run(&settings(method, rtol, rtol * 1e-3, 0.2));
+            let label = format!("{} rtol {rtol:e}", method.name());
+            assert_eq!(out.events.len(), 88, "{label}");
+            for (a, b) in out.events.iter().zip(&reference.events) {
+                assert_eq!(
+                    (&a.joint, a.kind),
+                    (&b.joint, b.kind),
+                    "{label}: {a:?} vs {b:?}"
+                );
+                // The times move with the tolerance (measured: at most 21·rtol, Dormand–Prince
+                // at rtol 1e-7; a time at a band edge is a velocity error over an acceleration).
+                assert!((a.t - b.t).abs() < 30.0 * rtol, "{label}: {a:?} vs {b:?}");
+            }
+        }
+    }
+}

@@ -10,7 +10,8 @@
 //! retaken step at an event) is the same for all: the tableau is data ([`Tableau`]) and the
 //! step's record ([`StepRecord`]) interpolates with the method's own interpolant.
 //!
-//! DOP853 (eighth order, 12 evaluations a step, the seventh-order dense output 3 more) needs
+//! DOP853 (eighth order, 12 evaluations a step, the seventh-order dense output 3 more, only
+//! for a step that is interpolated: [`Integrator::dense_last`]) needs
 //! far fewer steps than RK4 for the same accuracy: on the crane chain's 30 s free oscillation
 //! within 1e-8 rad about 140 steps instead of about 1100 (RK4, step doubling), a sixth of the
 //! evaluations of f. Dormand–Prince 5(4) (6 evaluations a step, fourth-order dense output from
@@ -396,6 +397,14 @@ impl Integrator {
             self.last_lacks_dense = false;
         }
         Ok(&self.last)
+    }
+
+    /// The error the last accepted step was allowed in component `i` of the state (the scale
+    /// of the error norm, `atol + rtol·max(|y₀|, |y₁|)` over the step's ends): how far the
+    /// step's end may be from the exact solution, and from the step's interpolant.
+    pub fn error_scale(&self, i: usize) -> f64 {
+        let (y0, y1) = (self.last.y0[i].abs(), self.last.y1[i].abs());
+        self.settings.atol + self.settings.rtol * y0.max(y1)
     }
 
     /// Start and end [s] of the last accepted step (without computing its interpolant).

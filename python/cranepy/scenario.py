@@ -757,7 +757,11 @@ class Scenario:
     def to_engine_json(self) -> str:
         """JSON for the engine; non-finite numbers travel as strings so that the engine's
         checks see them and name their field."""
-        return json.dumps(_encode(self.to_engine()), allow_nan=False)
+        data = self.to_engine()
+        try:
+            return json.dumps(data, allow_nan=False)
+        except ValueError:  # a NaN or infinity somewhere: as a string (the common case skips the walk)
+            return json.dumps(_encode(data), allow_nan=False)
 
     def validate(self) -> None:
         """Check every field without running (raises :class:`ScenarioError`)."""

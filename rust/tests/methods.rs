@@ -133,8 +133,34 @@ fn free_oscillation_dop853_takes_few_steps() {
         dop.stats.steps
     );
     assert!(dop.stats.rejected <= 5, "rejected {}", dop.stats.rejected);
-    // 12 evaluations a step, 3 more for the dense output of each step.
-    assert!(dop.stats.rhs_evals <= 16 * (dop.stats.steps + dop.stats.rejected));
+    // 12 evaluations a step; the continuous extension's 3 only for the last step, the one
+    // step with a row inside it (plus f at the start and at the landing on t_end).
+    let tries = dop.stats.steps + dop.stats.rejected;
+    assert_eq!(dop.stats.rhs_evals, 12 * tries + 3 + 2, "{:?}", dop.stats);
+    // With a row every 0.01 s every step is interpolated: the same steps and the same end,
+    // bit for bit (the extension is output only), 3 evaluations more for each accepted step.
+    let gridded = simulate(
+        &chain,
+        &[0.1, 0.2],
+        &[0.0, 0.0],
+        &settings(Method::Dop853, 1e-8, 1e-11, 1.0),
+    )
+    .unwrap();
+    assert_eq!(gridded.stats.steps, dop.stats.steps);
+    let extended = 3 * gridded.stats.steps;
+    assert_eq!(
+        gridded.stats.rhs_evals,
+        12 * tries + extended + 2,
+        "{:?}",
+        gridded.stats
+    );
+    for name in ["theta1", "theta2", "dtheta1", "dtheta2"] {
+        assert_eq!(
+            col(&gridded, name).last().unwrap().to_bits(),
+            col(&dop, name)[1].to_bits(),
+            "{name}"
+        );
+    }
 }
 
 /// At loose tolerances every method finds the paper run's 88 events, no more: a band edge that

@@ -28,7 +28,7 @@ use nalgebra::{DMatrix, DVector, Vector3};
 use crate::error::SimError;
 use crate::friction::{Level, Mode};
 use crate::kinematics::Kinematics;
-use crate::model::Chain;
+use crate::model::{Chain, JointKind};
 
 /// Force and moment a joint transmits from its parent to its body (world frame).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -121,6 +121,8 @@ pub struct Dynamics {
     reach: Vec<usize>,
     /// I_j z_k of the body in hand (scratch of [`Dynamics::update`]).
     inertia_axis: Vec<Vector3<f64>>,
+    /// ω_j × I_j ω_j of each body at the last update [N·m] (the reaction pass reuses it).
+    gyroscopic: Vec<Vector3<f64>>,
     /// Axis z and point o of each free joint at the last update (world frame).
     free_frames: Vec<(Vector3<f64>, Vector3<f64>)>,
     /// A[j·dof + k] = Σ_{i≥j} m_i Jv_ik: ∂F_j/∂q̈_k, how joint j's force depends on q̈_k.
@@ -128,6 +130,10 @@ pub struct Dynamics {
     /// F⁰_j = Σ_{i≥j} (m_i (a⁰_i − g) − F_i): joint j's force at q̈ = 0, so that
     /// `F_j = F⁰_j + Σ_k A_jk q̈_k` (with friction only).
     force_bias: Vec<Vector3<f64>>,
+    /// Something besides q̈ may read the bodies' velocities after an update: friction and the
+    /// drive's power ([`Dynamics::solve`] computes them), a source (air drag), a moving drive.
+    /// Else, with [`Dynamics::outputs_wanted`] off, the fixed-size path leaves them out.
+    needs_velocities: bool,
     /// Take the general path even for a chain of ≤ 4 free joints (tests hold the two against
     /// each other).
     general_only: bool,
@@ -146,8 +152,10 @@ pub struct Dynamics {
     /// Whether any joint carries a link brake (its power is integrated apart).
     pub has_brake: bool,
     /// Whether the evaluation serves an output row: [`Dynamics::solve`] then computes the
-    /// joint loads even when nothing in the motion needs them. True by default; the
-    /// integrator's RHS turns it off.
+    /// joint loads even when nothing in the motion needs them, and [`Dynamics::update`] the
+    /// bodies' velocities (without it, a frictionless chain without sources on a drive at
+    /// rest may leave them NaN: q̈ does not need them). True by default; the integrator's RHS
+    /// turns it off.
     pub outputs_wanted: bool,
     /// The solution's loads, capacities and moments were zeroed by the frictionless fast path
     /// and not written since.
@@ -201,6 +209,7 @@ impl Dynamics {
             jv: vec![Vector3::zeros(); n * dof],
             reach,
             inertia_axis: vec![Vector3::zeros(); dof],
+            gyroscopic: vec![Vector3::zeros(); n],
             free_frames: vec![(Vector3::zeros(), Vector3::zeros()); dof],
             force_jac: vec![Vector3::zeros(); n * dof],
             force_bias: vec![Vector3::zeros(); n],
@@ -211,6 +220,13 @@ impl Dynamics {
             factor: vec![0.0; dof * dof],
             rhs: vec![0.0; dof],
             has_friction: chain.joints.iter().any(|j| j.friction.is_some()),
+            needs_velocities: chain.joints.iter().any(|j| j.friction.is_some())
+                || !chain.sources.is_empty()
+                || !chain.base.is_static()
+                || chain.joints.iter().any(|j| match &j.kind {
+                    JointKind::Driven(input) => input.constant_value().is_none(),
+                    JointKind::Free => false,
+                }),
             has_brake: chain.has_brake(),
             outputs_wanted: true,
             free_cleared: false,
@@ -254,20 +270,22 @@ impl Dynamics {
     /// Kinematics, Jacobians, M and h at (t, q, q̇), drives on their pieces at `anchor`.
     pub fn update(&mut self, chain: &Chain, t: f64, anchor: f64, q: &[f64], qd: &[f64]) {
         self.time = t;
-        self.kin.update(chain, t, anchor, q, qd);
         let dof = self.free.len();
         let g = chain.gravity;
-        // Axis and point of each free joint.
-        let kin = &self.kin;
-        for (frame, &i) in self.free_frames.iter_mut().zip(&self.free) {
-            *frame = (kin.bodies[i].axis, kin.bodies[i].origin);
-        }
         match (dof, self.general_only) {
-            (1, false) => self.accumulate_fixed::<1>(chain),
-            (2, false) => self.accumulate_fixed::<2>(chain),
-            (3, false) => self.accumulate_fixed::<3>(chain),
-            (4, false) => self.accumulate_fixed::<4>(chain),
-            _ => self.accumulate(chain),
+            (1, false) => self.accumulate_fixed::<1>(chain, t, anchor, q, qd),
+            (2, false) => self.accumulate_fixed::<2>(chain, t, anchor, q, qd),
+            (3, false) => self.accumulate_fixed::<3>(chain, t, anchor, q, qd),
+            (4, false) => self.accumulate_fixed::<4>(chain, t, anchor, q, qd),
+            _ => {
+                self.kin.update(chain, t, anchor, q, qd);
+                // Axis and point of each free joint.
+                let kin = &self.kin;
+                for (frame, &i) in self.free_frames.iter_mut().zip(&self.free) {
+                    *frame = (kin.bodies[i].axis, kin.bodies[i].origin);
+                }
+                self.accumulate(chain);
+            }
         }
         if !chain.sources.is_empty() {
             self.apply_sources(chain, t, qd);
@@ -313,7 +331,7 @@ impl Dynamics {
         for (j, (bk, body)) in kin.bodies.iter().zip(&chain.bodies).enumerate() {
             let m = body.mass;
             let force = (bk.com_acceleration - g) * m;
-            let moment = bk.inertia * bk.alpha + bk.omega.cross(&(bk.inertia * bk.omega));
+            let moment = inertial_moment(bk, &mut self.gyroscopic[j]);
             // Free joints at or before joint j move body j; Jv of the others stays zero.
             // (Slices of length `reach`: the indexing below needs no bounds checks.)
             let reach = self.reach[j];
@@ -339,43 +357,50 @@ impl Dynamics {
         }
     }
 
-    /// [`Dynamics::accumulate`] for a chain of `D` free joints (the crane's 2, any chain of up
-    /// to 4): the same sums in the same order, on the stack and unrolled. Tests hold the two
-    /// against each other.
-    fn accumulate_fixed<const D: usize>(&mut self, chain: &Chain) {
+    /// The kinematics ([`Kinematics::update`]) and [`Dynamics::accumulate`] for a chain of `D`
+    /// free joints (the crane's 2, any chain of up to 4) in one pass from the base: each body's
+    /// kinematics is summed into M and h while it is at hand, with the same sums in the same
+    /// order, on the stack and unrolled. Tests hold the two paths against each other.
+    fn accumulate_fixed<const D: usize>(
+        &mut self,
+        chain: &Chain,
+        t: f64,
+        anchor: f64,
+        q: &[f64],
+        qd: &[f64],
+    ) {
         let g = chain.gravity;
         debug_assert_eq!(self.free.len(), D);
+        // Velocities do not enter q̈: left out when nothing else can ask for them.
+        let velocities = self.outputs_wanted || self.needs_velocities;
+        self.kin.update_with(chain, t, anchor, q, qd, velocities);
         let kin = &self.kin;
-        let mut frames = [(Vector3::zeros(), Vector3::zeros()); D];
-        frames.copy_from_slice(&self.free_frames[..D]);
+        let free = &self.free[..D];
         let mut mass = [[0.0; D]; D];
         let mut bias = [0.0; D];
-        for (j, (bk, body)) in kin.bodies.iter().zip(&chain.bodies).enumerate() {
+        for (j, body) in chain.bodies.iter().enumerate() {
+            let bk = &kin.bodies[j];
+            // (Computed for every body: the reaction pass reads the gyroscopic part.)
+            let moment = inertial_moment(bk, &mut self.gyroscopic[j]);
+            let reach = self.reach[j].min(D);
             let m = body.mass;
-            let reach = self.reach[j];
-            if reach == 0 {
-                continue;
-            }
             let force = (bk.com_acceleration - g) * m;
-            let moment = bk.inertia * bk.alpha + bk.omega.cross(&(bk.inertia * bk.omega));
-            let mut jv = [Vector3::zeros(); D];
+            // The free joints' frames are read where they are, not copied: copies of these
+            // 24-byte vectors stall the loads that follow them.
+            let jv = &mut self.jv[j * D..j * D + reach];
             let mut inertia_axis = [Vector3::zeros(); D];
-            for k in 0..D {
-                if k < reach {
-                    let (z, o) = frames[k];
-                    jv[k] = z.cross(&(bk.com - o));
-                    bias[k] += jv[k].dot(&force) + z.dot(&moment);
-                    inertia_axis[k] = bk.inertia * z;
-                }
+            for k in 0..reach {
+                let frame = &kin.bodies[free[k]];
+                jv[k] = frame.axis.cross(&(bk.com - frame.origin));
+                bias[k] += jv[k].dot(&force) + frame.axis.dot(&moment);
+                inertia_axis[k] = bk.inertia * frame.axis;
             }
-            for k in 0..D {
+            for k in 0..reach {
                 for l in 0..=k {
-                    if k < reach {
-                        mass[k][l] += m * jv[k].dot(&jv[l]) + inertia_axis[k].dot(&frames[l].0);
-                    }
+                    mass[k][l] +=
+                        m * jv[k].dot(&jv[l]) + inertia_axis[k].dot(&kin.bodies[free[l]].axis);
                 }
             }
-            self.jv[j * D..(j + 1) * D].copy_from_slice(&jv);
         }
         let out = self.mass.as_mut_slice();
         for k in 0..D {
@@ -439,6 +464,7 @@ impl Dynamics {
             &self.free,
             &self.reach,
             &self.jv,
+            &self.gyroscopic,
             &self.applied.body,
             chain,
             qdd,
@@ -811,6 +837,7 @@ impl Dynamics {
             free,
             jv,
             reach,
+            gyroscopic,
             sol,
             has_brake,
             applied,
@@ -822,6 +849,7 @@ impl Dynamics {
             free,
             reach,
             jv,
+            gyroscopic,
             &applied.body,
             chain,
             &sol.qdd,
@@ -908,9 +936,25 @@ impl Dynamics {
         }
     }
 
-    /// [`Dynamics::solve_free`] for `D` free joints: the size known to the compiler.
+    /// [`Dynamics::solve_free`] for `D` free joints: the size known to the compiler, the
+    /// factor on the stack.
     fn solve_free_n<const D: usize>(&mut self) -> Result<(), SimError> {
-        self.solve_free_dyn(D)
+        let mass = self.mass.as_slice();
+        // M is symmetric: its column-major storage is also its row-major one.
+        let mut factor = [[0.0; D]; D];
+        factor.as_flattened_mut().copy_from_slice(&mass[..D * D]);
+        let factor = factor.as_flattened_mut();
+        if !cholesky(factor, D) {
+            return Err(SimError::SingularMassMatrix { time: self.time });
+        }
+        let mut qdd = [0.0; D];
+        for k in 0..D {
+            qdd[k] = -self.bias[k] + self.applied.generalized.get(k).copied().unwrap_or(0.0);
+        }
+        cholesky_solve(factor, D, &mut qdd);
+        self.sol.qdd.copy_from_slice(&qdd);
+        self.clear_free();
+        Ok(())
     }
 
     /// `q̈ = −M⁻¹h` for `dof` free joints (inlined: a constant `dof` unrolls the factor).
@@ -931,6 +975,14 @@ impl Dynamics {
             *x += q;
         }
         cholesky_solve(&self.factor[..dof * dof], dof, qdd);
+        self.clear_free();
+        Ok(())
+    }
+
+    /// What the frictionless fast path leaves zero in the solution, zeroed once.
+    #[inline(always)]
+    fn clear_free(&mut self) {
+        let sol = &mut self.sol;
         if !self.free_cleared {
             // Nothing but q̈ changes from one frictionless evaluation to the next.
             sol.tau.iter_mut().for_each(|x| *x = 0.0);
@@ -941,7 +993,6 @@ impl Dynamics {
             sol.iterations = 1;
             self.free_cleared = true;
         }
-        Ok(())
     }
 
     /// The last solution.
@@ -958,6 +1009,7 @@ fn reaction_pass(
     free: &[usize],
     reach: &[usize],
     jv: &[Vector3<f64>],
+    gyroscopic: &[Vector3<f64>],
     external: &[Vector3<f64>],
     chain: &Chain,
     qdd: &[f64],
@@ -980,9 +1032,7 @@ fn reaction_pass(
         if let Some(external) = external.get(j) {
             f -= external;
         }
-        let mut moment = bk.inertia * alpha
-            + bk.omega.cross(&(bk.inertia * bk.omega))
-            + (bk.com - bk.origin).cross(&f);
+        let mut moment = bk.inertia * alpha + gyroscopic[j] + (bk.com - bk.origin).cross(&f);
         if j + 1 < n {
             moment += n_next + (kin.bodies[j + 1].origin - bk.origin).cross(&f_next);
         }
@@ -993,6 +1043,27 @@ fn reaction_pass(
             moment: n_next,
             axis: bk.axis,
         };
+    }
+}
+
+/// The bias moment `I_j α⁰_j + ω_j × I_j ω_j` of body j [N·m], with its gyroscopic part
+/// `ω_j × I_j ω_j` written to `gyroscopic`. Products with a zero α or ω are left out: they add
+/// ±0 and change no sum.
+#[inline(always)]
+fn inertial_moment(
+    bk: &crate::kinematics::BodyKinematics,
+    gyroscopic: &mut Vector3<f64>,
+) -> Vector3<f64> {
+    let zero = Vector3::zeros();
+    *gyroscopic = if bk.omega == zero {
+        zero
+    } else {
+        bk.omega.cross(&(bk.inertia * bk.omega))
+    };
+    if bk.alpha == zero {
+        *gyroscopic
+    } else {
+        bk.inertia * bk.alpha + *gyroscopic
     }
 }
 

@@ -102,6 +102,49 @@ struct Plan {
     fixed_angle: Option<(f64, f64)>,
     /// Principal moments when the body's inertia is diagonal in its frame.
     principal: Option<Vector3<f64>>,
+    /// The driven angle is constantly 0 (sin 0, cos 0): the body's frame is its parent's.
+    identity: bool,
+    /// Where the joint's offset d_j lies in the parent's frame.
+    offset: Sparse,
+    /// Where the centre of mass c_j lies in the body's frame.
+    com: Sparse,
+}
+
+/// The nonzero components of a constant vector (a joint offset or a centre of mass): the
+/// crane's lie along one axis, and `R v` is then one column of R times a number.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Sparse {
+    /// All three components are 0.
+    Zero,
+    /// Only component `i` is nonzero.
+    Axis(usize),
+    /// Any vector.
+    General,
+}
+
+impl Sparse {
+    fn of(v: &Vector3<f64>) -> Self {
+        let nonzero: Vec<usize> = (0..3).filter(|&i| v[i] != 0.0).collect();
+        match nonzero[..] {
+            [] => Sparse::Zero,
+            [i] => Sparse::Axis(i),
+            _ => Sparse::General,
+        }
+    }
+
+    /// `R v`: with the zero components of v left out, the same sum of the same nonzero
+    /// products (a term R_ik·0 = ±0 changes no sum that is not itself zero).
+    #[inline(always)]
+    fn rotate(self, rot: &Matrix3<f64>, v: &Vector3<f64>) -> Vector3<f64> {
+        match self {
+            Sparse::Zero => Vector3::zeros(),
+            // A constant column each (indexing the matrix by a variable stalls the loads).
+            Sparse::Axis(0) => rot.column(0) * v[0],
+            Sparse::Axis(1) => rot.column(1) * v[1],
+            Sparse::Axis(_) => rot.column(2) * v[2],
+            Sparse::General => rot * v,
+        }
+    }
 }
 
 impl Plan {
@@ -128,6 +171,9 @@ impl Plan {
             axis,
             fixed_angle,
             principal: diagonal.then(|| i.diagonal()),
+            identity: fixed_angle.is_some_and(|(s, c)| s == 0.0 && c == 1.0),
+            offset: Sparse::of(&joint.offset),
+            com: Sparse::of(&body.com),
         }
     }
 }
@@ -164,6 +210,49 @@ impl Kinematics {
     /// the drives are evaluated on their pieces containing `anchor` (see
     /// [`crate::drive::Profile::eval_at`]).
     pub fn update(&mut self, chain: &Chain, t: f64, anchor: f64, q: &[f64], qd: &[f64]) {
+        self.update_with(chain, t, anchor, q, qd, true);
+    }
+
+    /// [`Kinematics::update`]; without `velocities` the velocities of the joint points and of
+    /// the centres are not computed (q̈ does not depend on them) and read NaN.
+    pub(crate) fn update_with(
+        &mut self,
+        chain: &Chain,
+        t: f64,
+        anchor: f64,
+        q: &[f64],
+        qd: &[f64],
+        velocities: bool,
+    ) {
+        let mut parent = self.begin(chain, t, anchor, q, qd);
+        for (((joint, body), (bk, plan)), ((&angle, &qd), &qdd)) in chain
+            .joints
+            .iter()
+            .zip(&chain.bodies)
+            .zip(self.bodies.iter_mut().zip(&self.plan))
+            .zip(
+                self.angle
+                    .iter()
+                    .zip(&self.rate)
+                    .zip(&self.driven_acceleration),
+            )
+        {
+            body_step(
+                joint,
+                body,
+                plan,
+                (angle, qd, qdd),
+                bk,
+                &mut parent,
+                velocities,
+            );
+        }
+    }
+
+    /// The first half of [`Kinematics::update`]: the base and every joint's angle, rate and
+    /// prescribed acceleration. Returns the base's frame, the parent of body 0.
+    #[inline(always)]
+    fn begin(&mut self, chain: &Chain, t: f64, anchor: f64, q: &[f64], qd: &[f64]) -> Parent {
         debug_assert!(self.belongs_to(chain), "kinematics made for another chain");
         if !self.static_base {
             self.base = chain.base.state_at(t, anchor);
@@ -189,64 +278,123 @@ impl Kinematics {
             }
         }
         let base = self.base;
-        let (mut rot_p, mut o_p, mut v_p, mut a_p, mut w_p, mut al_p) = (
-            base.rotation,
-            base.position,
-            base.velocity,
-            base.acceleration,
-            base.omega,
-            base.alpha,
-        );
-        let per_joint = chain
-            .joints
-            .iter()
-            .zip(&chain.bodies)
-            .zip(self.bodies.iter_mut().zip(&self.plan))
-            .zip(
-                self.angle
-                    .iter()
-                    .zip(&self.rate)
-                    .zip(&self.driven_acceleration),
-            );
-        for (((joint, body), (bk, plan)), ((&angle, &qd), &qdd)) in per_joint {
-            let r = rot_p * joint.offset;
-            let z = match plan.axis {
-                Axis::X => rot_p.column(0).into_owned(),
-                Axis::Y => rot_p.column(1).into_owned(),
-                Axis::Z => rot_p.column(2).into_owned(),
-                Axis::General => rot_p * joint.axis.into_inner(),
-            };
-            let origin = o_p + r;
-            let origin_acceleration = a_p + al_p.cross(&r) + w_p.cross(&w_p.cross(&r));
-            let (s, c) = plan.fixed_angle.unwrap_or_else(|| angle.sin_cos());
-            let rotation = rotate(&rot_p, plan.axis, &joint.axis, s, c);
-            let omega = w_p + z * qd;
-            let alpha = al_p + z * qdd + w_p.cross(&z) * qd;
-            let rho = rotation * body.com;
-            // Written in place: the struct is large and this runs at every evaluation.
-            bk.rotation = rotation;
-            bk.origin = origin;
-            bk.origin_velocity = v_p + w_p.cross(&r);
-            bk.com_velocity = bk.origin_velocity + omega.cross(&rho);
-            v_p = bk.origin_velocity;
-            bk.origin_acceleration = origin_acceleration;
-            bk.axis = z;
-            bk.omega = omega;
-            bk.alpha = alpha;
-            bk.com = origin + rho;
-            bk.com_acceleration =
-                origin_acceleration + alpha.cross(&rho) + omega.cross(&omega.cross(&rho));
-            bk.inertia = match &plan.principal {
-                Some(d) => world_inertia_principal(&rotation, d),
-                None => rotation * body.inertia * rotation.transpose(),
-            };
-            rot_p = rotation;
-            o_p = origin;
-            a_p = origin_acceleration;
-            w_p = omega;
-            al_p = alpha;
+        Parent {
+            rotation: base.rotation,
+            origin: base.position,
+            velocity: base.velocity,
+            acceleration: base.acceleration,
+            omega: base.omega,
+            alpha: base.alpha,
         }
     }
+}
+
+/// One step of the pass from the base (the recursion of the module docs): body j from its
+/// parent's frame, which becomes body j's. `state` is the joint's (angle, rate, prescribed
+/// acceleration). Without `velocities` the velocities of the joint point and of the centre are
+/// not computed (q̈ does not depend on them) and read NaN.
+#[inline(always)]
+fn body_step(
+    joint: &crate::model::Joint,
+    body: &crate::model::Body,
+    plan: &Plan,
+    (angle, qd, qdd): (f64, f64, f64),
+    bk: &mut BodyKinematics,
+    parent: &mut Parent,
+    velocities: bool,
+) {
+    let Parent {
+        rotation: rot_p,
+        origin: o_p,
+        velocity: v_p,
+        acceleration: a_p,
+        omega: w_p,
+        alpha: al_p,
+    } = *parent;
+    let zero = Vector3::zeros();
+    let r = plan.offset.rotate(&rot_p, &joint.offset);
+    let z = match plan.axis {
+        Axis::X => rot_p.column(0).into_owned(),
+        Axis::Y => rot_p.column(1).into_owned(),
+        Axis::Z => rot_p.column(2).into_owned(),
+        Axis::General => rot_p * joint.axis.into_inner(),
+    };
+    let origin = o_p + r;
+    // Terms that are exactly zero are left out (a parent at rest: a resting base, a joint
+    // at rest on one; a joint that does not turn): x + (±0) = x, so the numbers are those
+    // of the full formulas. A NaN is never zero and still spreads.
+    let parent_turns = w_p != zero || al_p != zero;
+    let origin_acceleration = if parent_turns {
+        a_p + al_p.cross(&r) + w_p.cross(&w_p.cross(&r))
+    } else {
+        a_p
+    };
+    let rotation = if plan.identity {
+        rot_p
+    } else {
+        let (s, c) = plan.fixed_angle.unwrap_or_else(|| angle.sin_cos());
+        rotate(&rot_p, plan.axis, &joint.axis, s, c)
+    };
+    let (omega, alpha) = if qd == 0.0 && qdd == 0.0 {
+        (w_p, al_p)
+    } else if w_p == zero {
+        (w_p + z * qd, al_p + z * qdd)
+    } else {
+        (w_p + z * qd, al_p + z * qdd + w_p.cross(&z) * qd)
+    };
+    let rho = plan.com.rotate(&rotation, &body.com);
+    let mut com_acceleration = origin_acceleration;
+    if alpha != zero {
+        com_acceleration += alpha.cross(&rho);
+    }
+    if omega != zero {
+        com_acceleration += omega.cross(&omega.cross(&rho));
+    }
+    // Written in place: the struct is large and this runs at every evaluation.
+    if velocities {
+        let origin_velocity = if parent_turns {
+            v_p + w_p.cross(&r)
+        } else {
+            v_p
+        };
+        bk.origin_velocity = origin_velocity;
+        bk.com_velocity = origin_velocity + omega.cross(&rho);
+    } else {
+        bk.origin_velocity = Vector3::repeat(f64::NAN);
+        bk.com_velocity = Vector3::repeat(f64::NAN);
+    }
+    bk.rotation = rotation;
+    bk.origin = origin;
+    bk.origin_acceleration = origin_acceleration;
+    bk.axis = z;
+    bk.omega = omega;
+    bk.alpha = alpha;
+    bk.com = origin + rho;
+    bk.com_acceleration = com_acceleration;
+    bk.inertia = match &plan.principal {
+        Some(d) => world_inertia_principal(&rotation, d),
+        None => rotation * body.inertia * rotation.transpose(),
+    };
+    *parent = Parent {
+        rotation,
+        origin,
+        velocity: bk.origin_velocity,
+        acceleration: origin_acceleration,
+        omega,
+        alpha,
+    };
+}
+
+/// The frame of the next body's parent in the pass from the base (world frame): what
+/// [`body_step`] needs of the body before.
+#[derive(Debug, Clone, Copy)]
+struct Parent {
+    rotation: Matrix3<f64>,
+    origin: Vector3<f64>,
+    velocity: Vector3<f64>,
+    acceleration: Vector3<f64>,
+    omega: Vector3<f64>,
+    alpha: Vector3<f64>,
 }
 
 impl Kinematics {

@@ -26,7 +26,7 @@
 use nalgebra::{DMatrix, DVector, Vector3};
 
 use crate::error::SimError;
-use crate::friction::{Level, Mode};
+use crate::friction::{Level, LevelConstants, Mode};
 use crate::kinematics::Kinematics;
 use crate::model::{Chain, JointKind};
 
@@ -147,6 +147,9 @@ pub struct Dynamics {
     sol: Solution,
     /// Scratch of [`Dynamics::solve`], kept to avoid allocating in the hot path.
     scratch: Scratch,
+    /// The capacity's constants of each free joint with friction, at the static and the
+    /// kinetic level (`[static, kinetic]`), found once.
+    levels: Vec<Option<[LevelConstants; 2]>>,
     /// Whether any joint carries friction (else the force Jacobian is not needed).
     has_friction: bool,
     /// Whether any joint carries a link brake (its power is integrated apart).
@@ -203,6 +206,14 @@ impl Dynamics {
         let reach = (0..n)
             .map(|j| free.iter().filter(|&&i| i <= j).count())
             .collect();
+        let levels = free
+            .iter()
+            .map(|&i| {
+                chain.joints[i]
+                    .friction
+                    .map(|fr| [fr.level(Level::Static), fr.level(Level::Kinetic)])
+            })
+            .collect();
         Dynamics {
             kin: Kinematics::new(chain),
             free,
@@ -219,6 +230,7 @@ impl Dynamics {
             time: 0.0,
             factor: vec![0.0; dof * dof],
             rhs: vec![0.0; dof],
+            levels,
             has_friction: chain.joints.iter().any(|j| j.friction.is_some()),
             needs_velocities: chain.joints.iter().any(|j| j.friction.is_some())
                 || !chain.sources.is_empty()
@@ -382,23 +394,31 @@ impl Dynamics {
             let bk = &kin.bodies[j];
             // (Computed for every body: the reaction pass reads the gyroscopic part.)
             let moment = inertial_moment(bk, &mut self.gyroscopic[j]);
-            let reach = self.reach[j].min(D);
+            let reach = self.reach[j];
+            if reach == 0 {
+                continue;
+            }
             let m = body.mass;
             let force = (bk.com_acceleration - g) * m;
             // The free joints' frames are read where they are, not copied: copies of these
-            // 24-byte vectors stall the loads that follow them.
-            let jv = &mut self.jv[j * D..j * D + reach];
+            // 24-byte vectors stall the loads that follow them. (Loops to D, unrolled: the
+            // sums stay in registers.)
+            let jv = &mut self.jv[j * D..(j + 1) * D];
             let mut inertia_axis = [Vector3::zeros(); D];
-            for k in 0..reach {
-                let frame = &kin.bodies[free[k]];
-                jv[k] = frame.axis.cross(&(bk.com - frame.origin));
-                bias[k] += jv[k].dot(&force) + frame.axis.dot(&moment);
-                inertia_axis[k] = bk.inertia * frame.axis;
+            for k in 0..D {
+                if k < reach {
+                    let frame = &kin.bodies[free[k]];
+                    jv[k] = frame.axis.cross(&(bk.com - frame.origin));
+                    bias[k] += jv[k].dot(&force) + frame.axis.dot(&moment);
+                    inertia_axis[k] = bk.inertia * frame.axis;
+                }
             }
-            for k in 0..reach {
+            for k in 0..D {
                 for l in 0..=k {
-                    mass[k][l] +=
-                        m * jv[k].dot(&jv[l]) + inertia_axis[k].dot(&kin.bodies[free[l]].axis);
+                    if k < reach {
+                        mass[k][l] +=
+                            m * jv[k].dot(&jv[l]) + inertia_axis[k].dot(&kin.bodies[free[l]].axis);
+                    }
                 }
             }
         }
@@ -554,6 +574,7 @@ impl Dynamics {
             sol,
             scratch,
             applied,
+            levels,
             ..
         } = self;
         let (free, force_jac, force_bias, time) = (&*free, &*force_jac, &*force_bias, *time);
@@ -576,7 +597,7 @@ impl Dynamics {
                 factor[a * nm + b] = mass[(k, l)];
             }
         }
-        if !cholesky(&mut factor[..nm * nm], nm) {
+        if !ldlt(&mut factor[..nm * nm], nm) {
             return Err(SimError::SingularMassMatrix { time });
         }
         // Slipping joints with friction: the unknowns of the loop (positions in `moving`).
@@ -590,7 +611,7 @@ impl Dynamics {
         for (c, &a) in slipping.iter().enumerate() {
             let col = &mut minv_cols[c * nm..(c + 1) * nm];
             col[a] = 1.0;
-            cholesky_solve(&factor[..nm * nm], nm, col);
+            ldlt_solve(&factor[..nm * nm], nm, col);
         }
         // q̈ of the moving joints is affine in the slipping joints' moments:
         // q̈ = q̈⁰ + Σ_c (M_FF⁻¹)_c τ_c with q̈⁰ = M_FF⁻¹(Q − h), and so is each joint's force,
@@ -605,7 +626,7 @@ impl Dynamics {
                 rhs[a] += applied.generalized[k];
             }
         }
-        cholesky_solve(&factor[..nm * nm], nm, &mut rhs[..nm]);
+        ldlt_solve(&factor[..nm * nm], nm, &mut rhs[..nm]);
         for (r, &a) in slipping.iter().enumerate() {
             let i = free[moving[a]];
             let jac_i = &force_jac[i * dof..(i + 1) * dof];
@@ -633,25 +654,18 @@ impl Dynamics {
                 for (r, &a) in slipping.iter().enumerate() {
                     let k = moving[a];
                     let i = free[k];
-                    let fr = chain.joints[i]
-                        .friction
-                        .as_ref()
-                        .expect("slipping joints have friction");
                     let Mode::Slip { dir, in_band } = modes[k] else {
                         unreachable!("moving joints slip")
                     };
-                    let level = if in_band {
-                        Level::Static
-                    } else {
-                        Level::Kinetic
-                    };
+                    let constants = &levels[k].as_ref().expect("slipping joints have friction")
+                        [usize::from(!in_band)];
                     let dforce = &force_tau[r * ns..(r + 1) * ns];
                     let mut force = force0[r];
                     for (c, &b) in slipping.iter().enumerate() {
                         force += dforce[c] * sol.tau[moving[b]];
                     }
                     let (capacity, gradient) =
-                        fr.capacity_and_gradient(level, &force, &kin.bodies[i].axis);
+                        constants.capacity_and_gradient(&force, &kin.bodies[i].axis);
                     let phi = -dir.sign() * capacity;
                     resid[r] = sol.tau[k] - phi;
                     change = change.max(resid[r].abs());
@@ -711,6 +725,7 @@ impl Dynamics {
             time,
             sol,
             applied,
+            levels,
             ..
         } = self;
         let (free, mass) = (&free[..D], mass.as_slice());
@@ -718,14 +733,14 @@ impl Dynamics {
         let mut factor = [[0.0; D]; D];
         factor.as_flattened_mut().copy_from_slice(&mass[..D * D]);
         let factor = factor.as_flattened_mut();
-        if !cholesky(factor, D) {
+        if !ldlt(factor, D) {
             return Err(SimError::SingularMassMatrix { time: *time });
         }
         let mut qdd0 = [0.0; D];
         for k in 0..D {
             qdd0[k] = -bias[k] + applied.generalized.get(k).copied().unwrap_or(0.0);
         }
-        cholesky_solve(factor, D, &mut qdd0);
+        ldlt_solve(factor, D, &mut qdd0);
         // The joints with friction (all slipping) and, for each, M⁻¹ e_k and its force as an
         // affine function of their moments (see `friction_loop`).
         let mut slipping = [0usize; D];
@@ -739,7 +754,7 @@ impl Dynamics {
         let mut minv = [[0.0; D]; D];
         for c in 0..ns {
             minv[c][slipping[c]] = 1.0;
-            cholesky_solve(factor, D, &mut minv[c]);
+            ldlt_solve(factor, D, &mut minv[c]);
         }
         let mut force0 = [Vector3::zeros(); D];
         let mut force_tau = [[Vector3::zeros(); D]; D];
@@ -759,6 +774,17 @@ impl Dynamics {
                 force_tau[r][c] = d;
             }
         }
+        // Each slipping joint's level constants, −sgn θ̇ and axis, looked up once.
+        let mut constants = [None; D];
+        let mut sign = [0.0; D];
+        for r in 0..ns {
+            let k = slipping[r];
+            let Mode::Slip { dir, in_band } = modes[k] else {
+                unreachable!("no joint is stuck")
+            };
+            constants[r] = levels[k].as_ref().map(|l| l[usize::from(!in_band)]);
+            sign[r] = -dir.sign();
+        }
         let mut tau = [0.0; D];
         let mut iterations = 0;
         loop {
@@ -772,29 +798,20 @@ impl Dynamics {
             let mut scale: f64 = 1.0;
             for r in 0..ns {
                 let k = slipping[r];
-                let fr = chain.joints[free[k]]
-                    .friction
+                let constants = constants[r]
                     .as_ref()
                     .expect("slipping joints have friction");
-                let Mode::Slip { dir, in_band } = modes[k] else {
-                    unreachable!("no joint is stuck")
-                };
-                let level = if in_band {
-                    Level::Static
-                } else {
-                    Level::Kinetic
-                };
                 let mut force = force0[r];
                 for c in 0..ns {
                     force += force_tau[r][c] * tau[c];
                 }
                 let (capacity, gradient) =
-                    fr.capacity_and_gradient(level, &force, &kin.bodies[free[k]].axis);
-                let phi = -dir.sign() * capacity;
+                    constants.capacity_and_gradient(&force, &kin.bodies[free[k]].axis);
+                let phi = sign[r] * capacity;
                 resid[r] = tau[r] - phi;
                 change = change.max(resid[r].abs());
                 scale = scale.max(phi.abs());
-                let grad = -dir.sign() * gradient;
+                let grad = sign[r] * gradient;
                 for c in 0..ns {
                     jac[r * ns + c] = if r == c { 1.0 } else { 0.0 } - grad.dot(&force_tau[r][c]);
                 }
@@ -841,6 +858,7 @@ impl Dynamics {
             sol,
             has_brake,
             applied,
+            levels,
             ..
         } = self;
         let dof = free.len();
@@ -856,11 +874,10 @@ impl Dynamics {
             &mut sol.loads,
         );
         for k in 0..dof {
-            let joint = &chain.joints[free[k]];
-            sol.static_capacity[k] = match &joint.friction {
-                Some(fr) => {
+            sol.static_capacity[k] = match &levels[k] {
+                Some([at_static, _]) => {
                     let load = &sol.loads[free[k]];
-                    fr.capacity_at(Level::Static, load.radial(), load.axial())
+                    at_static.capacity(load.radial(), load.axial())
                 }
                 None => 0.0,
             };
@@ -944,14 +961,14 @@ impl Dynamics {
         let mut factor = [[0.0; D]; D];
         factor.as_flattened_mut().copy_from_slice(&mass[..D * D]);
         let factor = factor.as_flattened_mut();
-        if !cholesky(factor, D) {
+        if !ldlt(factor, D) {
             return Err(SimError::SingularMassMatrix { time: self.time });
         }
         let mut qdd = [0.0; D];
         for k in 0..D {
             qdd[k] = -self.bias[k] + self.applied.generalized.get(k).copied().unwrap_or(0.0);
         }
-        cholesky_solve(factor, D, &mut qdd);
+        ldlt_solve(factor, D, &mut qdd);
         self.sol.qdd.copy_from_slice(&qdd);
         self.clear_free();
         Ok(())
@@ -963,7 +980,7 @@ impl Dynamics {
         let mass = self.mass.as_slice();
         // M is symmetric: its column-major storage is also its row-major one.
         self.factor[..dof * dof].copy_from_slice(&mass[..dof * dof]);
-        if !cholesky(&mut self.factor[..dof * dof], dof) {
+        if !ldlt(&mut self.factor[..dof * dof], dof) {
             return Err(SimError::SingularMassMatrix { time: self.time });
         }
         let sol = &mut self.sol;
@@ -974,7 +991,7 @@ impl Dynamics {
         for (x, q) in qdd.iter_mut().zip(&self.applied.generalized) {
             *x += q;
         }
-        cholesky_solve(&self.factor[..dof * dof], dof, qdd);
+        ldlt_solve(&self.factor[..dof * dof], dof, qdd);
         self.clear_free();
         Ok(())
     }
@@ -1126,23 +1143,25 @@ fn lu_solve(a: &mut [f64], n: usize, b: &mut [f64]) -> bool {
     true
 }
 
-/// In-place Cholesky factor (lower triangle, row-major n×n). False if not positive definite.
+/// In-place factor `A = L D Lᵀ` of a symmetric matrix (row-major n×n): L unit lower
+/// triangular below the diagonal, D on it. False if A is not positive definite (a pivot
+/// d ≤ 0 or NaN). Unlike Cholesky it takes no square roots: for the crane's 2 × 2 mass matrix
+/// the chain of dependent square roots and divisions was the longest latency of an evaluation.
 #[inline(always)]
-fn cholesky(a: &mut [f64], n: usize) -> bool {
+fn ldlt(a: &mut [f64], n: usize) -> bool {
     for j in 0..n {
         let mut d = a[j * n + j];
         for k in 0..j {
-            d -= a[j * n + k] * a[j * n + k];
+            d -= a[j * n + k] * a[j * n + k] * a[k * n + k];
         }
         if !(d > 0.0) {
             return false;
         }
-        let d = d.sqrt();
         a[j * n + j] = d;
         for i in j + 1..n {
             let mut s = a[i * n + j];
             for k in 0..j {
-                s -= a[i * n + k] * a[j * n + k];
+                s -= a[i * n + k] * a[j * n + k] * a[k * n + k];
             }
             a[i * n + j] = s / d;
         }
@@ -1150,22 +1169,22 @@ fn cholesky(a: &mut [f64], n: usize) -> bool {
     true
 }
 
-/// Solve L Lᵀ x = b in place with the factor from [`cholesky`].
+/// Solve L D Lᵀ x = b in place with the factor from [`ldlt`].
 #[inline(always)]
-fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
+fn ldlt_solve(l: &[f64], n: usize, b: &mut [f64]) {
     for i in 0..n {
         let mut s = b[i];
         for k in 0..i {
             s -= l[i * n + k] * b[k];
         }
-        b[i] = s / l[i * n + i];
+        b[i] = s;
     }
     for i in (0..n).rev() {
-        let mut s = b[i];
+        let mut s = b[i] / l[i * n + i];
         for k in i + 1..n {
             s -= l[k * n + i] * b[k];
         }
-        b[i] = s / l[i * n + i];
+        b[i] = s;
     }
 }
 
@@ -1287,6 +1306,22 @@ mod tests {
         chains.push(Chain::crane(CraneSpec::paper(true)).unwrap());
         chains.push(Chain::crane(CraneSpec::paper(false)).unwrap());
         chains.push(Chain::planar_rods(4, 3.0, 0.7).unwrap());
+        // A drive at rest (the free oscillation: zero terms left out, velocities not computed
+        // when only q̈ is wanted), with and without friction, and a resting chain with a
+        // damper (its power needs the velocities).
+        for friction in [false, true] {
+            let mut spec = CraneSpec::paper(friction);
+            spec.slew = Input::fixed(0.3);
+            spec.rotation = Input::fixed(0.0);
+            chains.push(Chain::crane(spec.clone()).unwrap());
+            spec.rotation = Input::fixed(0.8);
+            chains.push(Chain::crane(spec).unwrap());
+        }
+        let mut damped = Chain::planar_rods(3, 2.0, 0.5).unwrap();
+        damped.sources.push(ViscousDamping {
+            coefficients: vec![20.0; damped.dof()],
+        });
+        chains.push(damped);
         for chain in &chains {
             let dof = chain.dof();
             let mut fast = Dynamics::new(chain);
@@ -1349,6 +1384,39 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The L D Lᵀ factor solves symmetric positive definite systems and refuses a matrix that
+    /// is not positive definite.
+    #[test]
+    fn ldlt_solves_positive_definite_systems() {
+        let mut rng = Lcg(5);
+        for n in 1..=5 {
+            for _ in 0..50 {
+                // A = B Bᵀ + n·I: symmetric positive definite.
+                let b: Vec<f64> = (0..n * n).map(|_| rng.next(-1.0, 1.0)).collect();
+                let a: Vec<f64> = (0..n * n)
+                    .map(|ik| {
+                        let (i, k) = (ik / n, ik % n);
+                        let bb: f64 = (0..n).map(|m| b[i * n + m] * b[k * n + m]).sum();
+                        bb + if i == k { n as f64 } else { 0.0 }
+                    })
+                    .collect();
+                let x: Vec<f64> = (0..n).map(|_| rng.next(-2.0, 2.0)).collect();
+                let mut y: Vec<f64> = (0..n)
+                    .map(|i| (0..n).map(|k| a[i * n + k] * x[k]).sum())
+                    .collect();
+                let mut f = a.clone();
+                assert!(ldlt(&mut f, n));
+                ldlt_solve(&f, n, &mut y);
+                for i in 0..n {
+                    assert!((y[i] - x[i]).abs() < 1e-12, "n = {n}: {} vs {}", y[i], x[i]);
+                }
+            }
+        }
+        assert!(!ldlt(&mut [1.0, 2.0, 2.0, 4.0], 2));
+        assert!(!ldlt(&mut [-1.0], 1));
+        assert!(!ldlt(&mut [f64::NAN], 1));
     }
 
     /// Gaussian elimination (written out for n = 2) solves its systems, pivoting where the

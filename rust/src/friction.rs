@@ -151,11 +151,32 @@ impl JointFriction {
     /// The capacity at a friction level: `M_T(μ) + M_b` with μ, M_b both static or both
     /// kinetic (MODEL.md §5, §9) [N·m].
     pub fn capacity_at(&self, level: Level, radial: f64, axial: f64) -> f64 {
+        self.level(level).capacity(radial, axial)
+    }
+
+    /// The constants of the capacity at one level, computed once (the RHS evaluates the
+    /// capacity several times per call).
+    pub fn level(&self, level: Level) -> LevelConstants {
         let (mu, brake) = match level {
             Level::Static => (self.static_friction, self.brake_static),
             Level::Kinetic => (self.kinetic_friction, self.brake_kinetic),
         };
-        self.capacity(mu, radial, axial) + brake
+        let (r1, r2) = (self.journal_radius, self.ring_outer_radius);
+        LevelConstants {
+            load_dependent: mu != 0.0,
+            circle: if self.friction_circle {
+                (1.0 + mu * mu).sqrt()
+            } else {
+                1.0
+            },
+            journal: r1 * mu,
+            ring: self.ring,
+            two_thirds_mu: 2.0 / 3.0 * mu,
+            ring_sum: r1 * r1 + r1 * r2 + r2 * r2,
+            ring_radii: r1 + r2,
+            ring_factor: 2.0 / 3.0 * mu * (r1 * r1 + r1 * r2 + r2 * r2) / (r1 + r2),
+            brake,
+        }
     }
 
     /// The brake's moment at a friction level [N·m].
@@ -245,36 +266,80 @@ impl JointFriction {
         force: &nalgebra::Vector3<f64>,
         axis: &nalgebra::Vector3<f64>,
     ) -> (f64, nalgebra::Vector3<f64>) {
-        let (mu, brake) = match level {
-            Level::Static => (self.static_friction, self.brake_static),
-            Level::Kinetic => (self.kinetic_friction, self.brake_kinetic),
-        };
-        if mu == 0.0 {
-            return (brake, nalgebra::Vector3::zeros());
+        self.level(level).capacity_and_gradient(force, axis)
+    }
+}
+
+/// The capacity's constants at one friction level of one joint ([`JointFriction::level`]):
+/// what [`JointFriction::capacity_at`] and [`JointFriction::capacity_and_gradient`] compute
+/// from μ, the radii and the brake, computed once. The formulas are those of
+/// [`JointFriction::capacity`], in the same order (the same numbers to the last bit).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LevelConstants {
+    /// μ ≠ 0: the capacity depends on the load (else it is the brake alone).
+    load_dependent: bool,
+    /// √(1+μ²) with the friction circle (eq. 8), else 1 [-].
+    circle: f64,
+    /// r₁μ (eq. 9) [m].
+    journal: f64,
+    /// Whether the retaining ring counts (eq. 10).
+    ring: bool,
+    /// (2/3)μ [-], r₁² + r₁r₂ + r₂² [m²], r₁ + r₂ [m]: eq. 10's factors.
+    two_thirds_mu: f64,
+    ring_sum: f64,
+    ring_radii: f64,
+    /// (2/3)μ(r₁² + r₁r₂ + r₂²)/(r₁ + r₂) [m]: ∂M_T2/∂|F_ax|.
+    ring_factor: f64,
+    /// The brake's moment M_b at this level [N·m].
+    brake: f64,
+}
+
+impl LevelConstants {
+    /// [`JointFriction::capacity_at`] at this level [N·m], from |R⊥| and F_ax [N].
+    #[inline(always)]
+    pub fn capacity(&self, radial: f64, axial: f64) -> f64 {
+        if !self.load_dependent {
+            return self.brake;
+        }
+        // Eq. 8–9: M_T1 = r₁μ|N|, |N| = |R⊥|/√(1+μ²).
+        let journal = self.journal * (radial / self.circle);
+        if !self.ring {
+            return journal + self.brake;
+        }
+        // Eq. 10 (corrected, MODEL.md §5): uniform-pressure annulus, one side loaded.
+        let ring = self.two_thirds_mu * axial.abs() * self.ring_sum / self.ring_radii;
+        journal + ring + self.brake
+    }
+
+    /// [`JointFriction::capacity_and_gradient`] at this level: the capacity [N·m] and
+    /// `∂M_T/∂F` [m] from the joint's force F [N] and axis e (world frame).
+    #[inline(always)]
+    pub fn capacity_and_gradient(
+        &self,
+        force: &nalgebra::Vector3<f64>,
+        axis: &nalgebra::Vector3<f64>,
+    ) -> (f64, nalgebra::Vector3<f64>) {
+        if !self.load_dependent {
+            return (self.brake, nalgebra::Vector3::zeros());
         }
         let axial = force.dot(axis);
         let radial = force - axis * axial;
         let norm = radial.norm();
         // Eq. 8–9: M_T1 = r₁μ|N|, |N| = |R⊥|/√(1+μ²) (or |R⊥| without the friction circle).
-        let normal = if self.friction_circle {
-            norm / (1.0 + mu * mu).sqrt()
-        } else {
-            norm
-        };
-        let mut capacity = self.journal_radius * mu * normal;
+        let normal = norm / self.circle;
+        let mut capacity = self.journal * normal;
         let mut gradient = if norm > 0.0 {
-            radial * (self.journal_radius * mu * normal / (norm * norm))
+            radial * (self.journal * normal / (norm * norm))
         } else {
             nalgebra::Vector3::zeros()
         };
         if self.ring {
             // Eq. 10 (corrected, MODEL.md §5).
-            let (r1, r2) = (self.journal_radius, self.ring_outer_radius);
-            let c = 2.0 / 3.0 * mu * (r1 * r1 + r1 * r2 + r2 * r2) / (r1 + r2);
+            let c = self.ring_factor;
             capacity += c * axial.abs();
             gradient += axis * (c * axial.signum());
         }
-        (capacity + brake, gradient)
+        (capacity + self.brake, gradient)
     }
 }
 

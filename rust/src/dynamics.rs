@@ -283,7 +283,6 @@ impl Dynamics {
     pub fn update(&mut self, chain: &Chain, t: f64, anchor: f64, q: &[f64], qd: &[f64]) {
         self.time = t;
         let dof = self.free.len();
-        let g = chain.gravity;
         match (dof, self.general_only) {
             (1, false) => self.accumulate_fixed::<1>(chain, t, anchor, q, qd),
             (2, false) => self.accumulate_fixed::<2>(chain, t, anchor, q, qd),
@@ -305,6 +304,20 @@ impl Dynamics {
         if !self.has_friction {
             return;
         }
+        match (dof, self.general_only) {
+            (1, false) => self.force_affine_fixed::<1>(chain),
+            (2, false) => self.force_affine_fixed::<2>(chain),
+            (3, false) => self.force_affine_fixed::<3>(chain),
+            (4, false) => self.force_affine_fixed::<4>(chain),
+            _ => self.force_affine(chain),
+        }
+    }
+
+    /// The joints' forces as affine functions of q̈ (friction needs them): `force_jac` A and
+    /// `force_bias` F⁰, summed from the chain's end.
+    fn force_affine(&mut self, chain: &Chain) {
+        let dof = self.free.len();
+        let g = chain.gravity;
         let n = chain.bodies.len();
         for j in (0..n).rev() {
             for k in 0..dof {
@@ -326,6 +339,29 @@ impl Dynamics {
             } else {
                 Vector3::zeros()
             };
+        }
+    }
+
+    /// [`Dynamics::force_affine`] for `D` free joints: the same sums, the running ones in
+    /// registers.
+    fn force_affine_fixed<const D: usize>(&mut self, chain: &Chain) {
+        let g = chain.gravity;
+        let mut below = [Vector3::zeros(); D];
+        let mut next = Vector3::zeros();
+        for (j, body) in chain.bodies.iter().enumerate().rev() {
+            let m = body.mass;
+            let jv = &self.jv[j * D..(j + 1) * D];
+            for k in 0..D {
+                below[k] += jv[k] * m;
+            }
+            self.force_jac[j * D..(j + 1) * D].copy_from_slice(&below);
+            // F⁰_j: the force of joint j at q̈ = 0 (MODEL.md §4, §9).
+            let mut f = (self.kin.bodies[j].com_acceleration - g) * m;
+            if let Some(external) = self.applied.body.get(j) {
+                f -= external;
+            }
+            next = f + next;
+            self.force_bias[j] = next;
         }
     }
 
@@ -597,7 +633,7 @@ impl Dynamics {
                 factor[a * nm + b] = mass[(k, l)];
             }
         }
-        if !ldlt(&mut factor[..nm * nm], nm) {
+        if !cholesky(&mut factor[..nm * nm], nm) {
             return Err(SimError::SingularMassMatrix { time });
         }
         // Slipping joints with friction: the unknowns of the loop (positions in `moving`).
@@ -611,7 +647,7 @@ impl Dynamics {
         for (c, &a) in slipping.iter().enumerate() {
             let col = &mut minv_cols[c * nm..(c + 1) * nm];
             col[a] = 1.0;
-            ldlt_solve(&factor[..nm * nm], nm, col);
+            cholesky_solve(&factor[..nm * nm], nm, col);
         }
         // q̈ of the moving joints is affine in the slipping joints' moments:
         // q̈ = q̈⁰ + Σ_c (M_FF⁻¹)_c τ_c with q̈⁰ = M_FF⁻¹(Q − h), and so is each joint's force,
@@ -626,7 +662,7 @@ impl Dynamics {
                 rhs[a] += applied.generalized[k];
             }
         }
-        ldlt_solve(&factor[..nm * nm], nm, &mut rhs[..nm]);
+        cholesky_solve(&factor[..nm * nm], nm, &mut rhs[..nm]);
         for (r, &a) in slipping.iter().enumerate() {
             let i = free[moving[a]];
             let jac_i = &force_jac[i * dof..(i + 1) * dof];
@@ -733,14 +769,14 @@ impl Dynamics {
         let mut factor = [[0.0; D]; D];
         factor.as_flattened_mut().copy_from_slice(&mass[..D * D]);
         let factor = factor.as_flattened_mut();
-        if !ldlt(factor, D) {
+        if !cholesky(factor, D) {
             return Err(SimError::SingularMassMatrix { time: *time });
         }
         let mut qdd0 = [0.0; D];
         for k in 0..D {
             qdd0[k] = -bias[k] + applied.generalized.get(k).copied().unwrap_or(0.0);
         }
-        ldlt_solve(factor, D, &mut qdd0);
+        cholesky_solve(factor, D, &mut qdd0);
         // The joints with friction (all slipping) and, for each, M⁻¹ e_k and its force as an
         // affine function of their moments (see `friction_loop`).
         let mut slipping = [0usize; D];
@@ -754,7 +790,7 @@ impl Dynamics {
         let mut minv = [[0.0; D]; D];
         for c in 0..ns {
             minv[c][slipping[c]] = 1.0;
-            ldlt_solve(factor, D, &mut minv[c]);
+            cholesky_solve(factor, D, &mut minv[c]);
         }
         let mut force0 = [Vector3::zeros(); D];
         let mut force_tau = [[Vector3::zeros(); D]; D];
@@ -862,17 +898,27 @@ impl Dynamics {
             ..
         } = self;
         let dof = free.len();
-        reaction_pass(
-            kin,
-            free,
-            reach,
-            jv,
-            gyroscopic,
-            &applied.body,
-            chain,
-            &sol.qdd,
-            &mut sol.loads,
-        );
+        let pass = |free: &[usize], loads: &mut [JointLoad]| {
+            reaction_pass(
+                kin,
+                free,
+                reach,
+                jv,
+                gyroscopic,
+                &applied.body,
+                chain,
+                &sol.qdd,
+                loads,
+            )
+        };
+        // A constant number of free joints where it is small (the loops unroll).
+        match dof {
+            1 => pass(&free[..1], &mut sol.loads),
+            2 => pass(&free[..2], &mut sol.loads),
+            3 => pass(&free[..3], &mut sol.loads),
+            4 => pass(&free[..4], &mut sol.loads),
+            _ => pass(free, &mut sol.loads),
+        }
         for k in 0..dof {
             sol.static_capacity[k] = match &levels[k] {
                 Some([at_static, _]) => {
@@ -961,14 +1007,14 @@ impl Dynamics {
         let mut factor = [[0.0; D]; D];
         factor.as_flattened_mut().copy_from_slice(&mass[..D * D]);
         let factor = factor.as_flattened_mut();
-        if !ldlt(factor, D) {
+        if !cholesky(factor, D) {
             return Err(SimError::SingularMassMatrix { time: self.time });
         }
         let mut qdd = [0.0; D];
         for k in 0..D {
             qdd[k] = -self.bias[k] + self.applied.generalized.get(k).copied().unwrap_or(0.0);
         }
-        ldlt_solve(factor, D, &mut qdd);
+        cholesky_solve(factor, D, &mut qdd);
         self.sol.qdd.copy_from_slice(&qdd);
         self.clear_free();
         Ok(())
@@ -980,7 +1026,7 @@ impl Dynamics {
         let mass = self.mass.as_slice();
         // M is symmetric: its column-major storage is also its row-major one.
         self.factor[..dof * dof].copy_from_slice(&mass[..dof * dof]);
-        if !ldlt(&mut self.factor[..dof * dof], dof) {
+        if !cholesky(&mut self.factor[..dof * dof], dof) {
             return Err(SimError::SingularMassMatrix { time: self.time });
         }
         let sol = &mut self.sol;
@@ -991,7 +1037,7 @@ impl Dynamics {
         for (x, q) in qdd.iter_mut().zip(&self.applied.generalized) {
             *x += q;
         }
-        ldlt_solve(&self.factor[..dof * dof], dof, qdd);
+        cholesky_solve(&self.factor[..dof * dof], dof, qdd);
         self.clear_free();
         Ok(())
     }
@@ -1020,7 +1066,9 @@ impl Dynamics {
 
 /// [`Dynamics::loads_into`] on the workspace's parts (so that [`Dynamics::solve`] can write the
 /// solution while it reads them).
+/// (Inlined: called with `free` of a constant length, the loops over the free joints unroll.)
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn reaction_pass(
     kin: &Kinematics,
     free: &[usize],
@@ -1041,9 +1089,12 @@ fn reaction_pass(
         let bk = &kin.bodies[j];
         let mut a = bk.com_acceleration;
         let mut alpha = bk.alpha;
-        for k in 0..reach[j] {
-            a += jv[j * dof + k] * qdd[k];
-            alpha += kin.bodies[free[k]].axis * qdd[k];
+        let (jv, reach) = (&jv[j * dof..(j + 1) * dof], reach[j]);
+        for k in 0..dof {
+            if k < reach {
+                a += jv[k] * qdd[k];
+                alpha += kin.bodies[free[k]].axis * qdd[k];
+            }
         }
         let mut f = (a - g) * chain.bodies[j].mass;
         if let Some(external) = external.get(j) {
@@ -1143,25 +1194,23 @@ fn lu_solve(a: &mut [f64], n: usize, b: &mut [f64]) -> bool {
     true
 }
 
-/// In-place factor `A = L D Lᵀ` of a symmetric matrix (row-major n×n): L unit lower
-/// triangular below the diagonal, D on it. False if A is not positive definite (a pivot
-/// d ≤ 0 or NaN). Unlike Cholesky it takes no square roots: for the crane's 2 × 2 mass matrix
-/// the chain of dependent square roots and divisions was the longest latency of an evaluation.
+/// In-place Cholesky factor (lower triangle, row-major n×n). False if not positive definite.
 #[inline(always)]
-fn ldlt(a: &mut [f64], n: usize) -> bool {
+fn cholesky(a: &mut [f64], n: usize) -> bool {
     for j in 0..n {
         let mut d = a[j * n + j];
         for k in 0..j {
-            d -= a[j * n + k] * a[j * n + k] * a[k * n + k];
+            d -= a[j * n + k] * a[j * n + k];
         }
         if !(d > 0.0) {
             return false;
         }
+        let d = d.sqrt();
         a[j * n + j] = d;
         for i in j + 1..n {
             let mut s = a[i * n + j];
             for k in 0..j {
-                s -= a[i * n + k] * a[j * n + k] * a[k * n + k];
+                s -= a[i * n + k] * a[j * n + k];
             }
             a[i * n + j] = s / d;
         }
@@ -1169,22 +1218,22 @@ fn ldlt(a: &mut [f64], n: usize) -> bool {
     true
 }
 
-/// Solve L D Lᵀ x = b in place with the factor from [`ldlt`].
+/// Solve L Lᵀ x = b in place with the factor from [`cholesky`].
 #[inline(always)]
-fn ldlt_solve(l: &[f64], n: usize, b: &mut [f64]) {
+fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
     for i in 0..n {
         let mut s = b[i];
         for k in 0..i {
             s -= l[i * n + k] * b[k];
         }
-        b[i] = s;
+        b[i] = s / l[i * n + i];
     }
     for i in (0..n).rev() {
-        let mut s = b[i] / l[i * n + i];
+        let mut s = b[i];
         for k in i + 1..n {
             s -= l[k * n + i] * b[k];
         }
-        b[i] = s;
+        b[i] = s / l[i * n + i];
     }
 }
 
@@ -1386,10 +1435,10 @@ mod tests {
         }
     }
 
-    /// The L D Lᵀ factor solves symmetric positive definite systems and refuses a matrix that
-    /// is not positive definite.
+    /// The Cholesky factor solves symmetric positive definite systems and refuses a matrix
+    /// that is not positive definite.
     #[test]
-    fn ldlt_solves_positive_definite_systems() {
+    fn cholesky_solves_positive_definite_systems() {
         let mut rng = Lcg(5);
         for n in 1..=5 {
             for _ in 0..50 {
@@ -1407,16 +1456,16 @@ mod tests {
                     .map(|i| (0..n).map(|k| a[i * n + k] * x[k]).sum())
                     .collect();
                 let mut f = a.clone();
-                assert!(ldlt(&mut f, n));
-                ldlt_solve(&f, n, &mut y);
+                assert!(cholesky(&mut f, n));
+                cholesky_solve(&f, n, &mut y);
                 for i in 0..n {
                     assert!((y[i] - x[i]).abs() < 1e-12, "n = {n}: {} vs {}", y[i], x[i]);
                 }
             }
         }
-        assert!(!ldlt(&mut [1.0, 2.0, 2.0, 4.0], 2));
-        assert!(!ldlt(&mut [-1.0], 1));
-        assert!(!ldlt(&mut [f64::NAN], 1));
+        assert!(!cholesky(&mut [1.0, 2.0, 2.0, 4.0], 2));
+        assert!(!cholesky(&mut [-1.0], 1));
+        assert!(!cholesky(&mut [f64::NAN], 1));
     }
 
     /// Gaussian elimination (written out for n = 2) solves its systems, pivoting where the

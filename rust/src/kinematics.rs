@@ -324,24 +324,29 @@ fn body_step(
     // at rest on one; a joint that does not turn): x + (±0) = x, so the numbers are those
     // of the full formulas. A NaN is never zero and still spreads.
     let parent_turns = w_p != zero || al_p != zero;
-    let origin_acceleration = if parent_turns {
-        a_p + al_p.cross(&r) + w_p.cross(&w_p.cross(&r))
-    } else {
-        a_p
-    };
+    let mut origin_acceleration = a_p;
+    if al_p != zero {
+        origin_acceleration += al_p.cross(&r);
+    }
+    if w_p != zero {
+        origin_acceleration += w_p.cross(&w_p.cross(&r));
+    }
     let rotation = if plan.identity {
         rot_p
     } else {
         let (s, c) = plan.fixed_angle.unwrap_or_else(|| angle.sin_cos());
         rotate(&rot_p, plan.axis, &joint.axis, s, c)
     };
-    let (omega, alpha) = if qd == 0.0 && qdd == 0.0 {
-        (w_p, al_p)
-    } else if w_p == zero {
-        (w_p + z * qd, al_p + z * qdd)
-    } else {
-        (w_p + z * qd, al_p + z * qdd + w_p.cross(&z) * qd)
-    };
+    let (mut omega, mut alpha) = (w_p, al_p);
+    if qd != 0.0 {
+        omega += z * qd;
+    }
+    if qdd != 0.0 {
+        alpha += z * qdd; // a driven joint's; a free joint's q̈ enters through the Jacobians
+    }
+    if qd != 0.0 && w_p != zero {
+        alpha += w_p.cross(&z) * qd;
+    }
     let rho = plan.com.rotate(&rotation, &body.com);
     let mut com_acceleration = origin_acceleration;
     if alpha != zero {

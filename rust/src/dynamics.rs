@@ -810,15 +810,16 @@ impl Dynamics {
                 force_tau[r][c] = d;
             }
         }
-        // Each slipping joint's level constants, −sgn θ̇ and axis, looked up once.
-        let mut constants = [None; D];
+        // Each slipping joint's level constants (by reference: no copies) and −sgn θ̇, looked
+        // up once.
+        let mut constants: [Option<&LevelConstants>; D] = [None; D];
         let mut sign = [0.0; D];
         for r in 0..ns {
             let k = slipping[r];
             let Mode::Slip { dir, in_band } = modes[k] else {
                 unreachable!("no joint is stuck")
             };
-            constants[r] = levels[k].as_ref().map(|l| l[usize::from(!in_band)]);
+            constants[r] = levels[k].as_ref().map(|l| &l[usize::from(!in_band)]);
             sign[r] = -dir.sign();
         }
         let mut tau = [0.0; D];
@@ -834,9 +835,7 @@ impl Dynamics {
             let mut scale: f64 = 1.0;
             for r in 0..ns {
                 let k = slipping[r];
-                let constants = constants[r]
-                    .as_ref()
-                    .expect("slipping joints have friction");
+                let constants = constants[r].expect("slipping joints have friction");
                 let mut force = force0[r];
                 for c in 0..ns {
                     force += force_tau[r][c] * tau[c];

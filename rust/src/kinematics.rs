@@ -255,7 +255,7 @@ impl Kinematics {
     fn begin(&mut self, chain: &Chain, t: f64, anchor: f64, q: &[f64], qd: &[f64]) -> Parent {
         debug_assert!(self.belongs_to(chain), "kinematics made for another chain");
         if !self.static_base {
-            self.base = chain.base.state_at(t, anchor);
+            chain.base.state_into(t, anchor, &mut self.base);
         }
         let mut k = 0;
         for (i, (joint, plan)) in chain.joints.iter().zip(&self.plan).enumerate() {

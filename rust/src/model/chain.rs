@@ -132,15 +132,31 @@ impl Base {
 
     /// The base's motion at time t on the inputs' smooth pieces containing `anchor`.
     pub fn state_at(&self, t: f64, anchor: f64) -> BaseState {
+        let z = Vector3::zeros();
+        let mut state = BaseState {
+            position: z,
+            velocity: z,
+            acceleration: z,
+            rotation: Matrix3::identity(),
+            omega: z,
+            alpha: z,
+        };
+        self.state_into(t, anchor, &mut state);
+        state
+    }
+
+    /// [`Base::state_at`] written into `state` (the RHS does this at every evaluation: no
+    /// copy of the whole state).
+    pub fn state_into(&self, t: f64, anchor: f64, state: &mut BaseState) {
         match self {
-            Base::Fixed { position, rotation } => BaseState {
-                position: *position,
-                velocity: Vector3::zeros(),
-                acceleration: Vector3::zeros(),
-                rotation: *rotation.matrix(),
-                omega: Vector3::zeros(),
-                alpha: Vector3::zeros(),
-            },
+            Base::Fixed { position, rotation } => {
+                state.position = *position;
+                state.velocity = Vector3::zeros();
+                state.acceleration = Vector3::zeros();
+                state.rotation = *rotation.matrix();
+                state.omega = Vector3::zeros();
+                state.alpha = Vector3::zeros();
+            }
             Base::BoomTip {
                 slew,
                 radius,
@@ -153,18 +169,13 @@ impl Base {
                 // Derivatives of (ρ cos φ, ρ sin φ, h), including Coriolis 2ρ̇φ̇ and centripetal ρφ̇².
                 let ar = ddrho - rho * dphi * dphi;
                 let at = 2.0 * drho * dphi + rho * ddphi;
-                BaseState {
-                    position: Vector3::new(rho * c, rho * s, h),
-                    velocity: Vector3::new(
-                        drho * c - rho * dphi * s,
-                        drho * s + rho * dphi * c,
-                        dh,
-                    ),
-                    acceleration: Vector3::new(ar * c - at * s, ar * s + at * c, ddh),
-                    rotation: Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0),
-                    omega: Vector3::new(0.0, 0.0, dphi),
-                    alpha: Vector3::new(0.0, 0.0, ddphi),
-                }
+                state.position = Vector3::new(rho * c, rho * s, h);
+                state.velocity =
+                    Vector3::new(drho * c - rho * dphi * s, drho * s + rho * dphi * c, dh);
+                state.acceleration = Vector3::new(ar * c - at * s, ar * s + at * c, ddh);
+                state.rotation = Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
+                state.omega = Vector3::new(0.0, 0.0, dphi);
+                state.alpha = Vector3::new(0.0, 0.0, ddphi);
             }
         }
     }

@@ -1006,14 +1006,14 @@ impl Dynamics {
         let mut factor = [[0.0; D]; D];
         factor.as_flattened_mut().copy_from_slice(&mass[..D * D]);
         let factor = factor.as_flattened_mut();
-        if !cholesky(factor, D) {
+        if !ldlt(factor, D) {
             return Err(SimError::SingularMassMatrix { time: self.time });
         }
         let mut qdd = [0.0; D];
         for k in 0..D {
             qdd[k] = -self.bias[k] + self.applied.generalized.get(k).copied().unwrap_or(0.0);
         }
-        cholesky_solve(factor, D, &mut qdd);
+        ldlt_solve(factor, D, &mut qdd);
         self.sol.qdd.copy_from_slice(&qdd);
         self.clear_free();
         Ok(())
@@ -1025,7 +1025,7 @@ impl Dynamics {
         let mass = self.mass.as_slice();
         // M is symmetric: its column-major storage is also its row-major one.
         self.factor[..dof * dof].copy_from_slice(&mass[..dof * dof]);
-        if !cholesky(&mut self.factor[..dof * dof], dof) {
+        if !ldlt(&mut self.factor[..dof * dof], dof) {
             return Err(SimError::SingularMassMatrix { time: self.time });
         }
         let sol = &mut self.sol;
@@ -1036,7 +1036,7 @@ impl Dynamics {
         for (x, q) in qdd.iter_mut().zip(&self.applied.generalized) {
             *x += q;
         }
-        cholesky_solve(&self.factor[..dof * dof], dof, qdd);
+        ldlt_solve(&self.factor[..dof * dof], dof, qdd);
         self.clear_free();
         Ok(())
     }
@@ -1191,6 +1191,53 @@ fn lu_solve(a: &mut [f64], n: usize, b: &mut [f64]) -> bool {
         b[i] = s / a[i * n + i];
     }
     true
+}
+
+/// In-place factor `A = L D Lᵀ` of a symmetric matrix (row-major n×n): L unit lower
+/// triangular below the diagonal, D on it. False if A is not positive definite (a pivot
+/// d ≤ 0 or NaN). Unlike [`cholesky`] it takes no square roots: where nothing but q̈ is wanted
+/// ([`Dynamics::solve_free`]) the chain of dependent square roots and divisions of a Cholesky
+/// solve was the longest latency of an evaluation. (The friction loops keep [`cholesky`]: L D Lᵀ
+/// there moves the last bits of the paper run, and with them its pinned step count.)
+#[inline(always)]
+fn ldlt(a: &mut [f64], n: usize) -> bool {
+    for j in 0..n {
+        let mut d = a[j * n + j];
+        for k in 0..j {
+            d -= a[j * n + k] * a[j * n + k] * a[k * n + k];
+        }
+        if !(d > 0.0) {
+            return false;
+        }
+        a[j * n + j] = d;
+        for i in j + 1..n {
+            let mut s = a[i * n + j];
+            for k in 0..j {
+                s -= a[i * n + k] * a[j * n + k] * a[k * n + k];
+            }
+            a[i * n + j] = s / d;
+        }
+    }
+    true
+}
+
+/// Solve L D Lᵀ x = b in place with the factor from [`ldlt`].
+#[inline(always)]
+fn ldlt_solve(l: &[f64], n: usize, b: &mut [f64]) {
+    for i in 0..n {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= l[i * n + k] * b[k];
+        }
+        b[i] = s;
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i] / l[i * n + i];
+        for k in i + 1..n {
+            s -= l[k * n + i] * b[k];
+        }
+        b[i] = s;
+    }
 }
 
 /// In-place Cholesky factor (lower triangle, row-major n×n). False if not positive definite.
@@ -1465,6 +1512,39 @@ mod tests {
         assert!(!cholesky(&mut [1.0, 2.0, 2.0, 4.0], 2));
         assert!(!cholesky(&mut [-1.0], 1));
         assert!(!cholesky(&mut [f64::NAN], 1));
+    }
+
+    /// The L D Lᵀ factor solves symmetric positive definite systems and refuses a matrix that
+    /// is not positive definite.
+    #[test]
+    fn ldlt_solves_positive_definite_systems() {
+        let mut rng = Lcg(5);
+        for n in 1..=5 {
+            for _ in 0..50 {
+                // A = B Bᵀ + n·I: symmetric positive definite.
+                let b: Vec<f64> = (0..n * n).map(|_| rng.next(-1.0, 1.0)).collect();
+                let a: Vec<f64> = (0..n * n)
+                    .map(|ik| {
+                        let (i, k) = (ik / n, ik % n);
+                        let bb: f64 = (0..n).map(|m| b[i * n + m] * b[k * n + m]).sum();
+                        bb + if i == k { n as f64 } else { 0.0 }
+                    })
+                    .collect();
+                let x: Vec<f64> = (0..n).map(|_| rng.next(-2.0, 2.0)).collect();
+                let mut y: Vec<f64> = (0..n)
+                    .map(|i| (0..n).map(|k| a[i * n + k] * x[k]).sum())
+                    .collect();
+                let mut f = a.clone();
+                assert!(ldlt(&mut f, n));
+                ldlt_solve(&f, n, &mut y);
+                for i in 0..n {
+                    assert!((y[i] - x[i]).abs() < 1e-12, "n = {n}: {} vs {}", y[i], x[i]);
+                }
+            }
+        }
+        assert!(!ldlt(&mut [1.0, 2.0, 2.0, 4.0], 2));
+        assert!(!ldlt(&mut [-1.0], 1));
+        assert!(!ldlt(&mut [f64::NAN], 1));
     }
 
     /// Gaussian elimination (written out for n = 2) solves its systems, pivoting where the

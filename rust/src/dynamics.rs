@@ -22,6 +22,22 @@
 //! The named sources of generalized force ([`crate::sources`]) enter in two places only: their
 //! generalized forces `Q = Σ_s Q_s` on the right-hand side, `M q̈ = τ_f + Q − h`, and their body
 //! forces in the reaction pass (`F_j = Σ_{i≥j} (m_i(a_i − g) − F_i)`, MODEL.md §9).
+//!
+//! **Paths.** The sums above exist once, in two shapes that tests hold against each other
+//! (`fixed_size_path_matches_general_path`): the general one for any chain, and for chains of
+//! up to 4 free joints the same sums on the stack, unrolled (`accumulate_fixed`,
+//! `force_affine_fixed`, `moving_loop`, the reaction pass with a constant number of joints).
+//! [`Dynamics::solve`] then takes one of three ways:
+//!
+//! - q̈ only (no friction, no output row, a drive at rest): `q̈ = M⁻¹(Q − h)` by an L D Lᵀ
+//!   factor, and the bodies' velocities are not even computed (q̈ does not depend on them);
+//! - every joint moving: the friction loop of `moving_loop` (Cholesky factor, Newton on the
+//!   slipping joints' moments with the capacity constants of [`LevelConstants`]);
+//! - some joint stuck, or more than 4 free joints: the general `friction_loop`.
+//!
+//! The kinematics leaves out products with a factor that is exactly zero (a parent at rest, a
+//! joint that does not turn, the zero components of a joint offset or a centre of mass):
+//! `x + (±0) = x`, so the numbers are those of the full formulas.
 
 use nalgebra::{DMatrix, DVector, Vector3};
 
@@ -1135,7 +1151,9 @@ fn inertial_moment(
 }
 
 /// Solve A x = b in place by Gaussian elimination with partial pivoting (row-major n×n, `a`
-/// is destroyed). False if A is singular.
+/// is destroyed). False if A is singular. (Inlined: in the friction loop of two joints the
+/// call cost as much as the n = 2 case itself.)
+#[inline(always)]
 fn lu_solve(a: &mut [f64], n: usize, b: &mut [f64]) -> bool {
     if let (2, [a00, a01, a10, a11], [b0, b1]) = (n, &mut a[..], &mut b[..]) {
         // The steps below for n = 2, written out (the friction loop of two slipping joints).

@@ -13,6 +13,11 @@
 //!
 //! with q̈_j the prescribed acceleration of a driven joint and 0 for a free one; the free
 //! joints' contributions are added through the Jacobians in [`crate::dynamics`].
+//!
+//! Products with a factor that is exactly zero are left out (a parent at rest, a joint that
+//! does not turn, the zero components of an offset or a centre): `x + (±0) = x`, so the numbers
+//! are those of the full recursion. Where only q̈ is wanted the velocities v_oj, v_Cj are not
+//! computed at all (they read NaN; see [`crate::dynamics::Dynamics::outputs_wanted`]).
 
 use nalgebra::{Matrix3, Unit, Vector3};
 

@@ -422,6 +422,58 @@ impl Mode {
 mod tests {
     use super::*;
 
+    /// The constants found once give the numbers of the formulas of §5 to the last bit, with
+    /// and without the friction circle, the ring and a brake, at both levels.
+    #[test]
+    fn level_constants_give_the_formulas_bit_for_bit() {
+        let mut seed = 9_u64;
+        let mut next = |lo: f64, hi: f64| {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            lo + (hi - lo) * ((seed >> 11) as f64 / (1u64 << 53) as f64)
+        };
+        for base in [JointFriction::PAPER_OMEGA, JointFriction::PAPER_P] {
+            for (circle, ring, brake) in [
+                (true, true, 0.0),
+                (false, true, 7.0),
+                (true, false, 3.0),
+                (false, false, 0.0),
+            ] {
+                let fr = JointFriction {
+                    friction_circle: circle,
+                    ring,
+                    brake_static: brake,
+                    brake_kinetic: 0.5 * brake,
+                    ..base
+                };
+                for level in [Level::Static, Level::Kinetic] {
+                    let c = fr.level(level);
+                    for _ in 0..100 {
+                        let force = nalgebra::Vector3::new(
+                            next(-3e3, 3e3),
+                            next(-3e3, 3e3),
+                            next(-3e3, 3e3),
+                        );
+                        let axis = nalgebra::Vector3::new(next(-1.0, 1.0), next(-1.0, 1.0), 0.5)
+                            .normalize();
+                        let axial = force.dot(&axis);
+                        let radial = (force - axis * axial).norm();
+                        let (mu, m_b) = (fr.mu_at(level), fr.brake_at(level));
+                        assert_eq!(
+                            c.capacity(radial, axial),
+                            fr.capacity(mu, radial, axial) + m_b
+                        );
+                        let (capacity, gradient) = c.capacity_and_gradient(&force, &axis);
+                        let g = fr.capacity_gradient(mu, &force, &axis);
+                        assert!((capacity - fr.capacity_at(level, radial, axial)).abs() <= 1e-12);
+                        assert!((gradient - g).norm() <= 1e-15, "{gradient} vs {g}");
+                    }
+                }
+            }
+        }
+    }
+
     #[test]
     fn ring_formula_is_the_annulus() {
         let f = JointFriction {

@@ -516,6 +516,39 @@ mod plan_tests {
     use crate::drive::{Input, Profile};
     use crate::model::CraneSpec;
 
+    /// Without the velocities everything else is what the full update gives, bit for bit, and
+    /// the velocities read NaN.
+    #[test]
+    fn leaving_out_the_velocities_changes_nothing_else() {
+        let mut spec = CraneSpec::paper(false);
+        spec.slew = Input::fixed(0.4);
+        spec.rotation = Input::fixed(0.0);
+        for chain in [
+            Chain::crane(spec).unwrap(),
+            Chain::crane(CraneSpec::paper(true)).unwrap(),
+        ] {
+            let (mut full, mut part) = (Kinematics::new(&chain), Kinematics::new(&chain));
+            for (t, q, qd) in [
+                (0.0, [0.0, 0.0], [0.0, 0.0]),
+                (5.3, [0.3, -0.2], [0.7, -1.1]),
+            ] {
+                full.update(&chain, t, t, &q, &qd);
+                part.update_with(&chain, t, t, &q, &qd, false);
+                for (x, y) in full.bodies.iter().zip(&part.bodies) {
+                    assert!(y
+                        .origin_velocity
+                        .iter()
+                        .chain(&y.com_velocity)
+                        .all(|v| v.is_nan()));
+                    let mut y = *y;
+                    y.origin_velocity = x.origin_velocity;
+                    y.com_velocity = x.com_velocity;
+                    assert_eq!(*x, y);
+                }
+            }
+        }
+    }
+
     /// A storage made for one chain refuses another (debug builds): its shortcuts would not hold.
     #[cfg(debug_assertions)]
     #[test]

@@ -150,6 +150,9 @@ pub struct Dynamics {
     /// drive's power ([`Dynamics::solve`] computes them), a source (air drag), a moving drive.
     /// Else, with [`Dynamics::outputs_wanted`] off, the fixed-size path leaves them out.
     needs_velocities: bool,
+    /// The base and every driven joint are at rest for the whole run (constant inputs): the
+    /// drive never does work, and [`Dynamics::solve`] need not ask.
+    drive_static: bool,
     /// Take the general path even for a chain of ≤ 4 free joints (tests hold the two against
     /// each other).
     general_only: bool,
@@ -222,6 +225,11 @@ impl Dynamics {
         let reach = (0..n)
             .map(|j| free.iter().filter(|&&i| i <= j).count())
             .collect();
+        let drive_static = chain.base.is_static()
+            && chain.joints.iter().all(|j| match &j.kind {
+                JointKind::Driven(input) => input.constant_value().is_some(),
+                JointKind::Free => true,
+            });
         let levels = free
             .iter()
             .map(|&i| {
@@ -250,11 +258,8 @@ impl Dynamics {
             has_friction: chain.joints.iter().any(|j| j.friction.is_some()),
             needs_velocities: chain.joints.iter().any(|j| j.friction.is_some())
                 || !chain.sources.is_empty()
-                || !chain.base.is_static()
-                || chain.joints.iter().any(|j| match &j.kind {
-                    JointKind::Driven(input) => input.constant_value().is_none(),
-                    JointKind::Free => false,
-                }),
+                || !drive_static,
+            drive_static,
             has_brake: chain.has_brake(),
             outputs_wanted: true,
             free_cleared: false,
@@ -577,7 +582,10 @@ impl Dynamics {
     ) -> Result<&Solution, SimError> {
         // The reactions are needed for friction, for the drive's power (a moving base or driven
         // joint) and when asked for (output rows); without them q̈ = −M⁻¹h is all there is.
-        if !self.has_friction && !self.outputs_wanted && !self.drive_moves(chain) {
+        if !self.has_friction
+            && !self.outputs_wanted
+            && (self.drive_static || !self.drive_moves(chain))
+        {
             return self.solve_free().map(|()| &self.sol);
         }
         self.free_cleared = false;

@@ -82,6 +82,9 @@ pub struct Kinematics {
     pub rate: Vec<f64>,
     /// Prescribed acceleration of driven joints, 0 for free ones [rad/s²].
     pub driven_acceleration: Vec<f64>,
+    /// (sin q, cos q) of every joint at the last update, all found before the pass from the
+    /// base: the calls are independent of one another and of the pass, and run side by side.
+    trig: Vec<(f64, f64)>,
     /// What is known about each joint and body before the run (see [`Plan`]).
     plan: Vec<Plan>,
     /// The base does not move (a fixed base, or a boom tip with constant inputs): its state
@@ -195,12 +198,14 @@ impl Kinematics {
                 *a = input.constant_value().unwrap_or(0.0);
             }
         }
+        let trig = angle.iter().map(|a| a.sin_cos()).collect();
         Kinematics {
             base: chain.base.state(0.0),
             bodies: vec![BodyKinematics::default(); n],
             angle,
             rate: vec![0.0; n],
             driven_acceleration: vec![0.0; n],
+            trig,
             plan: chain
                 .joints
                 .iter()
@@ -230,13 +235,13 @@ impl Kinematics {
         velocities: bool,
     ) {
         let mut parent = self.begin(chain, t, anchor, q, qd);
-        for (((joint, body), (bk, plan)), ((&angle, &qd), &qdd)) in chain
+        for (((joint, body), (bk, plan)), ((&trig, &qd), &qdd)) in chain
             .joints
             .iter()
             .zip(&chain.bodies)
             .zip(self.bodies.iter_mut().zip(&self.plan))
             .zip(
-                self.angle
+                self.trig
                     .iter()
                     .zip(&self.rate)
                     .zip(&self.driven_acceleration),
@@ -246,7 +251,7 @@ impl Kinematics {
                 joint,
                 body,
                 plan,
-                (angle, qd, qdd),
+                (trig, qd, qdd),
                 bk,
                 &mut parent,
                 velocities,
@@ -269,6 +274,7 @@ impl Kinematics {
                     self.angle[i] = q[k];
                     self.rate[i] = qd[k];
                     self.driven_acceleration[i] = 0.0;
+                    self.trig[i] = q[k].sin_cos();
                     k += 1;
                 }
                 JointKind::Driven(_) if plan.fixed_angle.is_some() => {
@@ -279,6 +285,7 @@ impl Kinematics {
                     self.angle[i] = a;
                     self.rate[i] = r;
                     self.driven_acceleration[i] = acc;
+                    self.trig[i] = a.sin_cos();
                 }
             }
         }
@@ -295,7 +302,7 @@ impl Kinematics {
 }
 
 /// One step of the pass from the base (the recursion of the module docs): body j from its
-/// parent's frame, which becomes body j's. `state` is the joint's (angle, rate, prescribed
+/// parent's frame, which becomes body j's, from the joint's ((sin q, cos q), rate, prescribed
 /// acceleration). Without `velocities` the velocities of the joint point and of the centre are
 /// not computed (q̈ does not depend on them) and read NaN.
 #[inline(always)]
@@ -303,7 +310,7 @@ fn body_step(
     joint: &crate::model::Joint,
     body: &crate::model::Body,
     plan: &Plan,
-    (angle, qd, qdd): (f64, f64, f64),
+    ((sin, cos), qd, qdd): ((f64, f64), f64, f64),
     bk: &mut BodyKinematics,
     parent: &mut Parent,
     velocities: bool,
@@ -339,8 +346,7 @@ fn body_step(
     let rotation = if plan.identity {
         rot_p
     } else {
-        let (s, c) = plan.fixed_angle.unwrap_or_else(|| angle.sin_cos());
-        rotate(&rot_p, plan.axis, &joint.axis, s, c)
+        rotate(&rot_p, plan.axis, &joint.axis, sin, cos)
     };
     let (mut omega, mut alpha) = (w_p, al_p);
     if qd != 0.0 {

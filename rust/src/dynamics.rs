@@ -22,13 +22,29 @@
 //! The named sources of generalized force ([`crate::sources`]) enter in two places only: their
 //! generalized forces `Q = Σ_s Q_s` on the right-hand side, `M q̈ = τ_f + Q − h`, and their body
 //! forces in the reaction pass (`F_j = Σ_{i≥j} (m_i(a_i − g) − F_i)`, MODEL.md §9).
+//!
+//! **Paths.** The sums above exist once, in two shapes that tests hold against each other
+//! (`fixed_size_path_matches_general_path`): the general one for any chain, and for chains of
+//! up to 4 free joints the same sums on the stack, unrolled (`accumulate_fixed`,
+//! `force_affine_fixed`, `moving_loop`, the reaction pass with a constant number of joints).
+//! [`Dynamics::solve`] then takes one of three ways:
+//!
+//! - q̈ only (no friction, no output row, a drive at rest): `q̈ = M⁻¹(Q − h)` by an L D Lᵀ
+//!   factor, and the bodies' velocities are not even computed (q̈ does not depend on them);
+//! - every joint moving: the friction loop of `moving_loop` (Cholesky factor, Newton on the
+//!   slipping joints' moments with the capacity constants of [`LevelConstants`]);
+//! - some joint stuck, or more than 4 free joints: the general `friction_loop`.
+//!
+//! The kinematics leaves out products with a factor that is exactly zero (a parent at rest, a
+//! joint that does not turn, the zero components of a joint offset or a centre of mass):
+//! `x + (±0) = x`, so the numbers are those of the full formulas.
 
 use nalgebra::{DMatrix, DVector, Vector3};
 
 use crate::error::SimError;
-use crate::friction::{Level, Mode};
+use crate::friction::{Level, LevelConstants, Mode};
 use crate::kinematics::Kinematics;
-use crate::model::Chain;
+use crate::model::{Chain, JointKind};
 
 /// Force and moment a joint transmits from its parent to its body (world frame).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -121,6 +137,8 @@ pub struct Dynamics {
     reach: Vec<usize>,
     /// I_j z_k of the body in hand (scratch of [`Dynamics::update`]).
     inertia_axis: Vec<Vector3<f64>>,
+    /// ω_j × I_j ω_j of each body at the last update [N·m] (the reaction pass reuses it).
+    gyroscopic: Vec<Vector3<f64>>,
     /// Axis z and point o of each free joint at the last update (world frame).
     free_frames: Vec<(Vector3<f64>, Vector3<f64>)>,
     /// A[j·dof + k] = Σ_{i≥j} m_i Jv_ik: ∂F_j/∂q̈_k, how joint j's force depends on q̈_k.
@@ -128,6 +146,13 @@ pub struct Dynamics {
     /// F⁰_j = Σ_{i≥j} (m_i (a⁰_i − g) − F_i): joint j's force at q̈ = 0, so that
     /// `F_j = F⁰_j + Σ_k A_jk q̈_k` (with friction only).
     force_bias: Vec<Vector3<f64>>,
+    /// Something besides q̈ may read the bodies' velocities after an update: friction and the
+    /// drive's power ([`Dynamics::solve`] computes them), a source (air drag), a moving drive.
+    /// Else, with [`Dynamics::outputs_wanted`] off, the fixed-size path leaves them out.
+    needs_velocities: bool,
+    /// The base and every driven joint are at rest for the whole run (constant inputs): the
+    /// drive never does work, and [`Dynamics::solve`] need not ask.
+    drive_static: bool,
     /// Take the general path even for a chain of ≤ 4 free joints (tests hold the two against
     /// each other).
     general_only: bool,
@@ -141,13 +166,18 @@ pub struct Dynamics {
     sol: Solution,
     /// Scratch of [`Dynamics::solve`], kept to avoid allocating in the hot path.
     scratch: Scratch,
+    /// The capacity's constants of each free joint with friction, at the static and the
+    /// kinetic level (`[static, kinetic]`), found once.
+    levels: Vec<Option<[LevelConstants; 2]>>,
     /// Whether any joint carries friction (else the force Jacobian is not needed).
     has_friction: bool,
     /// Whether any joint carries a link brake (its power is integrated apart).
     pub has_brake: bool,
     /// Whether the evaluation serves an output row: [`Dynamics::solve`] then computes the
-    /// joint loads even when nothing in the motion needs them. True by default; the
-    /// integrator's RHS turns it off.
+    /// joint loads even when nothing in the motion needs them, and [`Dynamics::update`] the
+    /// bodies' velocities (without it, a frictionless chain without sources on a drive at
+    /// rest may leave them NaN: q̈ does not need them). True by default; the integrator's RHS
+    /// turns it off.
     pub outputs_wanted: bool,
     /// The solution's loads, capacities and moments were zeroed by the frictionless fast path
     /// and not written since.
@@ -195,12 +225,26 @@ impl Dynamics {
         let reach = (0..n)
             .map(|j| free.iter().filter(|&&i| i <= j).count())
             .collect();
+        let drive_static = chain.base.is_static()
+            && chain.joints.iter().all(|j| match &j.kind {
+                JointKind::Driven(input) => input.constant_value().is_some(),
+                JointKind::Free => true,
+            });
+        let levels = free
+            .iter()
+            .map(|&i| {
+                chain.joints[i]
+                    .friction
+                    .map(|fr| [fr.level(Level::Static), fr.level(Level::Kinetic)])
+            })
+            .collect();
         Dynamics {
             kin: Kinematics::new(chain),
             free,
             jv: vec![Vector3::zeros(); n * dof],
             reach,
             inertia_axis: vec![Vector3::zeros(); dof],
+            gyroscopic: vec![Vector3::zeros(); n],
             free_frames: vec![(Vector3::zeros(), Vector3::zeros()); dof],
             force_jac: vec![Vector3::zeros(); n * dof],
             force_bias: vec![Vector3::zeros(); n],
@@ -210,7 +254,12 @@ impl Dynamics {
             time: 0.0,
             factor: vec![0.0; dof * dof],
             rhs: vec![0.0; dof],
+            levels,
             has_friction: chain.joints.iter().any(|j| j.friction.is_some()),
+            needs_velocities: chain.joints.iter().any(|j| j.friction.is_some())
+                || !chain.sources.is_empty()
+                || !drive_static,
+            drive_static,
             has_brake: chain.has_brake(),
             outputs_wanted: true,
             free_cleared: false,
@@ -254,20 +303,21 @@ impl Dynamics {
     /// Kinematics, Jacobians, M and h at (t, q, q̇), drives on their pieces at `anchor`.
     pub fn update(&mut self, chain: &Chain, t: f64, anchor: f64, q: &[f64], qd: &[f64]) {
         self.time = t;
-        self.kin.update(chain, t, anchor, q, qd);
         let dof = self.free.len();
-        let g = chain.gravity;
-        // Axis and point of each free joint.
-        let kin = &self.kin;
-        for (frame, &i) in self.free_frames.iter_mut().zip(&self.free) {
-            *frame = (kin.bodies[i].axis, kin.bodies[i].origin);
-        }
         match (dof, self.general_only) {
-            (1, false) => self.accumulate_fixed::<1>(chain),
-            (2, false) => self.accumulate_fixed::<2>(chain),
-            (3, false) => self.accumulate_fixed::<3>(chain),
-            (4, false) => self.accumulate_fixed::<4>(chain),
-            _ => self.accumulate(chain),
+            (1, false) => self.accumulate_fixed::<1>(chain, t, anchor, q, qd),
+            (2, false) => self.accumulate_fixed::<2>(chain, t, anchor, q, qd),
+            (3, false) => self.accumulate_fixed::<3>(chain, t, anchor, q, qd),
+            (4, false) => self.accumulate_fixed::<4>(chain, t, anchor, q, qd),
+            _ => {
+                self.kin.update(chain, t, anchor, q, qd);
+                // Axis and point of each free joint.
+                let kin = &self.kin;
+                for (frame, &i) in self.free_frames.iter_mut().zip(&self.free) {
+                    *frame = (kin.bodies[i].axis, kin.bodies[i].origin);
+                }
+                self.accumulate(chain);
+            }
         }
         if !chain.sources.is_empty() {
             self.apply_sources(chain, t, qd);
@@ -275,6 +325,20 @@ impl Dynamics {
         if !self.has_friction {
             return;
         }
+        match (dof, self.general_only) {
+            (1, false) => self.force_affine_fixed::<1>(chain),
+            (2, false) => self.force_affine_fixed::<2>(chain),
+            (3, false) => self.force_affine_fixed::<3>(chain),
+            (4, false) => self.force_affine_fixed::<4>(chain),
+            _ => self.force_affine(chain),
+        }
+    }
+
+    /// The joints' forces as affine functions of q̈ (friction needs them): `force_jac` A and
+    /// `force_bias` F⁰, summed from the chain's end.
+    fn force_affine(&mut self, chain: &Chain) {
+        let dof = self.free.len();
+        let g = chain.gravity;
         let n = chain.bodies.len();
         for j in (0..n).rev() {
             for k in 0..dof {
@@ -299,6 +363,29 @@ impl Dynamics {
         }
     }
 
+    /// [`Dynamics::force_affine`] for `D` free joints: the same sums, the running ones in
+    /// registers.
+    fn force_affine_fixed<const D: usize>(&mut self, chain: &Chain) {
+        let g = chain.gravity;
+        let mut below = [Vector3::zeros(); D];
+        let mut next = Vector3::zeros();
+        for (j, body) in chain.bodies.iter().enumerate().rev() {
+            let m = body.mass;
+            let jv = &self.jv[j * D..(j + 1) * D];
+            for k in 0..D {
+                below[k] += jv[k] * m;
+            }
+            self.force_jac[j * D..(j + 1) * D].copy_from_slice(&below);
+            // F⁰_j: the force of joint j at q̈ = 0 (MODEL.md §4, §9).
+            let mut f = (self.kin.bodies[j].com_acceleration - g) * m;
+            if let Some(external) = self.applied.body.get(j) {
+                f -= external;
+            }
+            next = f + next;
+            self.force_bias[j] = next;
+        }
+    }
+
     /// M and h of any chain (module docs), body by body: the Jacobian columns of the free
     /// joints that move body j (`jv`), and its bias force and moment projected on them.
     fn accumulate(&mut self, chain: &Chain) {
@@ -313,7 +400,7 @@ impl Dynamics {
         for (j, (bk, body)) in kin.bodies.iter().zip(&chain.bodies).enumerate() {
             let m = body.mass;
             let force = (bk.com_acceleration - g) * m;
-            let moment = bk.inertia * bk.alpha + bk.omega.cross(&(bk.inertia * bk.omega));
+            let moment = inertial_moment(bk, &mut self.gyroscopic[j]);
             // Free joints at or before joint j move body j; Jv of the others stays zero.
             // (Slices of length `reach`: the indexing below needs no bounds checks.)
             let reach = self.reach[j];
@@ -339,43 +426,58 @@ impl Dynamics {
         }
     }
 
-    /// [`Dynamics::accumulate`] for a chain of `D` free joints (the crane's 2, any chain of up
-    /// to 4): the same sums in the same order, on the stack and unrolled. Tests hold the two
-    /// against each other.
-    fn accumulate_fixed<const D: usize>(&mut self, chain: &Chain) {
+    /// The kinematics ([`Kinematics::update`]) and [`Dynamics::accumulate`] for a chain of `D`
+    /// free joints (the crane's 2, any chain of up to 4) in one pass from the base: each body's
+    /// kinematics is summed into M and h while it is at hand, with the same sums in the same
+    /// order, on the stack and unrolled. Tests hold the two paths against each other.
+    fn accumulate_fixed<const D: usize>(
+        &mut self,
+        chain: &Chain,
+        t: f64,
+        anchor: f64,
+        q: &[f64],
+        qd: &[f64],
+    ) {
         let g = chain.gravity;
         debug_assert_eq!(self.free.len(), D);
+        // Velocities do not enter q̈: left out when nothing else can ask for them.
+        let velocities = self.outputs_wanted || self.needs_velocities;
+        self.kin.update_with(chain, t, anchor, q, qd, velocities);
         let kin = &self.kin;
-        let mut frames = [(Vector3::zeros(), Vector3::zeros()); D];
-        frames.copy_from_slice(&self.free_frames[..D]);
+        let free = &self.free[..D];
         let mut mass = [[0.0; D]; D];
         let mut bias = [0.0; D];
-        for (j, (bk, body)) in kin.bodies.iter().zip(&chain.bodies).enumerate() {
-            let m = body.mass;
+        for (j, body) in chain.bodies.iter().enumerate() {
+            let bk = &kin.bodies[j];
+            // (Computed for every body: the reaction pass reads the gyroscopic part.)
+            let moment = inertial_moment(bk, &mut self.gyroscopic[j]);
             let reach = self.reach[j];
             if reach == 0 {
                 continue;
             }
+            let m = body.mass;
             let force = (bk.com_acceleration - g) * m;
-            let moment = bk.inertia * bk.alpha + bk.omega.cross(&(bk.inertia * bk.omega));
-            let mut jv = [Vector3::zeros(); D];
+            // The free joints' frames are read where they are, not copied: copies of these
+            // 24-byte vectors stall the loads that follow them. (Loops to D, unrolled: the
+            // sums stay in registers.)
+            let jv = &mut self.jv[j * D..(j + 1) * D];
             let mut inertia_axis = [Vector3::zeros(); D];
             for k in 0..D {
                 if k < reach {
-                    let (z, o) = frames[k];
-                    jv[k] = z.cross(&(bk.com - o));
-                    bias[k] += jv[k].dot(&force) + z.dot(&moment);
-                    inertia_axis[k] = bk.inertia * z;
+                    let frame = &kin.bodies[free[k]];
+                    jv[k] = frame.axis.cross(&(bk.com - frame.origin));
+                    bias[k] += jv[k].dot(&force) + frame.axis.dot(&moment);
+                    inertia_axis[k] = bk.inertia * frame.axis;
                 }
             }
             for k in 0..D {
                 for l in 0..=k {
                     if k < reach {
-                        mass[k][l] += m * jv[k].dot(&jv[l]) + inertia_axis[k].dot(&frames[l].0);
+                        mass[k][l] +=
+                            m * jv[k].dot(&jv[l]) + inertia_axis[k].dot(&kin.bodies[free[l]].axis);
                     }
                 }
             }
-            self.jv[j * D..(j + 1) * D].copy_from_slice(&jv);
         }
         let out = self.mass.as_mut_slice();
         for k in 0..D {
@@ -439,6 +541,7 @@ impl Dynamics {
             &self.free,
             &self.reach,
             &self.jv,
+            &self.gyroscopic,
             &self.applied.body,
             chain,
             qdd,
@@ -479,7 +582,10 @@ impl Dynamics {
     ) -> Result<&Solution, SimError> {
         // The reactions are needed for friction, for the drive's power (a moving base or driven
         // joint) and when asked for (output rows); without them q̈ = −M⁻¹h is all there is.
-        if !self.has_friction && !self.outputs_wanted && !self.drive_moves(chain) {
+        if !self.has_friction
+            && !self.outputs_wanted
+            && (self.drive_static || !self.drive_moves(chain))
+        {
             return self.solve_free().map(|()| &self.sol);
         }
         self.free_cleared = false;
@@ -528,6 +634,7 @@ impl Dynamics {
             sol,
             scratch,
             applied,
+            levels,
             ..
         } = self;
         let (free, force_jac, force_bias, time) = (&*free, &*force_jac, &*force_bias, *time);
@@ -607,25 +714,18 @@ impl Dynamics {
                 for (r, &a) in slipping.iter().enumerate() {
                     let k = moving[a];
                     let i = free[k];
-                    let fr = chain.joints[i]
-                        .friction
-                        .as_ref()
-                        .expect("slipping joints have friction");
                     let Mode::Slip { dir, in_band } = modes[k] else {
                         unreachable!("moving joints slip")
                     };
-                    let level = if in_band {
-                        Level::Static
-                    } else {
-                        Level::Kinetic
-                    };
+                    let constants = &levels[k].as_ref().expect("slipping joints have friction")
+                        [usize::from(!in_band)];
                     let dforce = &force_tau[r * ns..(r + 1) * ns];
                     let mut force = force0[r];
                     for (c, &b) in slipping.iter().enumerate() {
                         force += dforce[c] * sol.tau[moving[b]];
                     }
                     let (capacity, gradient) =
-                        fr.capacity_and_gradient(level, &force, &kin.bodies[i].axis);
+                        constants.capacity_and_gradient(&force, &kin.bodies[i].axis);
                     let phi = -dir.sign() * capacity;
                     resid[r] = sol.tau[k] - phi;
                     change = change.max(resid[r].abs());
@@ -685,6 +785,7 @@ impl Dynamics {
             time,
             sol,
             applied,
+            levels,
             ..
         } = self;
         let (free, mass) = (&free[..D], mass.as_slice());
@@ -733,6 +834,18 @@ impl Dynamics {
                 force_tau[r][c] = d;
             }
         }
+        // Each slipping joint's level constants (by reference: no copies) and −sgn θ̇, looked
+        // up once.
+        let mut constants: [Option<&LevelConstants>; D] = [None; D];
+        let mut sign = [0.0; D];
+        for r in 0..ns {
+            let k = slipping[r];
+            let Mode::Slip { dir, in_band } = modes[k] else {
+                unreachable!("no joint is stuck")
+            };
+            constants[r] = levels[k].as_ref().map(|l| &l[usize::from(!in_band)]);
+            sign[r] = -dir.sign();
+        }
         let mut tau = [0.0; D];
         let mut iterations = 0;
         loop {
@@ -746,29 +859,18 @@ impl Dynamics {
             let mut scale: f64 = 1.0;
             for r in 0..ns {
                 let k = slipping[r];
-                let fr = chain.joints[free[k]]
-                    .friction
-                    .as_ref()
-                    .expect("slipping joints have friction");
-                let Mode::Slip { dir, in_band } = modes[k] else {
-                    unreachable!("no joint is stuck")
-                };
-                let level = if in_band {
-                    Level::Static
-                } else {
-                    Level::Kinetic
-                };
+                let constants = constants[r].expect("slipping joints have friction");
                 let mut force = force0[r];
                 for c in 0..ns {
                     force += force_tau[r][c] * tau[c];
                 }
                 let (capacity, gradient) =
-                    fr.capacity_and_gradient(level, &force, &kin.bodies[free[k]].axis);
-                let phi = -dir.sign() * capacity;
+                    constants.capacity_and_gradient(&force, &kin.bodies[free[k]].axis);
+                let phi = sign[r] * capacity;
                 resid[r] = tau[r] - phi;
                 change = change.max(resid[r].abs());
                 scale = scale.max(phi.abs());
-                let grad = -dir.sign() * gradient;
+                let grad = sign[r] * gradient;
                 for c in 0..ns {
                     jac[r * ns + c] = if r == c { 1.0 } else { 0.0 } - grad.dot(&force_tau[r][c]);
                 }
@@ -811,28 +913,40 @@ impl Dynamics {
             free,
             jv,
             reach,
+            gyroscopic,
             sol,
             has_brake,
             applied,
+            levels,
             ..
         } = self;
         let dof = free.len();
-        reaction_pass(
-            kin,
-            free,
-            reach,
-            jv,
-            &applied.body,
-            chain,
-            &sol.qdd,
-            &mut sol.loads,
-        );
+        let pass = |free: &[usize], loads: &mut [JointLoad]| {
+            reaction_pass(
+                kin,
+                free,
+                reach,
+                jv,
+                gyroscopic,
+                &applied.body,
+                chain,
+                &sol.qdd,
+                loads,
+            )
+        };
+        // A constant number of free joints where it is small (the loops unroll).
+        match dof {
+            1 => pass(&free[..1], &mut sol.loads),
+            2 => pass(&free[..2], &mut sol.loads),
+            3 => pass(&free[..3], &mut sol.loads),
+            4 => pass(&free[..4], &mut sol.loads),
+            _ => pass(free, &mut sol.loads),
+        }
         for k in 0..dof {
-            let joint = &chain.joints[free[k]];
-            sol.static_capacity[k] = match &joint.friction {
-                Some(fr) => {
+            sol.static_capacity[k] = match &levels[k] {
+                Some([at_static, _]) => {
                     let load = &sol.loads[free[k]];
-                    fr.capacity_at(Level::Static, load.radial(), load.axial())
+                    at_static.capacity(load.radial(), load.axial())
                 }
                 None => 0.0,
             };
@@ -908,9 +1022,25 @@ impl Dynamics {
         }
     }
 
-    /// [`Dynamics::solve_free`] for `D` free joints: the size known to the compiler.
+    /// [`Dynamics::solve_free`] for `D` free joints: the size known to the compiler, the
+    /// factor on the stack.
     fn solve_free_n<const D: usize>(&mut self) -> Result<(), SimError> {
-        self.solve_free_dyn(D)
+        let mass = self.mass.as_slice();
+        // M is symmetric: its column-major storage is also its row-major one.
+        let mut factor = [[0.0; D]; D];
+        factor.as_flattened_mut().copy_from_slice(&mass[..D * D]);
+        let factor = factor.as_flattened_mut();
+        if !ldlt(factor, D) {
+            return Err(SimError::SingularMassMatrix { time: self.time });
+        }
+        let mut qdd = [0.0; D];
+        for k in 0..D {
+            qdd[k] = -self.bias[k] + self.applied.generalized.get(k).copied().unwrap_or(0.0);
+        }
+        ldlt_solve(factor, D, &mut qdd);
+        self.sol.qdd.copy_from_slice(&qdd);
+        self.clear_free();
+        Ok(())
     }
 
     /// `q̈ = −M⁻¹h` for `dof` free joints (inlined: a constant `dof` unrolls the factor).
@@ -919,7 +1049,7 @@ impl Dynamics {
         let mass = self.mass.as_slice();
         // M is symmetric: its column-major storage is also its row-major one.
         self.factor[..dof * dof].copy_from_slice(&mass[..dof * dof]);
-        if !cholesky(&mut self.factor[..dof * dof], dof) {
+        if !ldlt(&mut self.factor[..dof * dof], dof) {
             return Err(SimError::SingularMassMatrix { time: self.time });
         }
         let sol = &mut self.sol;
@@ -930,7 +1060,15 @@ impl Dynamics {
         for (x, q) in qdd.iter_mut().zip(&self.applied.generalized) {
             *x += q;
         }
-        cholesky_solve(&self.factor[..dof * dof], dof, qdd);
+        ldlt_solve(&self.factor[..dof * dof], dof, qdd);
+        self.clear_free();
+        Ok(())
+    }
+
+    /// What the frictionless fast path leaves zero in the solution, zeroed once.
+    #[inline(always)]
+    fn clear_free(&mut self) {
+        let sol = &mut self.sol;
         if !self.free_cleared {
             // Nothing but q̈ changes from one frictionless evaluation to the next.
             sol.tau.iter_mut().for_each(|x| *x = 0.0);
@@ -941,7 +1079,6 @@ impl Dynamics {
             sol.iterations = 1;
             self.free_cleared = true;
         }
-        Ok(())
     }
 
     /// The last solution.
@@ -952,12 +1089,15 @@ impl Dynamics {
 
 /// [`Dynamics::loads_into`] on the workspace's parts (so that [`Dynamics::solve`] can write the
 /// solution while it reads them).
+/// (Inlined: called with `free` of a constant length, the loops over the free joints unroll.)
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn reaction_pass(
     kin: &Kinematics,
     free: &[usize],
     reach: &[usize],
     jv: &[Vector3<f64>],
+    gyroscopic: &[Vector3<f64>],
     external: &[Vector3<f64>],
     chain: &Chain,
     qdd: &[f64],
@@ -972,17 +1112,18 @@ fn reaction_pass(
         let bk = &kin.bodies[j];
         let mut a = bk.com_acceleration;
         let mut alpha = bk.alpha;
-        for k in 0..reach[j] {
-            a += jv[j * dof + k] * qdd[k];
-            alpha += kin.bodies[free[k]].axis * qdd[k];
+        let (jv, reach) = (&jv[j * dof..(j + 1) * dof], reach[j]);
+        for k in 0..dof {
+            if k < reach {
+                a += jv[k] * qdd[k];
+                alpha += kin.bodies[free[k]].axis * qdd[k];
+            }
         }
         let mut f = (a - g) * chain.bodies[j].mass;
         if let Some(external) = external.get(j) {
             f -= external;
         }
-        let mut moment = bk.inertia * alpha
-            + bk.omega.cross(&(bk.inertia * bk.omega))
-            + (bk.com - bk.origin).cross(&f);
+        let mut moment = bk.inertia * alpha + gyroscopic[j] + (bk.com - bk.origin).cross(&f);
         if j + 1 < n {
             moment += n_next + (kin.bodies[j + 1].origin - bk.origin).cross(&f_next);
         }
@@ -996,8 +1137,31 @@ fn reaction_pass(
     }
 }
 
+/// The bias moment `I_j α⁰_j + ω_j × I_j ω_j` of body j [N·m], with its gyroscopic part
+/// `ω_j × I_j ω_j` written to `gyroscopic`. Products with a zero α or ω are left out: they add
+/// ±0 and change no sum.
+#[inline(always)]
+fn inertial_moment(
+    bk: &crate::kinematics::BodyKinematics,
+    gyroscopic: &mut Vector3<f64>,
+) -> Vector3<f64> {
+    let zero = Vector3::zeros();
+    *gyroscopic = if bk.omega == zero {
+        zero
+    } else {
+        bk.omega.cross(&(bk.inertia * bk.omega))
+    };
+    if bk.alpha == zero {
+        *gyroscopic
+    } else {
+        bk.inertia * bk.alpha + *gyroscopic
+    }
+}
+
 /// Solve A x = b in place by Gaussian elimination with partial pivoting (row-major n×n, `a`
-/// is destroyed). False if A is singular.
+/// is destroyed). False if A is singular. (Inlined: in the friction loop of two joints the
+/// call cost as much as the n = 2 case itself.)
+#[inline(always)]
 fn lu_solve(a: &mut [f64], n: usize, b: &mut [f64]) -> bool {
     if let (2, [a00, a01, a10, a11], [b0, b1]) = (n, &mut a[..], &mut b[..]) {
         // The steps below for n = 2, written out (the friction loop of two slipping joints).
@@ -1053,6 +1217,53 @@ fn lu_solve(a: &mut [f64], n: usize, b: &mut [f64]) -> bool {
         b[i] = s / a[i * n + i];
     }
     true
+}
+
+/// In-place factor `A = L D Lᵀ` of a symmetric matrix (row-major n×n): L unit lower
+/// triangular below the diagonal, D on it. False if A is not positive definite (a pivot
+/// d ≤ 0 or NaN). Unlike [`cholesky`] it takes no square roots: where nothing but q̈ is wanted
+/// ([`Dynamics::solve_free`]) the chain of dependent square roots and divisions of a Cholesky
+/// solve was the longest latency of an evaluation. (The friction loops keep [`cholesky`]: L D Lᵀ
+/// there moves the last bits of the paper run, and with them its pinned step count.)
+#[inline(always)]
+fn ldlt(a: &mut [f64], n: usize) -> bool {
+    for j in 0..n {
+        let mut d = a[j * n + j];
+        for k in 0..j {
+            d -= a[j * n + k] * a[j * n + k] * a[k * n + k];
+        }
+        if !(d > 0.0) {
+            return false;
+        }
+        a[j * n + j] = d;
+        for i in j + 1..n {
+            let mut s = a[i * n + j];
+            for k in 0..j {
+                s -= a[i * n + k] * a[j * n + k] * a[k * n + k];
+            }
+            a[i * n + j] = s / d;
+        }
+    }
+    true
+}
+
+/// Solve L D Lᵀ x = b in place with the factor from [`ldlt`].
+#[inline(always)]
+fn ldlt_solve(l: &[f64], n: usize, b: &mut [f64]) {
+    for i in 0..n {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= l[i * n + k] * b[k];
+        }
+        b[i] = s;
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i] / l[i * n + i];
+        for k in i + 1..n {
+            s -= l[k * n + i] * b[k];
+        }
+        b[i] = s;
+    }
 }
 
 /// In-place Cholesky factor (lower triangle, row-major n×n). False if not positive definite.
@@ -1216,6 +1427,22 @@ mod tests {
         chains.push(Chain::crane(CraneSpec::paper(true)).unwrap());
         chains.push(Chain::crane(CraneSpec::paper(false)).unwrap());
         chains.push(Chain::planar_rods(4, 3.0, 0.7).unwrap());
+        // A drive at rest (the free oscillation: zero terms left out, velocities not computed
+        // when only q̈ is wanted), with and without friction, and a resting chain with a
+        // damper (its power needs the velocities).
+        for friction in [false, true] {
+            let mut spec = CraneSpec::paper(friction);
+            spec.slew = Input::fixed(0.3);
+            spec.rotation = Input::fixed(0.0);
+            chains.push(Chain::crane(spec.clone()).unwrap());
+            spec.rotation = Input::fixed(0.8);
+            chains.push(Chain::crane(spec).unwrap());
+        }
+        let mut damped = Chain::planar_rods(3, 2.0, 0.5).unwrap();
+        damped.sources.push(ViscousDamping {
+            coefficients: vec![20.0; damped.dof()],
+        });
+        chains.push(damped);
         for chain in &chains {
             let dof = chain.dof();
             let mut fast = Dynamics::new(chain);
@@ -1278,6 +1505,72 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The Cholesky factor solves symmetric positive definite systems and refuses a matrix
+    /// that is not positive definite.
+    #[test]
+    fn cholesky_solves_positive_definite_systems() {
+        let mut rng = Lcg(5);
+        for n in 1..=5 {
+            for _ in 0..50 {
+                // A = B Bᵀ + n·I: symmetric positive definite.
+                let b: Vec<f64> = (0..n * n).map(|_| rng.next(-1.0, 1.0)).collect();
+                let a: Vec<f64> = (0..n * n)
+                    .map(|ik| {
+                        let (i, k) = (ik / n, ik % n);
+                        let bb: f64 = (0..n).map(|m| b[i * n + m] * b[k * n + m]).sum();
+                        bb + if i == k { n as f64 } else { 0.0 }
+                    })
+                    .collect();
+                let x: Vec<f64> = (0..n).map(|_| rng.next(-2.0, 2.0)).collect();
+                let mut y: Vec<f64> = (0..n)
+                    .map(|i| (0..n).map(|k| a[i * n + k] * x[k]).sum())
+                    .collect();
+                let mut f = a.clone();
+                assert!(cholesky(&mut f, n));
+                cholesky_solve(&f, n, &mut y);
+                for i in 0..n {
+                    assert!((y[i] - x[i]).abs() < 1e-12, "n = {n}: {} vs {}", y[i], x[i]);
+                }
+            }
+        }
+        assert!(!cholesky(&mut [1.0, 2.0, 2.0, 4.0], 2));
+        assert!(!cholesky(&mut [-1.0], 1));
+        assert!(!cholesky(&mut [f64::NAN], 1));
+    }
+
+    /// The L D Lᵀ factor solves symmetric positive definite systems and refuses a matrix that
+    /// is not positive definite.
+    #[test]
+    fn ldlt_solves_positive_definite_systems() {
+        let mut rng = Lcg(5);
+        for n in 1..=5 {
+            for _ in 0..50 {
+                // A = B Bᵀ + n·I: symmetric positive definite.
+                let b: Vec<f64> = (0..n * n).map(|_| rng.next(-1.0, 1.0)).collect();
+                let a: Vec<f64> = (0..n * n)
+                    .map(|ik| {
+                        let (i, k) = (ik / n, ik % n);
+                        let bb: f64 = (0..n).map(|m| b[i * n + m] * b[k * n + m]).sum();
+                        bb + if i == k { n as f64 } else { 0.0 }
+                    })
+                    .collect();
+                let x: Vec<f64> = (0..n).map(|_| rng.next(-2.0, 2.0)).collect();
+                let mut y: Vec<f64> = (0..n)
+                    .map(|i| (0..n).map(|k| a[i * n + k] * x[k]).sum())
+                    .collect();
+                let mut f = a.clone();
+                assert!(ldlt(&mut f, n));
+                ldlt_solve(&f, n, &mut y);
+                for i in 0..n {
+                    assert!((y[i] - x[i]).abs() < 1e-12, "n = {n}: {} vs {}", y[i], x[i]);
+                }
+            }
+        }
+        assert!(!ldlt(&mut [1.0, 2.0, 2.0, 4.0], 2));
+        assert!(!ldlt(&mut [-1.0], 1));
+        assert!(!ldlt(&mut [f64::NAN], 1));
     }
 
     /// Gaussian elimination (written out for n = 2) solves its systems, pivoting where the

@@ -34,6 +34,7 @@ tolerance; with damping or wind, ``+ W_damping + W_aero`` (each source's work ha
 
 from __future__ import annotations
 
+import functools
 import math
 import sys
 from collections.abc import Callable, Sequence
@@ -215,6 +216,13 @@ _EMPTY_EVENTS = pl.DataFrame(schema={"t": pl.Float64, "joint": pl.String, "kind"
                                      "from": _MODE_DTYPE, "to": _MODE_DTYPE})
 
 
+@functools.lru_cache(maxsize=8)
+def _no_mode(rows: int) -> pl.Series:
+    """The mode column of a frictionless joint: ``rows`` nulls (shared: a polars Series is
+    immutable, and building it anew costs more than the rest of a short run's frame)."""
+    return pl.Series("", [None] * rows, dtype=_MODE_DTYPE)
+
+
 def _to_result(scenario: Scenario, raw: dict[str, Any]) -> Result:
     # The engine's table is one buffer, column after column (`capacity` values each, the first
     # `rows` filled): one Series over it, and each column a zero-copy slice of it.
@@ -223,7 +231,7 @@ def _to_result(scenario: Scenario, raw: dict[str, Any]) -> Result:
     cols = []
     for i, (name, kind) in enumerate(zip(raw["names"], raw["kinds"])):
         if kind == "no_mode":
-            col = pl.Series(name, [None] * rows, dtype=_MODE_DTYPE)
+            col = _no_mode(rows).alias(name)
         elif kind == "mode":
             # The engine's codes −1, 0, +1 → positions in the Enum, gathered from its
             # categories (no Python strings, no per-value mapping in polars).

@@ -426,10 +426,11 @@ impl Dynamics {
         }
     }
 
-    /// The kinematics ([`Kinematics::update`]) and [`Dynamics::accumulate`] for a chain of `D`
-    /// free joints (the crane's 2, any chain of up to 4) in one pass from the base: each body's
-    /// kinematics is summed into M and h while it is at hand, with the same sums in the same
-    /// order, on the stack and unrolled. Tests hold the two paths against each other.
+    /// The kinematics ([`Kinematics::update_with`]), then [`Dynamics::accumulate`]'s sums for a
+    /// chain of `D` free joints (the crane's 2, any chain of up to 4): the same sums in the same
+    /// order, on the stack and unrolled. (Fusing the two passes into one measured 15–30 %
+    /// slower: apart, each keeps its values in registers.) Tests hold the two paths against
+    /// each other.
     fn accumulate_fixed<const D: usize>(
         &mut self,
         chain: &Chain,
@@ -1507,10 +1508,12 @@ mod tests {
         }
     }
 
-    /// The Cholesky factor solves symmetric positive definite systems and refuses a matrix
-    /// that is not positive definite.
-    #[test]
-    fn cholesky_solves_positive_definite_systems() {
+    /// `factor` then `solve` solve symmetric positive definite systems of 1–5 unknowns, and
+    /// `factor` refuses a matrix that is not positive definite.
+    fn solves_positive_definite_systems(
+        factor: fn(&mut [f64], usize) -> bool,
+        solve: fn(&[f64], usize, &mut [f64]),
+    ) {
         let mut rng = Lcg(5);
         for n in 1..=5 {
             for _ in 0..50 {
@@ -1528,49 +1531,28 @@ mod tests {
                     .map(|i| (0..n).map(|k| a[i * n + k] * x[k]).sum())
                     .collect();
                 let mut f = a.clone();
-                assert!(cholesky(&mut f, n));
-                cholesky_solve(&f, n, &mut y);
+                assert!(factor(&mut f, n));
+                solve(&f, n, &mut y);
                 for i in 0..n {
                     assert!((y[i] - x[i]).abs() < 1e-12, "n = {n}: {} vs {}", y[i], x[i]);
                 }
             }
         }
-        assert!(!cholesky(&mut [1.0, 2.0, 2.0, 4.0], 2));
-        assert!(!cholesky(&mut [-1.0], 1));
-        assert!(!cholesky(&mut [f64::NAN], 1));
+        assert!(!factor(&mut [1.0, 2.0, 2.0, 4.0], 2));
+        assert!(!factor(&mut [-1.0], 1));
+        assert!(!factor(&mut [f64::NAN], 1));
     }
 
-    /// The L D Lᵀ factor solves symmetric positive definite systems and refuses a matrix that
-    /// is not positive definite.
+    /// The Cholesky factor (the friction loops').
+    #[test]
+    fn cholesky_solves_positive_definite_systems() {
+        solves_positive_definite_systems(cholesky, cholesky_solve);
+    }
+
+    /// The L D Lᵀ factor (the frictionless q̈-only solve's).
     #[test]
     fn ldlt_solves_positive_definite_systems() {
-        let mut rng = Lcg(5);
-        for n in 1..=5 {
-            for _ in 0..50 {
-                // A = B Bᵀ + n·I: symmetric positive definite.
-                let b: Vec<f64> = (0..n * n).map(|_| rng.next(-1.0, 1.0)).collect();
-                let a: Vec<f64> = (0..n * n)
-                    .map(|ik| {
-                        let (i, k) = (ik / n, ik % n);
-                        let bb: f64 = (0..n).map(|m| b[i * n + m] * b[k * n + m]).sum();
-                        bb + if i == k { n as f64 } else { 0.0 }
-                    })
-                    .collect();
-                let x: Vec<f64> = (0..n).map(|_| rng.next(-2.0, 2.0)).collect();
-                let mut y: Vec<f64> = (0..n)
-                    .map(|i| (0..n).map(|k| a[i * n + k] * x[k]).sum())
-                    .collect();
-                let mut f = a.clone();
-                assert!(ldlt(&mut f, n));
-                ldlt_solve(&f, n, &mut y);
-                for i in 0..n {
-                    assert!((y[i] - x[i]).abs() < 1e-12, "n = {n}: {} vs {}", y[i], x[i]);
-                }
-            }
-        }
-        assert!(!ldlt(&mut [1.0, 2.0, 2.0, 4.0], 2));
-        assert!(!ldlt(&mut [-1.0], 1));
-        assert!(!ldlt(&mut [f64::NAN], 1));
+        solves_positive_definite_systems(ldlt, ldlt_solve);
     }
 
     /// Gaussian elimination (written out for n = 2) solves its systems, pivoting where the

@@ -358,7 +358,7 @@ impl<'a> Hybrid<'a> {
             };
             let s = dir.sign() * y[d + k];
             let margin = match just {
-                Some((j, m)) if j == k => m.max(1e-3 * eps),
+                Some((j, m)) if j == k => m,
                 _ => 0.0,
             };
             let (kind, to_band) = if s < 0.0 {
@@ -391,16 +391,8 @@ impl<'a> Hybrid<'a> {
     ) -> Result<Vec<Change>, SimError> {
         let t = it.t;
         let mut changed: Vec<Change> = Vec::new();
-        // The event's joint's margin [rad/s]: the error the step that ended at the event was
-        // allowed in its velocity (taken before the restart below makes that step a point).
-        let just = match reason {
-            StopReason::Event { index } => {
-                let k = Slot::of(index).0;
-                let eps = self.bands[k].unwrap_or(0.0);
-                Some((k, it.error_scale(self.dof + k).max(1e-3 * eps)))
-            }
-            _ => None,
-        };
+        // At an event: its joint and margin [rad/s] (for `normalize` below).
+        let mut just = None;
         match reason {
             StopReason::InternalStep => {}
             StopReason::StopTime => {
@@ -410,7 +402,11 @@ impl<'a> Hybrid<'a> {
             }
             StopReason::Event { index } => {
                 let (k, slot) = Slot::of(index);
-                let margin = just.map_or(0.0, |(_, m)| m);
+                let eps = self.bands[k].unwrap_or(0.0);
+                // The error the step that ended at the event was allowed in the joint's
+                // velocity (read before the restart below makes that step a point).
+                let margin = it.error_scale(self.dof + k).max(1e-3 * eps);
+                just = Some((k, margin));
                 let mut yy = it.y.clone();
                 self.begin_step(t);
                 // A band edge located on the step's interpolant that the retaken step puts
@@ -418,7 +414,6 @@ impl<'a> Hybrid<'a> {
                 // with a high-order method's interpolant) has not been crossed yet: no change,
                 // and the restart re-arms the edge, which the next step locates again from here.
                 let s = |dir: Direction| dir.sign() * yy[self.dof + k];
-                let eps = self.bands[k].unwrap_or(0.0);
                 match (self.modes[k], slot) {
                     (
                         Mode::Slip {

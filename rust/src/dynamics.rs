@@ -908,7 +908,23 @@ impl Dynamics {
 
     /// What follows q̈ and the slipping joints' moments: the reactions, the capacities, the
     /// stuck joints' τ*, the powers.
+    ///
+    /// The integrator's RHS ([`Dynamics::outputs_wanted`] off) reads q̈ and the powers only.
+    /// With the drive at rest the drive's power is zero and the stuck joints' share of the
+    /// friction power is τ*·0: the reaction pass is left out, and the loads, the static
+    /// capacities and the stuck joints' τ* read NaN (the powers are the full pass's numbers,
+    /// up to the sign of a zero).
     fn finish(&mut self, chain: &Chain, modes: &[Mode], iterations: usize) {
+        // (A stuck joint has θ̇ = 0 in a run; a caller's state that says otherwise gets the
+        // full pass, and its τ*·θ̇.)
+        let loads_wanted = self.outputs_wanted
+            || (!self.drive_static && self.drive_moves(chain))
+            || (0..self.free.len())
+                .any(|k| modes[k] == Mode::Stick && self.kin.rate[self.free[k]] != 0.0);
+        if !loads_wanted {
+            self.finish_at_rest(chain, modes, iterations);
+            return;
+        }
         let Dynamics {
             kin,
             free,
@@ -996,6 +1012,58 @@ impl Dynamics {
                 } else {
                     sol.brake[k] = 0.0;
                 }
+            }
+        }
+    }
+
+    /// [`Dynamics::finish`] for the RHS with the drive at rest: the powers without the
+    /// reaction pass. P_drive = 0 and each stuck joint's τ*·θ̇ = τ*·0 (the full pass's ±0).
+    fn finish_at_rest(&mut self, chain: &Chain, modes: &[Mode], iterations: usize) {
+        let Dynamics {
+            kin,
+            free,
+            sol,
+            has_brake,
+            free_cleared,
+            ..
+        } = self;
+        let dof = free.len();
+        let stale = JointLoad {
+            force: Vector3::repeat(f64::NAN),
+            ..JointLoad::default()
+        };
+        sol.loads.iter_mut().for_each(|l| *l = stale);
+        *free_cleared = false;
+        let mut p_friction = 0.0;
+        for k in 0..dof {
+            sol.static_capacity[k] = f64::NAN;
+            if modes[k] == Mode::Stick {
+                sol.tau[k] = f64::NAN;
+            } else {
+                p_friction += sol.tau[k] * kin.rate[free[k]];
+            }
+        }
+        sol.iterations = iterations;
+        sol.p_drive = 0.0;
+        sol.p_friction = p_friction;
+        if *has_brake {
+            // As in `finish`: the slipping joints' share; a stuck joint's brake is an output.
+            sol.p_brake = 0.0;
+            for k in 0..dof {
+                sol.brake[k] = match (&chain.joints[free[k]].friction, modes[k]) {
+                    (_, Mode::Stick) => f64::NAN,
+                    (Some(fr), Mode::Slip { in_band, .. }) => {
+                        let level = if in_band {
+                            Level::Static
+                        } else {
+                            Level::Kinetic
+                        };
+                        let brake = fr.brake_at(level);
+                        sol.p_brake -= brake * kin.rate[free[k]].abs();
+                        brake
+                    }
+                    (None, _) => 0.0,
+                };
             }
         }
     }
@@ -1414,8 +1482,9 @@ mod tests {
         chain
     }
 
+    /// Equal to 1e-13 of `scale`, or both NaN (what an evaluation for the RHS leaves out).
     fn close(a: f64, b: f64, scale: f64) -> bool {
-        (a - b).abs() <= 1e-13 * scale.max(a.abs()).max(b.abs())
+        (a.is_nan() && b.is_nan()) || (a - b).abs() <= 1e-13 * scale.max(a.abs()).max(b.abs())
     }
 
     /// Random states and modes on chains of 1–4 bodies (the crane's too, with and without
@@ -1505,6 +1574,82 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    /// The RHS's evaluation with friction on a drive at rest (no reaction pass) gives q̈, the
+    /// slipping joints' moments and the powers of the full evaluation bit for bit; the loads,
+    /// the static capacities and the stuck joints' τ* read NaN. With the drive moving, the RHS
+    /// makes the full pass (the drive's power needs it).
+    #[test]
+    fn rhs_at_rest_leaves_out_the_reactions_only() {
+        let mut rng = Lcg(11);
+        for (slew, brake) in [
+            (Input::fixed(0.3), false),
+            (Input::fixed(0.3), true),
+            (CraneSpec::paper(true).slew, false),
+        ] {
+            let mut spec = CraneSpec::paper(true);
+            spec.slew = slew;
+            spec.rotation = Input::fixed(0.4);
+            if brake {
+                spec.friction[1] = Some(JointFriction {
+                    brake_static: 30.0,
+                    brake_kinetic: 20.0,
+                    ..JointFriction::PAPER_P
+                });
+            }
+            let chain = Chain::crane(spec).unwrap();
+            let mut full = Dynamics::new(&chain);
+            let mut rhs = Dynamics::new(&chain);
+            rhs.outputs_wanted = false;
+            let mut left_out = 0;
+            for _ in 0..60 {
+                let t = rng.next(0.0, 12.0);
+                let q = [rng.next(-1.0, 1.0), rng.next(-1.0, 1.0)];
+                let mut qd = [rng.next(-2.0, 2.0), rng.next(-2.0, 2.0)];
+                let modes: Vec<Mode> = (0..2)
+                    .map(|k| match rng.next(0.0, 3.0) as usize {
+                        0 => {
+                            qd[k] = 0.0;
+                            Mode::Stick
+                        }
+                        _ => Mode::Slip {
+                            dir: Direction::of(qd[k]),
+                            in_band: rng.next(0.0, 1.0) < 0.3,
+                        },
+                    })
+                    .collect();
+                let settings = LoopSettings::default();
+                full.update(&chain, t, t, &q, &qd);
+                rhs.update(&chain, t, t, &q, &qd);
+                let a = full.solve(&chain, &modes, &settings).unwrap().clone();
+                let moving = full.drive_moves(&chain);
+                let b = rhs.solve(&chain, &modes, &settings).unwrap().clone();
+                assert_eq!(a.qdd, b.qdd);
+                assert_eq!(a.p_friction, b.p_friction);
+                assert_eq!(a.p_drive, b.p_drive);
+                assert_eq!(a.p_brake, b.p_brake);
+                for k in 0..2 {
+                    if modes[k] != Mode::Stick {
+                        assert_eq!(a.tau[k], b.tau[k]);
+                        assert_eq!(a.brake[k], b.brake[k]);
+                    }
+                }
+                if moving {
+                    assert_eq!(a.loads, b.loads);
+                    assert_eq!(a.tau, b.tau);
+                } else {
+                    left_out += 1;
+                    assert!(b.loads.iter().all(|l| l.force.iter().all(|x| x.is_nan())));
+                    for k in 0..2 {
+                        assert!(a.static_capacity[k].is_finite());
+                        assert!(b.static_capacity[k].is_nan());
+                        assert!(b.tau[k].is_nan() == (modes[k] == Mode::Stick));
+                    }
+                }
+            }
+            assert!(left_out > 0 || !chain.base.is_static());
         }
     }
 

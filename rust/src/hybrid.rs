@@ -120,6 +120,22 @@ pub(crate) struct Hybrid<'a> {
     bands: Vec<Option<f64>>,
     /// The drives are evaluated on their pieces containing this time (see [`System::begin_step`]).
     pub anchor: f64,
+    /// The last solve's inputs, for [`Hybrid::solve_at`] to recognise a repeat; `None` for a
+    /// chain with sources (a source may depend on time in ways the drives do not show).
+    memo: Option<Memo>,
+}
+
+/// What [`Hybrid::solve_at`]'s last solve was made from: the drives' values, rates and
+/// accelerations and the state (`key`, compared bit for bit), the modes, and whether it
+/// computed the outputs too (an output row's solve serves the RHS; not the other way round).
+/// While every joint sticks on a drive at rest, the RHS, the event functions and the output
+/// rows ask the same question again and again: the solution is the same, bit for bit.
+struct Memo {
+    key: Vec<f64>,
+    next: Vec<f64>,
+    modes: Vec<Mode>,
+    outputs: bool,
+    valid: bool,
 }
 
 impl<'a> Hybrid<'a> {
@@ -134,7 +150,15 @@ impl<'a> Hybrid<'a> {
         let modes = (0..bands.len())
             .map(|k| Mode::slipping(qd0[k], bands[k].unwrap_or(0.0)))
             .collect();
+        let memo = chain.sources.is_empty().then(|| Memo {
+            key: vec![],
+            next: vec![],
+            modes: vec![],
+            outputs: false,
+            valid: false,
+        });
         Hybrid {
+            memo,
             dynamics: Dynamics::new(&chain),
             chain,
             modes,
@@ -142,6 +166,13 @@ impl<'a> Hybrid<'a> {
             dof: bands.len(),
             bands,
             anchor: 0.0,
+        }
+    }
+
+    /// Forget the last solve (the chain was changed: a servo's command).
+    pub fn forget(&mut self) {
+        if let Some(m) = &mut self.memo {
+            m.valid = false;
         }
     }
 
@@ -161,13 +192,46 @@ impl<'a> Hybrid<'a> {
         2 * chain.dof() + 2 + usize::from(chain.has_brake()) + s
     }
 
-    /// The dynamics solved at (t, y) with the current modes.
+    /// The dynamics solved at (t, y) with the current modes. A repeat of the last solve (the
+    /// same drive values, state and modes; see [`Memo`]) returns its solution unchanged.
     pub fn solve_at(&mut self, t: f64, y: &[f64]) -> Result<&Solution, SimError> {
         let d = self.dof;
+        let outputs = self.dynamics.outputs_wanted;
+        // Only a chain at rest repeats itself: the memo is kept while every joint sticks.
+        let at_rest = self.modes.iter().all(|&m| m == Mode::Stick);
+        if let Some(m) = &mut self.memo {
+            if at_rest {
+                m.next.clear();
+                for input in self.chain.drive_inputs() {
+                    let (a, r, acc) = input.eval_at(t, self.anchor);
+                    m.next.extend([a, r, acc]);
+                }
+                m.next.extend_from_slice(&y[..2 * d]);
+                let same = m.valid
+                    && (m.outputs || !outputs)
+                    && m.modes == self.modes
+                    && m.key.len() == m.next.len()
+                    && m.key
+                        .iter()
+                        .zip(&m.next)
+                        .all(|(a, b)| a.to_bits() == b.to_bits());
+                if same {
+                    return Ok(self.dynamics.solution());
+                }
+            }
+            m.valid = false;
+        }
         self.dynamics
             .update(&self.chain, t, self.anchor, &y[..d], &y[d..2 * d]);
         self.dynamics
-            .solve(&self.chain, &self.modes, &self.loop_settings)
+            .solve(&self.chain, &self.modes, &self.loop_settings)?;
+        if let Some(m) = self.memo.as_mut().filter(|_| at_rest) {
+            std::mem::swap(&mut m.key, &mut m.next);
+            m.modes.clone_from(&self.modes);
+            m.outputs = outputs;
+            m.valid = true;
+        }
+        Ok(self.dynamics.solution())
     }
 
     /// Initial modes: the frictional joints at rest in `y` get consistent modes, each
@@ -583,5 +647,82 @@ impl System for Hybrid<'_> {
 
     fn begin_step(&mut self, t0: f64) {
         self.anchor = t0;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::drive::Input;
+    use crate::friction::Direction;
+    use crate::model::CraneSpec;
+
+    /// The memo of [`Hybrid::solve_at`] changes nothing: a run of calls that repeat and vary
+    /// the time (before, during and after the slew), the state, the modes and whether outputs
+    /// are wanted gets, call by call, what a system without the memo computes, bit for bit
+    /// (all of the solution for an output row, what the RHS reads else); and the memo does
+    /// answer the repeats while every joint sticks.
+    #[test]
+    fn memo_answers_repeats_with_the_same_solution() {
+        let mut spec = CraneSpec::paper(true);
+        spec.rotation = Input::fixed(0.4);
+        let chain = Chain::crane(spec).unwrap();
+        let mut with = Hybrid::new(Cow::Borrowed(&chain), &[0.0, 0.0], LoopSettings::default());
+        let mut without = Hybrid::new(Cow::Borrowed(&chain), &[0.0, 0.0], LoopSettings::default());
+        without.memo = None;
+        let stuck = vec![Mode::Stick; 2];
+        let slip = vec![
+            Mode::Slip {
+                dir: Direction::Forward,
+                in_band: false,
+            },
+            Mode::Stick,
+        ];
+        let mut seed: u64 = 3;
+        let mut next = move |n: u64| {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 33) % n
+        };
+        let states = [
+            [0.0, 0.0, 0.0, 0.0],
+            [0.1, -0.05, 0.0, 0.0],
+            [0.1, -0.05, 0.2, 0.0],
+        ];
+        let mut repeats = 0;
+        let mut last = String::new();
+        for _ in 0..400 {
+            let t = [1.0, 2.5, 5.0, 12.0, 20.0][next(5) as usize];
+            let y = states[next(3) as usize];
+            let modes = if next(4) == 0 { &slip } else { &stuck };
+            let outputs = next(2) == 0;
+            for h in [&mut with, &mut without] {
+                h.modes.clone_from(modes);
+                h.dynamics.outputs_wanted = outputs;
+            }
+            let hit = with.memo.as_ref().is_some_and(|m| m.valid);
+            // With outputs, everything; else what the RHS reads (a full solution serves it,
+            // where the RHS's own would leave the loads out).
+            let seen = |s: &Solution| {
+                if outputs {
+                    format!("{s:?}")
+                } else {
+                    format!(
+                        "{:?}",
+                        (&s.qdd, s.p_drive, s.p_friction, s.p_brake, &s.p_sources)
+                    )
+                }
+            };
+            let a = seen(with.solve_at(t, &y).unwrap());
+            let b = seen(without.solve_at(t, &y).unwrap());
+            assert_eq!(
+                a, b,
+                "t = {t}, y = {y:?}, modes = {modes:?}, outputs = {outputs}"
+            );
+            repeats += usize::from(hit && a == last);
+            last = a;
+        }
+        assert!(repeats > 20, "{repeats} repeats answered");
     }
 }

@@ -595,6 +595,7 @@ impl<'a> Stepper<'a> {
             ))
         })?;
         let changed = servo.command(field, t, u)?;
+        self.sys.forget();
         self.changed |= changed;
         Ok(changed)
     }

@@ -450,6 +450,25 @@ impl Chain {
         self.joints.iter().filter(|j| j.is_free()).count()
     }
 
+    /// Every input of time the motion is driven by: the base's (slew, radius, height of a
+    /// boom tip) and each driven joint's, in that order (no allocation: the RHS asks).
+    pub fn drive_inputs(&self) -> impl Iterator<Item = &Input> {
+        let base = match &self.base {
+            Base::Fixed { .. } => [None; 3],
+            Base::BoomTip {
+                slew,
+                radius,
+                height,
+            } => [Some(slew), Some(radius), Some(height)],
+        };
+        base.into_iter()
+            .flatten()
+            .chain(self.joints.iter().filter_map(|j| match &j.kind {
+                JointKind::Driven(input) => Some(input),
+                JointKind::Free => None,
+            }))
+    }
+
     /// Indices (into `joints`) of the free joints, in order.
     pub fn free_joints(&self) -> Vec<usize> {
         self.joints

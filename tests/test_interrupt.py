@@ -16,8 +16,10 @@ import pytest
 
 pytestmark = pytest.mark.skipif(os.name != "posix", reason="SIGINT to a subprocess")
 
-#: A run far longer than any test: 1e5 s at the paper's 1 ms step (minutes of work).
-LONG = "cranepy.Scenario.paper(t_end=1e5, output_step=100.0)"
+#: A run far longer than any test: 5e4 s of a swing that never comes to rest (no friction) at
+#: the paper's 1 ms step, 5e7 steps (minutes of work). (With friction the load comes to rest
+#: after 23 s, and a chain at rest is cheap to integrate.)
+LONG = "cranepy.Scenario.paper(t_end=5e4, output_step=100.0, friction=False, max_step=0.001)"
 #: How long after SIGINT the process must be gone [s] (it checks every 0.05 s of wall time;
 #: the rest is the interpreter's exit on a shared machine).
 PROMPT = 5.0
@@ -161,7 +163,7 @@ def test_sigint_stops_a_simulator_advance_which_stays_usable():
         sim = cranepy.Simulator({LONG})
         print("ready", flush=True)
         try:
-            sim.advance(1e5)
+            sim.advance(5e4)
         except KeyboardInterrupt as e:
             print("interrupted", type(e).__name__, sim.t > 0, flush=True)
             t = sim.t

@@ -76,15 +76,19 @@ pub struct Kinematics {
     pub base: BaseState,
     /// One entry per body.
     pub bodies: Vec<BodyKinematics>,
-    /// Angle of every joint (free and driven) [rad].
-    pub angle: Vec<f64>,
+    /// Angle of every joint (free and driven) [rad] (read it with [`Kinematics::angles`]:
+    /// `trig` follows it).
+    pub(crate) angle: Vec<f64>,
     /// Rate of every joint [rad/s].
     pub rate: Vec<f64>,
     /// Prescribed acceleration of driven joints, 0 for free ones [rad/s²].
     pub driven_acceleration: Vec<f64>,
     /// (sin q, cos q) of every joint at the last update, all found before the pass from the
     /// base: the calls are independent of one another and of the pass, and run side by side.
+    /// Always `angle[i].sin_cos()`: an angle that did not change keeps them.
     trig: Vec<(f64, f64)>,
+    /// (φ, (sin φ, cos φ)) of the boom tip's slew at the last update (NaN before the first).
+    slew_trig: (f64, (f64, f64)),
     /// What is known about each joint and body before the run (see [`Plan`]).
     plan: Vec<Plan>,
     /// The base does not move (a fixed base, or a boom tip with constant inputs): its state
@@ -213,7 +217,13 @@ impl Kinematics {
                 .map(|(j, b)| Plan::new(j, b))
                 .collect(),
             static_base: chain.base.is_static(),
+            slew_trig: (f64::NAN, (f64::NAN, f64::NAN)),
         }
+    }
+
+    /// Angle of every joint (free and driven) at the last update [rad].
+    pub fn angles(&self) -> &[f64] {
+        &self.angle
     }
 
     /// Evaluate at time t with free-joint angles `q` and rates `qd` (in free-joint order);
@@ -265,16 +275,22 @@ impl Kinematics {
     fn begin(&mut self, chain: &Chain, t: f64, anchor: f64, q: &[f64], qd: &[f64]) -> Parent {
         debug_assert!(self.belongs_to(chain), "kinematics made for another chain");
         if !self.static_base {
-            chain.base.state_into(t, anchor, &mut self.base);
+            chain
+                .base
+                .state_into_cached(t, anchor, &mut self.base, &mut self.slew_trig);
         }
         let mut k = 0;
         for (i, (joint, plan)) in chain.joints.iter().zip(&self.plan).enumerate() {
             match &joint.kind {
+                // `trig[i]` is `angle[i].sin_cos()`: an angle that has not changed (a stuck
+                // joint, a drive at rest) keeps it.
                 JointKind::Free => {
-                    self.angle[i] = q[k];
+                    if q[k].to_bits() != self.angle[i].to_bits() {
+                        self.angle[i] = q[k];
+                        self.trig[i] = q[k].sin_cos();
+                    }
                     self.rate[i] = qd[k];
                     self.driven_acceleration[i] = 0.0;
-                    self.trig[i] = q[k].sin_cos();
                     k += 1;
                 }
                 JointKind::Driven(_) if plan.fixed_angle.is_some() => {
@@ -282,10 +298,12 @@ impl Kinematics {
                 }
                 JointKind::Driven(input) => {
                     let (a, r, acc) = input.eval_at(t, anchor);
-                    self.angle[i] = a;
+                    if a.to_bits() != self.angle[i].to_bits() {
+                        self.angle[i] = a;
+                        self.trig[i] = a.sin_cos();
+                    }
                     self.rate[i] = r;
                     self.driven_acceleration[i] = acc;
-                    self.trig[i] = a.sin_cos();
                 }
             }
         }
@@ -521,6 +539,34 @@ mod plan_tests {
     use super::*;
     use crate::drive::{Input, Profile};
     use crate::model::CraneSpec;
+
+    /// An update after others (angles that repeat keep their sines and cosines: a stuck joint,
+    /// a slew or rotator that has stopped) is, bit for bit, what a fresh update gives.
+    #[test]
+    fn kept_sines_are_those_of_a_fresh_update() {
+        let chain = Chain::crane(CraneSpec::paper(true)).unwrap();
+        let mut kept = Kinematics::new(&chain);
+        for (t, q) in [
+            (0.0, [0.0, 0.0]),
+            (2.0, [0.0, 0.0]),
+            (5.0, [0.3, -0.2]),
+            (8.0, [0.3, 0.1]),
+            (12.0, [0.3, 0.1]),
+            (15.0, [-0.4, 0.1]),
+            (15.0, [-0.4, 0.1]),
+            (1.0, [0.2, 0.0]),
+        ] {
+            let qd = [0.0, 0.5];
+            kept.update(&chain, t, t, &q, &qd);
+            let mut fresh = Kinematics::new(&chain);
+            fresh.update(&chain, t, t, &q, &qd);
+            assert_eq!(
+                format!("{kept:?}"),
+                format!("{fresh:?}"),
+                "t = {t}, q = {q:?}"
+            );
+        }
+    }
 
     /// Without the velocities everything else is what the full update gives, bit for bit, and
     /// the velocities read NaN.

@@ -148,6 +148,19 @@ impl Base {
     /// [`Base::state_at`] written into `state` (the RHS does this at every evaluation: no
     /// copy of the whole state).
     pub fn state_into(&self, t: f64, anchor: f64, state: &mut BaseState) {
+        self.state_into_cached(t, anchor, state, &mut (f64::NAN, (f64::NAN, f64::NAN)));
+    }
+
+    /// [`Base::state_into`] with `slew_trig` = (φ, (sin φ, cos φ)) of an earlier call: the
+    /// same φ (bit for bit) reuses them, another one replaces them (a slew that has stopped
+    /// needs no sine).
+    pub(crate) fn state_into_cached(
+        &self,
+        t: f64,
+        anchor: f64,
+        state: &mut BaseState,
+        slew_trig: &mut (f64, (f64, f64)),
+    ) {
         match self {
             Base::Fixed { position, rotation } => {
                 state.position = *position;
@@ -165,7 +178,10 @@ impl Base {
                 let (phi, dphi, ddphi) = slew.eval_at(t, anchor);
                 let (rho, drho, ddrho) = radius.eval_at(t, anchor);
                 let (h, dh, ddh) = height.eval_at(t, anchor);
-                let (s, c) = phi.sin_cos();
+                if phi.to_bits() != slew_trig.0.to_bits() {
+                    *slew_trig = (phi, phi.sin_cos());
+                }
+                let (s, c) = slew_trig.1;
                 // Derivatives of (ρ cos φ, ρ sin φ, h), including Coriolis 2ρ̇φ̇ and centripetal ρφ̇².
                 let ar = ddrho - rho * dphi * dphi;
                 let at = 2.0 * drho * dphi + rho * ddphi;

@@ -17,7 +17,10 @@ fn quick() -> bool {
     std::env::var_os("CRANEPY_BENCH_QUICK").is_some()
 }
 
-/// One `Dynamics::update` + `Dynamics::solve` of `chain` at a fixed state, both joints slipping.
+/// One `Dynamics::update` + `Dynamics::solve` of `chain` at a state near a fixed one, both
+/// joints slipping. The time and the angles alternate between two values 1e-9 apart, as
+/// every stage of an integration moves them: an update whose angles repeat keeps their sines,
+/// and a bench at one state would time that shortcut rather than the evaluation.
 fn bench_rhs(c: &mut Criterion, name: &str, chain: &Chain, outputs_wanted: bool) {
     let mut d = Dynamics::new(chain);
     d.outputs_wanted = outputs_wanted;
@@ -27,15 +30,12 @@ fn bench_rhs(c: &mut Criterion, name: &str, chain: &Chain, outputs_wanted: bool)
     };
     let modes = [slip(Direction::Forward), slip(Direction::Backward)];
     let settings = LoopSettings::default();
+    let mut step = 0.0;
     c.bench_function(name, |b| {
         b.iter(|| {
-            d.update(
-                chain,
-                std::hint::black_box(5.3),
-                5.3,
-                &[0.05, -0.1],
-                &[0.2, 0.4],
-            );
+            step = 1e-9 - step;
+            let t = std::hint::black_box(5.3 + step);
+            d.update(chain, t, 5.3, &[0.05 + step, -0.1 + step], &[0.2, 0.4]);
             std::hint::black_box(d.solve(chain, &modes, &settings).unwrap().qdd[0])
         })
     });

@@ -1,5 +1,6 @@
-"""Settings → accuracy → time, for the paper's run with friction and the free oscillation
-(`python benches/defaults_table.py`, about a minute; writes benches/results/defaults.md).
+"""Settings → accuracy → time, for the paper's run with friction and the free oscillation, and
+the defaults' accuracy on other scenarios (`python benches/defaults_table.py`, about half a
+minute; writes benches/results/defaults.md).
 
 Accuracy: the largest |Δθ| over every output row (0.01 s grid) against the converged solution
 (rtol 1e-13, atol 1e-15, max_step 1 ms; checked against rtol 1e-14, max_step 0.5 ms), and
@@ -10,6 +11,7 @@ so that a busy machine slows them alike; RHS evaluations are exact counts.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import platform
 import statistics
@@ -19,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 import cranepy
-from cranepy import Scenario
+from cranepy import Constant, Scenario, Tabulated, Trapezoid, Wind
 
 OUT = Path(__file__).parent / "results" / "defaults.md"
 SETTINGS = [
@@ -35,6 +37,32 @@ CASES = {
     "free oscillation (θ₁ = 0.1, θ₂ = 0.2 rad, 30 s, frictionless)":
         Scenario(friction=False, initial={"theta1": 0.1, "theta2": 0.2}),
 }
+
+
+def _scaled_friction(sc: Scenario, factor: float) -> dict:
+    js = dict(sc.joints)
+    for k in ("omega", "P"):
+        js[k] = dataclasses.replace(js[k], static=js[k].static * factor, kinetic=js[k].kinetic * factor)
+    return js
+
+
+def _others() -> dict[str, Scenario]:
+    """Scenarios beyond the paper's run that the defaults must hold on (issue #15)."""
+    base = Scenario.paper()
+    t = np.linspace(0.0, 30.0, 61)
+    free = dict(slew=Constant(0.0), rotation=Constant(0.0), initial={"theta1": 0.1, "theta2": 0.2})
+    damped = {k: dataclasses.replace(v, damping=50.0) if k in ("omega", "P") else v for k, v in base.joints.items()}
+    return {
+        "four bodies (`examples/four_body.toml`)": Scenario.from_toml(Path(__file__).parent.parent / "examples" / "four_body.toml"),
+        "2.5 × the friction": base.replace(joints=_scaled_friction(base, 2.5)),
+        "overlapping drives (rotator 5–8 s during the slew)":
+            base.replace(rotation=Trapezoid(start=5.0, end=8.0, peak=0.5, ramp=0.5)),
+        "boom motion (ρ = 2.898 + 0.3 sin 0.2t m)":
+            base.replace(boom_radius=Tabulated(times=tuple(t), values=tuple(2.898 + 0.3 * np.sin(0.2 * t)))),
+        "120 s free swing, frictionless": base.replace(t_end=120.0, friction=False, **free),
+        "120 s free swing with friction": base.replace(t_end=120.0, **free),
+        "wind (3, 5, 0) m/s, damping 50 N·m·s/rad": base.replace(wind=Wind(x=3.0, y=5.0), joints=damped),
+    }
 
 
 def angles(r: cranepy.Result) -> np.ndarray:
@@ -73,6 +101,18 @@ def main() -> None:
                          f"{f'{dt:.0e}' if same and a.height else '–'} | {r.stats['steps']} | {r.stats['rhs_evals']} | "
                          f"{statistics.median(times[name]) * 1e3:.1f} |")
         lines.append("")
+    lines += ["## the defaults on other scenarios", "",
+              "Each against its converged solution (rtol 1e-13, atol 1e-15, max_step 1 ms), every free "
+              "joint's angle on the whole grid.", "",
+              "| scenario | max \\|Δθ\\| on the grid [rad] | events found | steps |", "|---|---|---|---|"]
+    for label, sc in _others().items():
+        ref = cranepy.simulate(sc.replace(rtol=1e-13, atol=1e-15, max_step=1e-3))
+        r = cranepy.simulate(sc)
+        err = float(np.max(np.abs(angles(r) - angles(ref))))
+        same = (ref.events.height == r.events.height
+                and ref.events.select("joint", "kind").equals(r.events.select("joint", "kind")))
+        lines.append(f"| {label} | {err:.1e} | {'all ' + str(ref.events.height) if same else 'NO'} | {r.stats['steps']} |")
+    lines.append("")
     lines.append(f"Took {time.time() - start:.0f} s.")
     OUT.write_text("\n".join(lines) + "\n", encoding="utf-8")
     print("\n".join(lines))

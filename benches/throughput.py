@@ -24,10 +24,12 @@ import numpy as np
 
 import cranepy
 
+#: The cheapest settings found within 1e-7 rad for each method (a scan over rtol and max_step
+#: 0.2–1 s; a longer step cap saves steps in the free swing and while the load is at rest).
 SETTINGS = [
-    ("rk4", {"rtol": 1e-6, "atol": 1e-9, "max_step": 0.2}),
-    ("dp54", {"rtol": 1e-7, "atol": 1e-10, "max_step": 0.2, "method": "dp54"}),
-    ("dop853", {"rtol": 1e-7, "atol": 1e-10, "max_step": 0.2, "method": "dop853"}),
+    ("rk4", {"rtol": 1e-6, "atol": 1e-9, "max_step": 1.0}),
+    ("dp54", {"rtol": 1e-7, "atol": 1e-10, "max_step": 1.0, "method": "dp54"}),
+    ("dop853", {"rtol": 1e-7, "atol": 1e-10, "max_step": 1.0, "method": "dop853"}),
 ]
 
 

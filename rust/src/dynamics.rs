@@ -31,7 +31,7 @@
 //!
 //! - q̈ only (no friction, no output row, a drive at rest): `q̈ = M⁻¹(Q − h)` by an L D Lᵀ
 //!   factor, and the bodies' velocities are not even computed (q̈ does not depend on them);
-//! - every joint moving: the friction loop of `moving_loop` (Cholesky factor, Newton on the
+//! - every joint moving: the friction loop of `moving_loop` (L D Lᵀ factor, Newton on the
 //!   slipping joints' moments with the capacity constants of [`LevelConstants`]);
 //! - some joint stuck, or more than 4 free joints: the general `friction_loop`.
 //!
@@ -658,7 +658,7 @@ impl Dynamics {
                 factor[a * nm + b] = mass[(k, l)];
             }
         }
-        if !cholesky(&mut factor[..nm * nm], nm) {
+        if !ldlt(&mut factor[..nm * nm], nm) {
             return Err(SimError::SingularMassMatrix { time });
         }
         // Slipping joints with friction: the unknowns of the loop (positions in `moving`).
@@ -672,7 +672,7 @@ impl Dynamics {
         for (c, &a) in slipping.iter().enumerate() {
             let col = &mut minv_cols[c * nm..(c + 1) * nm];
             col[a] = 1.0;
-            cholesky_solve(&factor[..nm * nm], nm, col);
+            ldlt_solve(&factor[..nm * nm], nm, col);
         }
         // q̈ of the moving joints is affine in the slipping joints' moments:
         // q̈ = q̈⁰ + Σ_c (M_FF⁻¹)_c τ_c with q̈⁰ = M_FF⁻¹(Q − h), and so is each joint's force,
@@ -687,7 +687,7 @@ impl Dynamics {
                 rhs[a] += applied.generalized[k];
             }
         }
-        cholesky_solve(&factor[..nm * nm], nm, &mut rhs[..nm]);
+        ldlt_solve(&factor[..nm * nm], nm, &mut rhs[..nm]);
         for (r, &a) in slipping.iter().enumerate() {
             let i = free[moving[a]];
             let jac_i = &force_jac[i * dof..(i + 1) * dof];
@@ -794,14 +794,14 @@ impl Dynamics {
         let mut factor = [[0.0; D]; D];
         factor.as_flattened_mut().copy_from_slice(&mass[..D * D]);
         let factor = factor.as_flattened_mut();
-        if !cholesky(factor, D) {
+        if !ldlt(factor, D) {
             return Err(SimError::SingularMassMatrix { time: *time });
         }
         let mut qdd0 = [0.0; D];
         for k in 0..D {
             qdd0[k] = -bias[k] + applied.generalized.get(k).copied().unwrap_or(0.0);
         }
-        cholesky_solve(factor, D, &mut qdd0);
+        ldlt_solve(factor, D, &mut qdd0);
         // The joints with friction (all slipping) and, for each, M⁻¹ e_k and its force as an
         // affine function of their moments (see `friction_loop`).
         let mut slipping = [0usize; D];
@@ -815,7 +815,7 @@ impl Dynamics {
         let mut minv = [[0.0; D]; D];
         for c in 0..ns {
             minv[c][slipping[c]] = 1.0;
-            cholesky_solve(factor, D, &mut minv[c]);
+            ldlt_solve(factor, D, &mut minv[c]);
         }
         let mut force0 = [Vector3::zeros(); D];
         let mut force_tau = [[Vector3::zeros(); D]; D];
@@ -1290,10 +1290,8 @@ fn lu_solve(a: &mut [f64], n: usize, b: &mut [f64]) -> bool {
 
 /// In-place factor `A = L D Lᵀ` of a symmetric matrix (row-major n×n): L unit lower
 /// triangular below the diagonal, D on it. False if A is not positive definite (a pivot
-/// d ≤ 0 or NaN). Unlike [`cholesky`] it takes no square roots: where nothing but q̈ is wanted
-/// ([`Dynamics::solve_free`]) the chain of dependent square roots and divisions of a Cholesky
-/// solve was the longest latency of an evaluation. (The friction loops keep [`cholesky`]: L D Lᵀ
-/// there moves the last bits of the paper run, and with them its pinned step count.)
+/// d ≤ 0 or NaN). Unlike a Cholesky factor it takes no square roots: the chain of dependent
+/// square roots and divisions of a Cholesky solve was the longest latency of an evaluation.
 #[inline(always)]
 fn ldlt(a: &mut [f64], n: usize) -> bool {
     for j in 0..n {
@@ -1332,49 +1330,6 @@ fn ldlt_solve(l: &[f64], n: usize, b: &mut [f64]) {
             s -= l[k * n + i] * b[k];
         }
         b[i] = s;
-    }
-}
-
-/// In-place Cholesky factor (lower triangle, row-major n×n). False if not positive definite.
-#[inline(always)]
-fn cholesky(a: &mut [f64], n: usize) -> bool {
-    for j in 0..n {
-        let mut d = a[j * n + j];
-        for k in 0..j {
-            d -= a[j * n + k] * a[j * n + k];
-        }
-        if !(d > 0.0) {
-            return false;
-        }
-        let d = d.sqrt();
-        a[j * n + j] = d;
-        for i in j + 1..n {
-            let mut s = a[i * n + j];
-            for k in 0..j {
-                s -= a[i * n + k] * a[j * n + k];
-            }
-            a[i * n + j] = s / d;
-        }
-    }
-    true
-}
-
-/// Solve L Lᵀ x = b in place with the factor from [`cholesky`].
-#[inline(always)]
-fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
-    for i in 0..n {
-        let mut s = b[i];
-        for k in 0..i {
-            s -= l[i * n + k] * b[k];
-        }
-        b[i] = s / l[i * n + i];
-    }
-    for i in (0..n).rev() {
-        let mut s = b[i];
-        for k in i + 1..n {
-            s -= l[k * n + i] * b[k];
-        }
-        b[i] = s / l[i * n + i];
     }
 }
 
@@ -1688,13 +1643,7 @@ mod tests {
         assert!(!factor(&mut [f64::NAN], 1));
     }
 
-    /// The Cholesky factor (the friction loops').
-    #[test]
-    fn cholesky_solves_positive_definite_systems() {
-        solves_positive_definite_systems(cholesky, cholesky_solve);
-    }
-
-    /// The L D Lᵀ factor (the frictionless q̈-only solve's).
+    /// The L D Lᵀ factor (every solve's).
     #[test]
     fn ldlt_solves_positive_definite_systems() {
         solves_positive_definite_systems(ldlt, ldlt_solve);

@@ -765,7 +765,7 @@ fn defaults_reproduce_the_paper_setting() {
         assert!(err < 1e-9, "{name}: {err:e}");
     }
     assert_eq!(col(&out, "t").len(), col(&fine, "t").len());
-    // Observed 2 442 steps (30 076 at the paper's setting).
+    // Observed 2 445 steps (30 076 at the paper's setting).
     assert!(
         (2_300..=2_600).contains(&out.stats.steps),
         "steps {}",

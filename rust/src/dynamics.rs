@@ -1028,9 +1028,11 @@ impl Dynamics {
             ..
         } = self;
         let dof = free.len();
+        let nan = Vector3::repeat(f64::NAN);
         let stale = JointLoad {
-            force: Vector3::repeat(f64::NAN),
-            ..JointLoad::default()
+            force: nan,
+            moment: nan,
+            axis: nan,
         };
         sol.loads.iter_mut().for_each(|l| *l = stale);
         *free_cleared = false;
@@ -1596,7 +1598,12 @@ mod tests {
                     assert_eq!(a.tau, b.tau);
                 } else {
                     left_out += 1;
-                    assert!(b.loads.iter().all(|l| l.force.iter().all(|x| x.is_nan())));
+                    assert!(b.loads.iter().all(|l| l
+                        .force
+                        .iter()
+                        .chain(&l.moment)
+                        .chain(&l.axis)
+                        .all(|x| x.is_nan())));
                     for k in 0..2 {
                         assert!(a.static_capacity[k].is_finite());
                         assert!(b.static_capacity[k].is_nan());

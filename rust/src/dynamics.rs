@@ -993,16 +993,9 @@ impl Dynamics {
             // The brakes' share of P_friction: −M_b·|θ̇| on each slipping joint (MODEL.md §9).
             sol.p_brake = 0.0;
             for k in 0..dof {
-                if let (Some(fr), Mode::Slip { in_band, .. }) =
-                    (&chain.joints[free[k]].friction, modes[k])
-                {
-                    let level = if in_band {
-                        Level::Static
-                    } else {
-                        Level::Kinetic
-                    };
-                    sol.brake[k] = fr.brake_at(level);
-                    sol.p_brake -= sol.brake[k] * kin.rate[free[k]].abs();
+                if let Some(brake) = slipping_brake(chain, free[k], modes[k]) {
+                    sol.brake[k] = brake;
+                    sol.p_brake -= brake * kin.rate[free[k]].abs();
                 } else if modes[k] == Mode::Stick {
                     // Stuck: the brake holds what it can of the moment friction holds.
                     let held = chain.joints[free[k]]
@@ -1024,7 +1017,6 @@ impl Dynamics {
             free,
             sol,
             has_brake,
-            free_cleared,
             ..
         } = self;
         let dof = free.len();
@@ -1035,7 +1027,6 @@ impl Dynamics {
             axis: nan,
         };
         sol.loads.iter_mut().for_each(|l| *l = stale);
-        *free_cleared = false;
         let mut p_friction = 0.0;
         for k in 0..dof {
             sol.static_capacity[k] = f64::NAN;
@@ -1052,19 +1043,13 @@ impl Dynamics {
             // As in `finish`: the slipping joints' share; a stuck joint's brake is an output.
             sol.p_brake = 0.0;
             for k in 0..dof {
-                sol.brake[k] = match (&chain.joints[free[k]].friction, modes[k]) {
-                    (_, Mode::Stick) => f64::NAN,
-                    (Some(fr), Mode::Slip { in_band, .. }) => {
-                        let level = if in_band {
-                            Level::Static
-                        } else {
-                            Level::Kinetic
-                        };
-                        let brake = fr.brake_at(level);
+                sol.brake[k] = match slipping_brake(chain, free[k], modes[k]) {
+                    Some(brake) => {
                         sol.p_brake -= brake * kin.rate[free[k]].abs();
                         brake
                     }
-                    (None, _) => 0.0,
+                    None if modes[k] == Mode::Stick => f64::NAN,
+                    None => 0.0,
                 };
             }
         }
@@ -1155,6 +1140,20 @@ impl Dynamics {
     /// The last solution.
     pub fn solution(&self) -> &Solution {
         &self.sol
+    }
+}
+
+/// The brake moment M_b of free joint `joint` slipping in `mode` (the static level inside the
+/// stick band, the kinetic one outside; MODEL.md §9); `None` for a stuck joint or one without
+/// friction.
+fn slipping_brake(chain: &Chain, joint: usize, mode: Mode) -> Option<f64> {
+    match (&chain.joints[joint].friction, mode) {
+        (Some(fr), Mode::Slip { in_band, .. }) => Some(fr.brake_at(if in_band {
+            Level::Static
+        } else {
+            Level::Kinetic
+        })),
+        _ => None,
     }
 }
 

@@ -125,15 +125,15 @@ pub(crate) struct Hybrid<'a> {
     memo: Option<Memo>,
 }
 
-/// What [`Hybrid::solve_at`]'s last solve was made from: the drives' values, rates and
-/// accelerations and the state (`key`, compared bit for bit), the modes, and whether it
-/// computed the outputs too (an output row's solve serves the RHS; not the other way round).
-/// While every joint sticks on a drive at rest, the RHS, the event functions and the output
-/// rows ask the same question again and again: the solution is the same, bit for bit.
+/// What [`Hybrid::solve_at`]'s last solve was made from, kept only while every joint sticks
+/// (so the modes need no keeping): the drives' values, rates and accelerations and the state
+/// (`key`, compared bit for bit), and whether it computed the outputs too (an output row's
+/// solve serves the RHS; not the other way round). While every joint sticks on a drive at
+/// rest, the RHS, the event functions and the output rows ask the same question again and
+/// again: the solution is the same, bit for bit.
 struct Memo {
     key: Vec<f64>,
     next: Vec<f64>,
-    modes: Vec<Mode>,
     outputs: bool,
     valid: bool,
 }
@@ -153,7 +153,6 @@ impl<'a> Hybrid<'a> {
         let memo = chain.sources.is_empty().then(|| Memo {
             key: vec![],
             next: vec![],
-            modes: vec![],
             outputs: false,
             valid: false,
         });
@@ -192,8 +191,9 @@ impl<'a> Hybrid<'a> {
         2 * chain.dof() + 2 + usize::from(chain.has_brake()) + s
     }
 
-    /// The dynamics solved at (t, y) with the current modes. A repeat of the last solve (the
-    /// same drive values, state and modes; see [`Memo`]) returns its solution unchanged.
+    /// The dynamics solved at (t, y) with the current modes. With every joint stuck, a repeat
+    /// of the last solve (the same drive values and state; see [`Memo`]) returns its solution
+    /// unchanged.
     pub fn solve_at(&mut self, t: f64, y: &[f64]) -> Result<&Solution, SimError> {
         let d = self.dof;
         let outputs = self.dynamics.outputs_wanted;
@@ -209,7 +209,6 @@ impl<'a> Hybrid<'a> {
                 m.next.extend_from_slice(&y[..2 * d]);
                 let same = m.valid
                     && (m.outputs || !outputs)
-                    && m.modes == self.modes
                     && m.key.len() == m.next.len()
                     && m.key
                         .iter()
@@ -227,7 +226,6 @@ impl<'a> Hybrid<'a> {
             .solve(&self.chain, &self.modes, &self.loop_settings)?;
         if let Some(m) = self.memo.as_mut().filter(|_| at_rest) {
             std::mem::swap(&mut m.key, &mut m.next);
-            m.modes.clone_from(&self.modes);
             m.outputs = outputs;
             m.valid = true;
         }

@@ -199,18 +199,20 @@ impl Base {
     /// Whether the base is at rest for all time (fixed, or a boom tip whose inputs are all
     /// constant).
     pub fn is_static(&self) -> bool {
-        self.inputs().iter().all(|i| i.constant_value().is_some())
+        self.inputs().all(|i| i.constant_value().is_some())
     }
 
-    fn inputs(&self) -> Vec<&Input> {
-        match self {
-            Base::Fixed { .. } => vec![],
+    /// The base's inputs of time: a boom tip's slew, radius and height; none for a fixed base.
+    fn inputs(&self) -> impl Iterator<Item = &Input> {
+        let inputs = match self {
+            Base::Fixed { .. } => [None; 3],
             Base::BoomTip {
                 slew,
                 radius,
                 height,
-            } => vec![slew, radius, height],
-        }
+            } => [Some(slew), Some(radius), Some(height)],
+        };
+        inputs.into_iter().flatten()
     }
 }
 
@@ -469,16 +471,8 @@ impl Chain {
     /// Every input of time the motion is driven by: the base's (slew, radius, height of a
     /// boom tip) and each driven joint's, in that order (no allocation: the RHS asks).
     pub fn drive_inputs(&self) -> impl Iterator<Item = &Input> {
-        let base = match &self.base {
-            Base::Fixed { .. } => [None; 3],
-            Base::BoomTip {
-                slew,
-                radius,
-                height,
-            } => [Some(slew), Some(radius), Some(height)],
-        };
-        base.into_iter()
-            .flatten()
+        self.base
+            .inputs()
             .chain(self.joints.iter().filter_map(|j| match &j.kind {
                 JointKind::Driven(input) => Some(input),
                 JointKind::Free => None,
@@ -513,13 +507,7 @@ impl Chain {
     /// The breakpoints in `(t0, t1)` of the drives alone (base and driven joints), sorted.
     pub fn drive_breakpoints(&self, t0: f64, t1: f64) -> Vec<f64> {
         let mut b: Vec<f64> = self
-            .base
-            .inputs()
-            .into_iter()
-            .chain(self.joints.iter().filter_map(|j| match &j.kind {
-                JointKind::Driven(input) => Some(input),
-                JointKind::Free => None,
-            }))
+            .drive_inputs()
             .flat_map(|i| i.breakpoints())
             .filter(|&t| t > t0 && t < t1)
             .collect();

@@ -31,6 +31,9 @@
 //!
 //! - q̈ only (no friction, no output row, a drive at rest): `q̈ = M⁻¹(Q − h)` by an L D Lᵀ
 //!   factor, and the bodies' velocities are not even computed (q̈ does not depend on them);
+//!   when the drive is at rest for the whole run, M and h are those of the chain with each
+//!   body beyond a locked joint merged into its parent (`Locked`: a locked rotator makes the
+//!   gripper and the load one body);
 //! - every joint moving: the friction loop of `moving_loop` (L D Lᵀ factor, Newton on the
 //!   slipping joints' moments with the capacity constants of [`LevelConstants`]);
 //! - some joint stuck, or more than 4 free joints: the general `friction_loop`.
@@ -39,7 +42,7 @@
 //! joint that does not turn, the zero components of a joint offset or a centre of mass):
 //! `x + (±0) = x`, so the numbers are those of the full formulas.
 
-use nalgebra::{DMatrix, DVector, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Rotation3, Unit, Vector3};
 
 use crate::error::SimError;
 use crate::friction::{Level, LevelConstants, Mode};
@@ -126,7 +129,8 @@ impl Default for LoopSettings {
 /// Workspace for evaluating a chain's dynamics; reused from call to call.
 #[derive(Debug, Clone)]
 pub struct Dynamics {
-    /// Kinematics of the last [`Dynamics::update`].
+    /// Kinematics of the last [`Dynamics::update`] (with [`Dynamics::outputs_wanted`] off, of
+    /// the last one with it on for a chain whose locked bodies are merged: module docs).
     pub kin: Kinematics,
     /// Joint index of each free joint (degree of freedom).
     pub free: Vec<usize>,
@@ -176,7 +180,8 @@ pub struct Dynamics {
     /// Whether the evaluation serves an output row: [`Dynamics::solve`] then computes the
     /// joint loads even when nothing in the motion needs them, and [`Dynamics::update`] the
     /// bodies' velocities (without it, a frictionless chain without sources on a drive at
-    /// rest may leave them NaN: q̈ does not need them). True by default; the integrator's RHS
+    /// rest may leave them NaN: q̈ does not need them; on a chain whose driven joints are
+    /// locked, [`Dynamics::kin`] is not updated at all). True by default; the integrator's RHS
     /// turns it off.
     pub outputs_wanted: bool,
     /// The solution's loads, capacities and moments were zeroed by the frictionless fast path
@@ -184,6 +189,100 @@ pub struct Dynamics {
     free_cleared: bool,
     /// The sources' part of the last update (empty buffers for a chain without sources).
     applied: Applied,
+    /// The chain with its locked bodies merged ([`Locked`]), for the RHS of a chain whose
+    /// driven joints hold still for the whole run; None for any other chain.
+    locked: Option<Box<Locked>>,
+}
+
+/// A frictionless chain without sources whose base and driven joints hold still for the whole
+/// run (constant inputs: a locked rotator in a free swing) moves as the chain in which each
+/// body beyond a locked joint is one rigid body with its parent. M and h are those of that
+/// shorter chain: the same physics, fewer bodies (the bodies' kinematics and sums are most of
+/// an evaluation). [`Dynamics::update`] takes it when nothing but q̈ is wanted
+/// ([`Dynamics::outputs_wanted`] off); output rows see every body.
+#[derive(Debug, Clone)]
+struct Locked {
+    chain: Chain,
+    dynamics: Dynamics,
+}
+
+/// `chain` with each body beyond a locked joint (a driven joint at a constant angle, not the
+/// first) merged into its parent (mass, centre and inertia of the pair), the joints after it
+/// carried into the parent's frame. None if no joint but the first is locked.
+fn merge_locked(chain: &Chain) -> Option<Chain> {
+    let locked = |j: &crate::model::Joint| match &j.kind {
+        JointKind::Driven(input) => input.constant_value(),
+        JointKind::Free => None,
+    };
+    if chain.joints.iter().skip(1).all(|j| locked(j).is_none()) {
+        return None;
+    }
+    let mut joints: Vec<crate::model::Joint> = Vec::with_capacity(chain.joints.len());
+    let mut bodies: Vec<crate::model::Body> = Vec::with_capacity(chain.bodies.len());
+    // Where the last body's frame sits in the frame of the body it was merged into (or, for a
+    // kept body, in the frame it has in the new chain): x_kept = origin + rotation · x_last.
+    let (mut rotation, mut origin) = (Matrix3::identity(), Vector3::zeros());
+    for (i, (joint, body)) in chain.joints.iter().zip(&chain.bodies).enumerate() {
+        let offset = origin + rotation * joint.offset;
+        match locked(joint).filter(|_| i > 0) {
+            Some(angle) => {
+                rotation *= Rotation3::from_axis_angle(&joint.axis, angle).into_inner();
+                origin = offset;
+                let parent = bodies
+                    .last_mut()
+                    .expect("a locked joint after the first has a parent");
+                *parent = merged(parent, body, &rotation, &origin);
+            }
+            None => {
+                // The joint turns about its axis carried into the kept body's frame, so the
+                // body it carries has its frame turned by `rotation`: x_new = rotation · x.
+                let mut j = joint.clone();
+                j.offset = offset;
+                j.axis = Unit::new_normalize(rotation * joint.axis.into_inner());
+                joints.push(j);
+                bodies.push(crate::model::Body {
+                    com: rotation * body.com,
+                    inertia: rotation * body.inertia * rotation.transpose(),
+                    face_areas: None,
+                    ..body.clone()
+                });
+                origin = Vector3::zeros();
+            }
+        }
+    }
+    Some(Chain {
+        base: chain.base.clone(),
+        joints,
+        bodies,
+        gravity: chain.gravity,
+        sources: crate::sources::Sources::none(),
+    })
+}
+
+/// The rigid union of `a` and `b`, `b`'s frame at `origin + rotation · x` in `a`'s: total mass,
+/// common centre, inertia about it (parallel axes, Steiner).
+fn merged(
+    a: &crate::model::Body,
+    b: &crate::model::Body,
+    rotation: &Matrix3<f64>,
+    origin: &Vector3<f64>,
+) -> crate::model::Body {
+    let b_com = origin + rotation * b.com;
+    let mass = a.mass + b.mass;
+    let com = (a.com * a.mass + b_com * b.mass) / mass;
+    let steiner =
+        |d: Vector3<f64>, m: f64| (Matrix3::identity() * d.norm_squared() - d * d.transpose()) * m;
+    let inertia = a.inertia
+        + steiner(a.com - com, a.mass)
+        + rotation * b.inertia * rotation.transpose()
+        + steiner(b_com - com, b.mass);
+    crate::model::Body {
+        mass,
+        com,
+        inertia,
+        length: a.length,
+        face_areas: None,
+    }
 }
 
 /// What the chain's sources put on it at the last update ([`crate::sources`]).
@@ -230,6 +329,16 @@ impl Dynamics {
                 JointKind::Driven(input) => input.constant_value().is_some(),
                 JointKind::Free => true,
             });
+        let has_friction = chain.joints.iter().any(|j| j.friction.is_some());
+        let locked = if !has_friction && chain.sources.is_empty() && drive_static {
+            merge_locked(chain).map(|chain| {
+                let mut dynamics = Dynamics::new(&chain);
+                dynamics.outputs_wanted = false;
+                Box::new(Locked { chain, dynamics })
+            })
+        } else {
+            None
+        };
         let levels = free
             .iter()
             .map(|&i| {
@@ -255,7 +364,7 @@ impl Dynamics {
             factor: vec![0.0; dof * dof],
             rhs: vec![0.0; dof],
             levels,
-            has_friction: chain.joints.iter().any(|j| j.friction.is_some()),
+            has_friction,
             needs_velocities: chain.joints.iter().any(|j| j.friction.is_some())
                 || !chain.sources.is_empty()
                 || !drive_static,
@@ -283,6 +392,7 @@ impl Dynamics {
                 force0: vec![Vector3::zeros(); dof],
                 force_tau: vec![Vector3::zeros(); dof * dof],
             },
+            locked,
             sol: Solution {
                 qdd: vec![0.0; dof],
                 tau: vec![0.0; dof],
@@ -303,6 +413,16 @@ impl Dynamics {
     /// Kinematics, Jacobians, M and h at (t, q, q̇), drives on their pieces at `anchor`.
     pub fn update(&mut self, chain: &Chain, t: f64, anchor: f64, q: &[f64], qd: &[f64]) {
         self.time = t;
+        if !self.outputs_wanted && !self.general_only {
+            if let Some(locked) = self.locked.as_deref_mut() {
+                // Nothing but q̈ wanted of a chain with locked bodies: M and h of the merged
+                // chain, whose kinematics stand in for this one's ([`Locked`]).
+                locked.dynamics.update(&locked.chain, t, anchor, q, qd);
+                self.mass.copy_from(&locked.dynamics.mass);
+                self.bias.copy_from(&locked.dynamics.bias);
+                return;
+            }
+        }
         let dof = self.free.len();
         match (dof, self.general_only) {
             (1, false) => self.accumulate_fixed::<1>(chain, t, anchor, q, qd),
@@ -1436,6 +1556,119 @@ mod tests {
             AirDrag::new(wind, AirDrag::AIR_DENSITY, AirDrag::DRAG_COEFFICIENT, areas).unwrap(),
         );
         chain
+    }
+
+    /// A chain whose driven joints are locked (constant inputs, a base at rest, no friction, no
+    /// sources): the RHS's M, h and q̈ come from the chain with the locked bodies merged, and
+    /// agree with the full chain's to 1e-13. The chains: the crane's free swing (the rotator at
+    /// 0 and at 0.8 rad, Q off the axis), and chains of 4 and 5 bodies with general axes,
+    /// full inertia tensors, two locked joints in a row and free joints after a merge.
+    #[test]
+    fn locked_bodies_move_as_one() {
+        let mut rng = Lcg(23);
+        let mut chains = Vec::new();
+        for rotation in [0.0, 0.8] {
+            let mut spec = CraneSpec::paper(false);
+            spec.slew = Input::fixed(0.3);
+            spec.rotation = Input::fixed(rotation);
+            spec.joint_q = Some(Vector3::new(0.05, -0.03, -0.85));
+            chains.push((Chain::crane(spec).unwrap(), 2));
+        }
+        let axes = [
+            Vector3::y(),
+            Vector3::new(0.3, -0.5, 0.8),
+            Vector3::x(),
+            Vector3::new(-0.6, 0.2, 0.5),
+            Vector3::z(),
+        ];
+        for (locked, kept) in [(vec![1, 3], 2), (vec![1, 2], 3)] {
+            let n = if locked == [1, 3] { 4 } else { 5 };
+            let mut joints = Vec::new();
+            let mut bodies = Vec::new();
+            for (i, &axis) in axes.iter().enumerate().take(n) {
+                let offset = Vector3::new(rng.next(-0.2, 0.2), rng.next(-0.2, 0.2), -0.7);
+                joints.push(if locked.contains(&i) {
+                    Joint::driven(
+                        &format!("j{i}"),
+                        &format!("q{i}"),
+                        axis,
+                        offset,
+                        Input::fixed(rng.next(-1.0, 1.0)),
+                    )
+                } else {
+                    Joint::free(&format!("j{i}"), &format!("q{i}"), axis, offset)
+                });
+                let (a, b, c) = (rng.next(1.0, 3.0), rng.next(1.0, 3.0), rng.next(1.0, 3.0));
+                let off = 0.1 * rng.next(-1.0, 1.0);
+                let inertia = Matrix3::new(a + b, off, 0.0, off, b + c, 0.0, 0.0, 0.0, a + c);
+                let com = Vector3::new(rng.next(-0.1, 0.1), rng.next(-0.1, 0.1), -0.4);
+                bodies.push(
+                    Body::from_mass("bodies", rng.next(20.0, 200.0), com, inertia, 0.8).unwrap(),
+                );
+            }
+            let base = Base::BoomTip {
+                slew: Input::fixed(0.4),
+                radius: Input::fixed(2.9),
+                height: Input::fixed(5.3),
+            };
+            chains.push((Chain::new(base, joints, bodies).unwrap(), kept));
+        }
+        for (chain, kept) in &chains {
+            let dof = chain.dof();
+            let mut rhs = Dynamics::new(chain);
+            let merged = rhs.locked.as_ref().expect("locked bodies merged");
+            assert_eq!(merged.chain.bodies.len(), *kept, "{chain:?}");
+            rhs.outputs_wanted = false;
+            let mut full = Dynamics::new(chain);
+            for _ in 0..40 {
+                let t = rng.next(0.0, 12.0);
+                let q: Vec<f64> = (0..dof).map(|_| rng.next(-1.5, 1.5)).collect();
+                let qd: Vec<f64> = (0..dof).map(|_| rng.next(-2.0, 2.0)).collect();
+                rhs.update(chain, t, t, &q, &qd);
+                full.update(chain, t, t, &q, &qd);
+                let scale = full.mass.abs().max();
+                let same_mass = rhs.mass.iter().zip(full.mass.iter());
+                assert!(
+                    same_mass.into_iter().all(|(x, y)| close(*x, *y, scale)),
+                    "M: {} vs {}",
+                    rhs.mass,
+                    full.mass
+                );
+                let scale = full.bias.abs().max();
+                assert!(rhs
+                    .bias
+                    .iter()
+                    .zip(full.bias.iter())
+                    .all(|(x, y)| close(*x, *y, scale)));
+                // (A frictionless joint slips: a run never sticks it.)
+                let slip = Mode::Slip {
+                    dir: Direction::Forward,
+                    in_band: false,
+                };
+                let modes = vec![slip; dof];
+                let settings = LoopSettings::default();
+                let a = rhs.solve(chain, &modes, &settings).unwrap().qdd.clone();
+                let b = full.solve(chain, &modes, &settings).unwrap().qdd.clone();
+                let scale = b.iter().fold(1.0, |m: f64, x| m.max(x.abs()));
+                assert!(
+                    a.iter().zip(&b).all(|(x, y)| close(*x, *y, scale)),
+                    "q̈: {a:?} vs {b:?}"
+                );
+            }
+        }
+        // Friction, a source or a moving drive keep every body.
+        let mut spec = CraneSpec::paper(true);
+        spec.slew = Input::fixed(0.3);
+        spec.rotation = Input::fixed(0.0);
+        assert!(Dynamics::new(&Chain::crane(spec.clone()).unwrap())
+            .locked
+            .is_none());
+        spec.friction = [None, None];
+        spec.slew = Input::Rate {
+            initial: 0.0,
+            rate: Profile::Constant(0.1),
+        };
+        assert!(Dynamics::new(&Chain::crane(spec).unwrap()).locked.is_none());
     }
 
     /// Equal to 1e-13 of `scale`, or both NaN (what an evaluation for the RHS leaves out).

@@ -43,6 +43,27 @@ def test_frictionless_has_no_modes_or_friction():
     assert r.events.height == 0
 
 
+def test_both_ways_of_building_the_table_agree():
+    # The table is built from polars' building blocks (`_assemble_direct`), with its public
+    # constructors as the fallback (`_assemble_public`): the same frame, column for column,
+    # for a run with mode columns (friction) and one with null modes (frictionless), and the
+    # shared null column keeps its own name.
+    from cranepy import _engine, results
+
+    for sc in (cranepy.Scenario.paper(t_end=6.0), cranepy.Scenario.paper(friction=False, t_end=6.0)):
+        raw = _engine.simulate(sc.to_engine_json())
+        direct = results._to_result(sc, raw).table
+        assert results._ASSEMBLE is results._assemble_direct
+        results._ASSEMBLE = results._assemble_public
+        try:
+            public = results._to_result(sc, raw).table
+        finally:
+            results._ASSEMBLE = results._assemble_direct
+        assert direct.schema == public.schema and direct.equals(public)
+        assert direct.height == raw["rows"] and direct.width == len(raw["names"])
+    assert results._no_mode(direct.height).name == ""
+
+
 def test_step_size_too_small_raises_with_partial_results():
     # The smallest relative tolerance accepted, no absolute one and a floor on the step: the
     # stick–slip transitions at ~3.9 s ask for steps below min_step.

@@ -223,26 +223,56 @@ def _no_mode(rows: int) -> pl.Series:
     return pl.Series("", [None] * rows, dtype=_MODE_DTYPE)
 
 
+def _assemble_public(data: pl.Series, raw: dict[str, Any], special: dict[int, pl.Series]) -> pl.DataFrame:
+    """The table from the engine's buffer ``data``: column i its slice i, or ``special[i]``."""
+    cap, rows = raw["capacity"], raw["rows"]
+    return pl.DataFrame([special[i].alias(name) if i in special else data.slice(i * cap, rows).alias(name)
+                         for i, name in enumerate(raw["names"])])
+
+
+def _assemble_direct(data: pl.Series, raw: dict[str, Any], special: dict[int, pl.Series]) -> pl.DataFrame:
+    # polars' own building blocks under its public constructors: a slice renamed in place, the
+    # frame made of them. Per column a tenth of `_assemble_public`'s cost, which in a run of a
+    # millisecond is a fifth of the whole (docs/performance.md).
+    cap, rows = raw["capacity"], raw["rows"]
+    buffer = data._s
+    parts = []
+    for i, name in enumerate(raw["names"]):
+        part = special[i]._s.clone() if i in special else buffer.slice(i * cap, rows)
+        part.rename(name)
+        parts.append(part)
+    return pl.DataFrame._from_pydf(_PyDataFrame(parts))
+
+
+try:
+    _PyDataFrame: Any = type(pl.DataFrame()._df)
+    _ASSEMBLE = _assemble_direct
+except AttributeError:  # pragma: no cover (a polars without these internals)
+    _ASSEMBLE = _assemble_public
+
+
 def _to_result(scenario: Scenario, raw: dict[str, Any]) -> Result:
     # The engine's table is one buffer, column after column (`capacity` values each, the first
     # `rows` filled): one Series over it, and each column a zero-copy slice of it.
+    global _ASSEMBLE
     data = pl.Series("", raw["data"])
     cap, rows = raw["capacity"], raw["rows"]
-    cols = []
+    special: dict[int, pl.Series] = {}
     for i, (name, kind) in enumerate(zip(raw["names"], raw["kinds"])):
         if kind == "no_mode":
-            col = _no_mode(rows).alias(name)
+            special[i] = _no_mode(rows)
         elif kind == "mode":
             # The engine's codes −1, 0, +1 → positions in the Enum, gathered from its
             # categories (no Python strings, no per-value mapping in polars).
             codes = raw["data"][i * cap:i * cap + rows].astype(np.int64)
             if codes.size and (codes.min() < -1 or codes.max() > 1):
                 raise InternalError(f"engine returned mode codes outside -1, 0, +1 in {name}")
-            col = _MODE_CATEGORIES.gather(_MODE_POSITION[codes + 1]).alias(name)
-        else:
-            col = data.slice(i * cap, rows).alias(name)
-        cols.append(col)
-    table = pl.DataFrame(cols)
+            special[i] = _MODE_CATEGORIES.gather(_MODE_POSITION[codes + 1])
+    try:
+        table = _ASSEMBLE(data, raw, special)
+    except (AttributeError, TypeError):  # pragma: no cover (polars changed its internals)
+        _ASSEMBLE = _assemble_public
+        table = _ASSEMBLE(data, raw, special)
     ev = raw["events"]
     if len(ev["t"]) == 0:
         events = _EMPTY_EVENTS.clone()    # a copy of the schema, cheaper than building it

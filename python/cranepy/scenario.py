@@ -246,13 +246,19 @@ class Friction:
     friction_circle: bool = True
 
     def to_engine(self, path: str) -> dict[str, Any]:
-        out: dict[str, Any] = {k: _num(getattr(self, k), f"{path}.{k}")
-                               for k in ("static", "kinetic", "journal_radius", "ring_outer_radius", "stick_band")}
-        for flag in ("ring", "friction_circle"):
-            v = getattr(self, flag)
-            if not isinstance(v, bool):
-                raise ScenarioError(f"{path}.{flag} = {v!r}: must be True or False", field=f"{path}.{flag}", value=v)
-        return {**out, "ring": self.ring, "friction_circle": self.friction_circle}
+        return _friction_to_engine(self, path)
+
+
+def _friction_to_engine(src: Friction | Joint, path: str) -> dict[str, Any]:
+    """The friction data of ``src`` (a :class:`Friction`, or a :class:`Joint`, which carries the
+    same fields under the same names) as the engine reads it."""
+    out: dict[str, Any] = {k: _num_at(getattr(src, k), path, k)
+                           for k in ("static", "kinetic", "journal_radius", "ring_outer_radius", "stick_band")}
+    for flag in ("ring", "friction_circle"):
+        v = getattr(src, flag)
+        if not isinstance(v, bool):
+            raise ScenarioError(f"{path}.{flag} = {v!r}: must be True or False", field=f"{path}.{flag}", value=v)
+    return {**out, "ring": src.ring, "friction_circle": src.friction_circle}
 
 
 #: The fields of a joint's friction data (:class:`Friction`).
@@ -347,22 +353,21 @@ class Joint:
             out["drive"], out["drive_field"] = self.drive.to_engine(field), field
             field = paths(f"{path}.angle0")
             out["angle0"], out["angle0_field"] = _num(self.angle0, field), field
-        out["damping"] = _num(self.damping, f"{path}.damping")
-        friction = self.friction()
-        if friction is not None:
+        out["damping"] = _num_at(self.damping, path, "damping")
+        if self.has_friction:
             missing = [k for k in FRICTION_FIELDS[:4] if getattr(self, k) is None]
             if missing:
                 raise ScenarioError(f"{path}: friction needs static, kinetic, journal_radius and ring_outer_radius; "
                                     f"missing {', '.join(missing)} (a frictionless joint gives none of them)",
                                     field=path)
-            out["friction"] = friction.to_engine(path)
+            out["friction"] = _friction_to_engine(self, path)
         elif self.has_brake:
             # A brake alone: no load-dependent friction, the bearing's radii do not enter.
             out["friction"] = {"static": 0.0, "kinetic": 0.0, "journal_radius": 0.0, "ring_outer_radius": 0.0,
                                "stick_band": _num(self.stick_band, f"{path}.stick_band")}
         if "friction" in out:
             for k in ("brake_static", "brake_kinetic"):
-                out["friction"][k] = _num(getattr(self, k), f"{path}.{k}")
+                out["friction"][k] = _num_at(getattr(self, k), path, k)
         return out
 
 
@@ -783,6 +788,11 @@ def _num(x: Any, path: str) -> float:
     return float(x)
 
 
+def _num_at(x: Any, path: str, key: str) -> float:
+    """:func:`_num` of field ``key`` under ``path``, the path formatted only for an error."""
+    return float(x) if type(x) is float or type(x) is int else _num(x, f"{path}.{key}")
+
+
 def _count(n: int, one: str, many: str) -> str:
     return f"{n} {one if n == 1 else many}"
 
@@ -806,7 +816,8 @@ def _as_float(x: Any) -> Any:
 def _vec(v: Any, path: str, n: int) -> list[float]:
     if not _is_sequence(v) or len(v) != n:
         raise ScenarioError(f"{path} = {v!r}: {n} numbers expected", field=path, value=v)
-    return [_num(x, f"{path}[{i}]") for i, x in enumerate(v)]
+    # (A plain number needs no checking: its path is formatted only for the others.)
+    return [float(x) if type(x) is float or type(x) is int else _num(x, f"{path}[{i}]") for i, x in enumerate(v)]
 
 
 def _encode(obj: Any) -> Any:

@@ -533,9 +533,26 @@ pub(crate) struct Sampler {
 }
 
 impl Sampler {
-    /// A sampler of `count` rows `dt` apart for `chain`.
-    pub fn new(chain: &Chain, count: usize, dt: f64, times: Option<Vec<f64>>) -> Self {
-        let columns = Columns::new(chain);
+    /// A sampler of `count` rows `dt` apart for `chain`, of the columns whose quantity `keep`
+    /// accepts (all, or those a run that keeps its summary only reads:
+    /// [`crate::summary::reads`]). The table is made for those columns alone.
+    pub fn new(
+        chain: &Chain,
+        count: usize,
+        dt: f64,
+        times: Option<Vec<f64>>,
+        keep: impl Fn(Quantity) -> bool,
+    ) -> Self {
+        let mut columns = Columns::new(chain);
+        columns.retain(keep);
+        let any = |f: fn(&Quantity) -> bool| columns.iter().any(|c| f(&c.quantity));
+        let needs_slew = any(|q| matches!(q, Quantity::Slew | Quantity::SlewRate));
+        let needs_energy = any(|q| {
+            matches!(
+                q,
+                Quantity::KineticEnergy | Quantity::PotentialEnergy | Quantity::Energy
+            )
+        });
         Sampler {
             table: Table::with_capacity(columns.names(), count),
             row: Vec::with_capacity(columns.len()),
@@ -544,26 +561,9 @@ impl Sampler {
             count,
             dt,
             times,
-            needs_slew: true,
-            needs_energy: true,
+            needs_slew,
+            needs_energy,
         }
-    }
-
-    /// Sample only the columns whose quantity `keep` accepts (a run that keeps its summary
-    /// only: [`crate::summary::reads`]); call before the first row.
-    pub fn keep_only(&mut self, keep: impl Fn(Quantity) -> bool) {
-        debug_assert_eq!(self.table.rows(), 0, "columns chosen before the first row");
-        self.columns.retain(keep);
-        self.table = Table::with_capacity(self.columns.names(), self.count);
-        self.row = Vec::with_capacity(self.columns.len());
-        let any = |f: fn(&Quantity) -> bool| self.columns.iter().any(|c| f(&c.quantity));
-        self.needs_slew = any(|q| matches!(q, Quantity::Slew | Quantity::SlewRate));
-        self.needs_energy = any(|q| {
-            matches!(
-                q,
-                Quantity::KineticEnergy | Quantity::PotentialEnergy | Quantity::Energy
-            )
-        });
     }
 
     /// Time of grid row i [s].

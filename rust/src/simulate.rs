@@ -478,15 +478,14 @@ impl<'a> Stepper<'a> {
         let dof = chain.dof();
         let mut y: Vec<f64> = q0.iter().chain(qd0).copied().collect();
         y.resize(Hybrid::state_len(&chain), 0.0);
-        let mut sampler = Sampler::new(
+        let summary_only = settings.summary_only;
+        let sampler = Sampler::new(
             &chain,
             row_count(settings),
             settings.output_step,
             settings.output_times.clone(),
+            |q| !summary_only || crate::summary::reads(q),
         );
-        if settings.summary_only {
-            sampler.keep_only(crate::summary::reads);
-        }
         let stops = chain.breakpoints(0.0, settings.t_end);
         let servos = servo_drives(&chain);
         let fixed_stops = fixed_breakpoints(&chain, &servos, settings.t_end);

@@ -244,17 +244,33 @@ def _assemble_direct(data: pl.Series, raw: dict[str, Any], special: dict[int, pl
     return pl.DataFrame._from_pydf(_PyDataFrame(parts))
 
 
-try:
-    _PyDataFrame: Any = type(pl.DataFrame()._df)
-    _ASSEMBLE = _assemble_direct
-except AttributeError:  # pragma: no cover (a polars without these internals)
-    _ASSEMBLE = _assemble_public
+def _choose_assemble() -> Callable[[pl.Series, dict[str, Any], dict[int, pl.Series]], pl.DataFrame]:
+    """`_assemble_direct` if it builds a small table (value, mode and null-mode columns) equal to
+    `_assemble_public`'s on this polars, else `_assemble_public`: checked once, at import."""
+    global _PyDataFrame
+    try:
+        _PyDataFrame = type(pl.DataFrame()._df)
+        raw = {"names": ["t", "mode1", "mode2"], "capacity": 3, "rows": 2}
+        data = pl.Series("", np.arange(9.0))
+        special = {1: _MODE_CATEGORIES.gather([2, 0]), 2: _no_mode(2)}
+        direct, public = _assemble_direct(data, raw, special), _assemble_public(data, raw, special)
+        if direct.schema == public.schema and direct.equals(public) and special[2].name == "":
+            return _assemble_direct
+    except Exception:  # noqa: BLE001 - any failure of the internals means: use the public path
+        pass
+    return _assemble_public  # pragma: no cover (a polars whose internals differ)
+
+
+_PyDataFrame: Any = None
+
+
+#: How `_to_result` assembles the table (`_choose_assemble`).
+_ASSEMBLE = _choose_assemble()
 
 
 def _to_result(scenario: Scenario, raw: dict[str, Any]) -> Result:
     # The engine's table is one buffer, column after column (`capacity` values each, the first
     # `rows` filled): one Series over it, and each column a zero-copy slice of it.
-    global _ASSEMBLE
     data = pl.Series("", raw["data"])
     cap, rows = raw["capacity"], raw["rows"]
     special: dict[int, pl.Series] = {}
@@ -268,11 +284,7 @@ def _to_result(scenario: Scenario, raw: dict[str, Any]) -> Result:
             if codes.size and (codes.min() < -1 or codes.max() > 1):
                 raise InternalError(f"engine returned mode codes outside -1, 0, +1 in {name}")
             special[i] = _MODE_CATEGORIES.gather(_MODE_POSITION[codes + 1])
-    try:
-        table = _ASSEMBLE(data, raw, special)
-    except (AttributeError, TypeError):  # pragma: no cover (polars changed its internals)
-        _ASSEMBLE = _assemble_public
-        table = _ASSEMBLE(data, raw, special)
+    table = _ASSEMBLE(data, raw, special)
     ev = raw["events"]
     if len(ev["t"]) == 0:
         events = _EMPTY_EVENTS.clone()    # a copy of the schema, cheaper than building it

@@ -31,16 +31,18 @@
 //!
 //! - q̈ only (no friction, no output row, a drive at rest): `q̈ = M⁻¹(Q − h)` by an L D Lᵀ
 //!   factor, and the bodies' velocities are not even computed (q̈ does not depend on them);
-//!   when the drive is at rest for the whole run, M and h are those of the chain with each
-//!   body beyond a locked joint merged into its parent (`Locked`: a locked rotator makes the
-//!   gripper and the load one body);
+//!   when the drive is at rest for the whole run (and there are no sources), M and h are those
+//!   of the chain with each body beyond a locked joint merged into its parent (`Locked`: a
+//!   locked rotator makes the gripper and the load one body), equal to the full sums to
+//!   rounding (1e-13 relative in `locked_bodies_move_as_one`), not bit for bit;
 //! - every joint moving: the friction loop of `moving_loop` (L D Lᵀ factor, Newton on the
 //!   slipping joints' moments with the capacity constants of [`LevelConstants`]);
 //! - some joint stuck, or more than 4 free joints: the general `friction_loop`.
 //!
 //! The kinematics leaves out products with a factor that is exactly zero (a parent at rest, a
 //! joint that does not turn, the zero components of a joint offset or a centre of mass):
-//! `x + (±0) = x`, so the numbers are those of the full formulas.
+//! `x + (±0) = x`, so the numbers are those of the full formulas (the merged chain above
+//! aside).
 
 use nalgebra::{DMatrix, DVector, Matrix3, Rotation3, Unit, Vector3};
 
@@ -192,6 +194,8 @@ pub struct Dynamics {
     /// The chain with its locked bodies merged ([`Locked`]), for the RHS of a chain whose
     /// driven joints hold still for the whole run; None for any other chain.
     locked: Option<Box<Locked>>,
+    /// The last update went to [`Locked`]: this chain's kinematics are not those of its state.
+    merged_update: bool,
 }
 
 /// A frictionless chain without sources whose base and driven joints hold still for the whole
@@ -393,6 +397,7 @@ impl Dynamics {
                 force_tau: vec![Vector3::zeros(); dof * dof],
             },
             locked,
+            merged_update: false,
             sol: Solution {
                 qdd: vec![0.0; dof],
                 tau: vec![0.0; dof],
@@ -420,9 +425,11 @@ impl Dynamics {
                 locked.dynamics.update(&locked.chain, t, anchor, q, qd);
                 self.mass.copy_from(&locked.dynamics.mass);
                 self.bias.copy_from(&locked.dynamics.bias);
+                self.merged_update = true;
                 return;
             }
         }
+        self.merged_update = false;
         let dof = self.free.len();
         match (dof, self.general_only) {
             (1, false) => self.accumulate_fixed::<1>(chain, t, anchor, q, qd),
@@ -657,6 +664,10 @@ impl Dynamics {
     /// MODEL.md §4 (paper eq. 4–5), F_j = Σ_{i≥j} m_i (a_i − g) and the moments about o_j, with
     /// a_i, α_i the bias accelerations of the last update plus the Jacobians times `qdd`.
     pub fn loads_into(&self, chain: &Chain, qdd: &[f64], loads: &mut [JointLoad]) {
+        debug_assert!(
+            !self.merged_update,
+            "loads after an update of the merged chain"
+        );
         reaction_pass(
             &self.kin,
             &self.free,
@@ -672,6 +683,10 @@ impl Dynamics {
 
     /// Kinetic and potential energy [J] at the last update.
     pub fn energy(&self, chain: &Chain) -> (f64, f64) {
+        debug_assert!(
+            !self.merged_update,
+            "energy after an update of the merged chain"
+        );
         let mut ek = 0.0;
         let mut ep = 0.0;
         for (bk, body) in self.kin.bodies.iter().zip(&chain.bodies) {

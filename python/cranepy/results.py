@@ -223,6 +223,12 @@ def _no_mode(rows: int) -> pl.Series:
     return pl.Series("", [None] * rows, dtype=_MODE_DTYPE)
 
 
+try:
+    _PyDataFrame: Any = type(pl.DataFrame()._df)   # polars' frame under `DataFrame`
+except AttributeError:  # pragma: no cover (`_choose_assemble` then takes the public path)
+    _PyDataFrame = None
+
+
 def _assemble_public(data: pl.Series, raw: dict[str, Any], special: dict[int, pl.Series]) -> pl.DataFrame:
     """The table from the engine's buffer ``data``: column i its slice i, or ``special[i]``."""
     cap, rows = raw["capacity"], raw["rows"]
@@ -247,9 +253,7 @@ def _assemble_direct(data: pl.Series, raw: dict[str, Any], special: dict[int, pl
 def _choose_assemble() -> Callable[[pl.Series, dict[str, Any], dict[int, pl.Series]], pl.DataFrame]:
     """`_assemble_direct` if it builds a small table (value, mode and null-mode columns) equal to
     `_assemble_public`'s on this polars, else `_assemble_public`: checked once, at import."""
-    global _PyDataFrame
     try:
-        _PyDataFrame = type(pl.DataFrame()._df)
         raw = {"names": ["t", "mode1", "mode2"], "capacity": 3, "rows": 2}
         data = pl.Series("", np.arange(9.0))
         special = {1: _MODE_CATEGORIES.gather([2, 0]), 2: _no_mode(2)}
@@ -259,9 +263,6 @@ def _choose_assemble() -> Callable[[pl.Series, dict[str, Any], dict[int, pl.Seri
     except Exception:  # noqa: BLE001 - any failure of the internals means: use the public path
         pass
     return _assemble_public  # pragma: no cover (a polars whose internals differ)
-
-
-_PyDataFrame: Any = None
 
 
 #: How `_to_result` assembles the table (`_choose_assemble`).

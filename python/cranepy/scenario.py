@@ -788,9 +788,12 @@ def _num(x: Any, path: str) -> float:
     return float(x)
 
 
-def _num_at(x: Any, path: str, key: str) -> float:
-    """:func:`_num` of field ``key`` under ``path``, the path formatted only for an error."""
-    return float(x) if type(x) is float or type(x) is int else _num(x, f"{path}.{key}")
+def _num_at(x: Any, path: str, key: str | int) -> float:
+    """:func:`_num` of field ``key`` (an index: element ``key``) under ``path``; a plain number
+    needs no checking, so the path is formatted only for the others."""
+    if type(x) is float or type(x) is int:
+        return float(x)
+    return _num(x, f"{path}[{key}]" if isinstance(key, int) else f"{path}.{key}")
 
 
 def _count(n: int, one: str, many: str) -> str:
@@ -816,8 +819,7 @@ def _as_float(x: Any) -> Any:
 def _vec(v: Any, path: str, n: int) -> list[float]:
     if not _is_sequence(v) or len(v) != n:
         raise ScenarioError(f"{path} = {v!r}: {n} numbers expected", field=path, value=v)
-    # (A plain number needs no checking: its path is formatted only for the others.)
-    return [float(x) if type(x) is float or type(x) is int else _num(x, f"{path}[{i}]") for i, x in enumerate(v)]
+    return [_num_at(x, path, i) for i, x in enumerate(v)]
 
 
 def _encode(obj: Any) -> Any:

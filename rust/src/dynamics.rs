@@ -1577,7 +1577,7 @@ mod tests {
     /// sources): the RHS's M, h and q̈ come from the chain with the locked bodies merged, and
     /// agree with the full chain's to 1e-13. The chains: the crane's free swing (the rotator at
     /// 0 and at 0.8 rad, Q off the axis), and chains of 4 and 5 bodies with general axes,
-    /// full inertia tensors, two locked joints in a row and free joints after a merge.
+    /// products of inertia, two locked joints in a row and free joints after a merge.
     #[test]
     fn locked_bodies_move_as_one() {
         let mut rng = Lcg(23);

@@ -674,6 +674,14 @@ impl Servo {
         self.pieces[i..].iter().map(|p| p.t0)
     }
 
+    /// The start of the last piece if it holds zero velocity (see [`Input::rests_from`]).
+    fn rests_from(&self) -> Option<f64> {
+        self.pieces
+            .last()
+            .filter(|p| matches!(p.shape, Shape::Hold) && p.v0 == 0.0)
+            .map(|p| p.t0)
+    }
+
     /// The pieces' starts after t = 0.
     fn breakpoints(&self) -> Vec<f64> {
         let mut b: Vec<f64> = self
@@ -836,6 +844,35 @@ impl Input {
             } if *r == 0.0 => Some(*initial),
             Input::Value(Profile::Constant(v)) => Some(*v),
             _ => None,
+        }
+    }
+
+    /// The time from which the coordinate holds still for good: a trapezoid's end, a table's
+    /// last point (a rate table's last rate must be zero), a servo's last piece if it holds
+    /// zero velocity (as commanded so far: a new command must drop what was built on this),
+    /// any time for a constant coordinate (−∞); None if it never does (a nonzero constant
+    /// rate, a servo still moving or approaching its command through its lag).
+    pub fn rests_from(&self) -> Option<f64> {
+        let last = |times: &[f64]| times.last().copied();
+        match self {
+            Input::Rate { rate, .. } => match rate {
+                Profile::Constant(r) => (*r == 0.0).then_some(f64::NEG_INFINITY),
+                Profile::Trapezoid { end, .. } => Some(*end),
+                Profile::Tabulated(p) => (p.values.last() == Some(&0.0))
+                    .then(|| last(&p.times))
+                    .flatten(),
+                Profile::Linear(p) => (p.values.last() == Some(&0.0))
+                    .then(|| last(&p.times))
+                    .flatten(),
+                Profile::Servo(s) => s.rests_from(),
+            },
+            Input::Value(p) => match p {
+                Profile::Constant(_) => Some(f64::NEG_INFINITY),
+                Profile::Trapezoid { end, .. } => Some(*end),
+                Profile::Tabulated(p) => last(&p.times),
+                Profile::Linear(p) => last(&p.times),
+                Profile::Servo(_) => None,
+            },
         }
     }
 

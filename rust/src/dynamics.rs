@@ -213,7 +213,7 @@ struct Locked {
 /// `chain` with each body beyond a locked joint (a driven joint at a constant angle, not the
 /// first) merged into its parent (mass, centre and inertia of the pair), the joints after it
 /// carried into the parent's frame. None if no joint but the first is locked.
-fn merge_locked(chain: &Chain) -> Option<Chain> {
+pub(crate) fn merge_locked(chain: &Chain) -> Option<Chain> {
     let locked = |j: &crate::model::Joint| match &j.kind {
         JointKind::Driven(input) => input.constant_value(),
         JointKind::Free => None,
@@ -413,6 +413,12 @@ impl Dynamics {
                 iterations: 0,
             },
         }
+    }
+
+    /// Evaluate every RHS on the whole chain, also where its locked bodies could be merged
+    /// ([`Locked`]; tests compare, [`crate::simulate::Settings::still_chain`] off).
+    pub fn keep_every_body(&mut self) {
+        self.locked = None;
     }
 
     /// Kinematics, Jacobians, M and h at (t, q, q̇), drives on their pieces at `anchor`.

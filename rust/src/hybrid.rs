@@ -123,6 +123,88 @@ pub(crate) struct Hybrid<'a> {
     /// The last solve's inputs, for [`Hybrid::solve_at`] to recognise a repeat; `None` for a
     /// chain with sources (a source may depend on time in ways the drives do not show).
     memo: Option<Memo>,
+    /// The chain once its drives have stopped for good, for the RHS from then on ([`Rest`]).
+    rest: Option<Rest>,
+}
+
+/// A chain whose base and driven joints hold still from some time on (the paper's cycle after
+/// its slew and rotation, 10 s; a free swing from the start) moves from then on as the chain
+/// whose base is fixed where it stopped and in which each body beyond a driven joint is one
+/// rigid body with its parent (`crate::dynamics::merge_locked`): the same physics with fewer
+/// bodies and no inputs to evaluate. [`Hybrid`]'s RHS takes it for every evaluation on a
+/// step that starts at or after `from`, unless every joint sticks (the memo answers those);
+/// output rows and event functions see the whole chain. Not for chains with sources (air drag
+/// acts on each body's faces) or servos (their commands are not known in advance), nor for a
+/// frictionless chain whose drives hold still from the start ([`Dynamics`] merges those
+/// itself).
+#[derive(Debug, Clone)]
+struct Rest {
+    from: f64,
+    chain: Chain,
+    dynamics: Dynamics,
+}
+
+impl Rest {
+    fn of(chain: &Chain) -> Option<Rest> {
+        use crate::drive::Input;
+        use crate::model::{Base, JointKind};
+        if !chain.sources.is_empty() {
+            return None;
+        }
+        let mut from = f64::NEG_INFINITY;
+        for input in chain.drive_inputs() {
+            from = from.max(input.rests_from()?);
+        }
+        let has_friction = chain.joints.iter().any(|j| j.friction.is_some());
+        let drives_still = chain.drive_inputs().all(|i| i.constant_value().is_some());
+        if drives_still && !has_friction {
+            return None;
+        }
+        // The value each input holds from `from` on: the same bits at any later time, with
+        // rate and acceleration zero (else no rest chain).
+        let held = |input: &Input| -> Option<Input> {
+            let at = if from.is_finite() { from } else { 0.0 };
+            let (v, _, _) = input.eval(at);
+            let still = [at, at + 1.0, at + 1e3, at + 1e6].iter().all(|&t| {
+                let (x, r, a) = input.eval_at(t, t);
+                x.to_bits() == v.to_bits() && r == 0.0 && a == 0.0
+            });
+            still.then(|| Input::fixed(v))
+        };
+        let base = match &chain.base {
+            Base::Fixed { .. } => chain.base.clone(),
+            Base::BoomTip {
+                slew,
+                radius,
+                height,
+            } => Base::BoomTip {
+                slew: held(slew)?,
+                radius: held(radius)?,
+                height: held(height)?,
+            },
+        };
+        let mut joints = chain.joints.clone();
+        for joint in &mut joints {
+            if let JointKind::Driven(input) = &joint.kind {
+                joint.kind = JointKind::Driven(held(input)?);
+            }
+        }
+        let still = Chain {
+            base,
+            joints,
+            bodies: chain.bodies.clone(),
+            gravity: chain.gravity,
+            sources: crate::sources::Sources::none(),
+        };
+        let chain = crate::dynamics::merge_locked(&still).unwrap_or(still);
+        let mut dynamics = Dynamics::new(&chain);
+        dynamics.outputs_wanted = false;
+        Some(Rest {
+            from,
+            chain,
+            dynamics,
+        })
+    }
 }
 
 /// What [`Hybrid::solve_at`]'s last solve was made from, kept only while every joint sticks
@@ -158,6 +240,7 @@ impl<'a> Hybrid<'a> {
         });
         Hybrid {
             memo,
+            rest: Rest::of(&chain),
             dynamics: Dynamics::new(&chain),
             chain,
             modes,
@@ -168,11 +251,30 @@ impl<'a> Hybrid<'a> {
         }
     }
 
-    /// Forget the last solve (the chain was changed: a servo's command).
+    /// The same system without its rest chain (tests compare the two).
+    #[cfg(test)]
+    fn clone_without_rest(&self) -> Hybrid<'a> {
+        Hybrid {
+            chain: self.chain.clone(),
+            dynamics: self.dynamics.clone(),
+            modes: self.modes.clone(),
+            loop_settings: self.loop_settings,
+            dof: self.dof,
+            bands: self.bands.clone(),
+            anchor: self.anchor,
+            memo: None,
+            rest: None,
+        }
+    }
+
+    /// Forget the last solve and the rest chain (the chain was changed: a servo's command; or
+    /// the whole chain is wanted for every RHS: [`crate::simulate::Settings::still_chain`]).
     pub fn forget(&mut self) {
         if let Some(m) = &mut self.memo {
             m.valid = false;
         }
+        // (A chain with a servo has none; a changed chain must not keep one.)
+        self.rest = None;
     }
 
     /// Dimension of the continuous state: q, q̇, W_drive, W_friction, W_brake (with link
@@ -580,13 +682,24 @@ impl System for Hybrid<'_> {
 
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), SimError> {
         let d = self.dof;
-        // The RHS needs reactions only for friction and the drive's power (decided in solve);
-        // output rows and event functions ask for them by default.
-        self.dynamics.outputs_wanted = false;
-        let result = self.solve_at(t, y).map(|_| ());
-        self.dynamics.outputs_wanted = true;
-        result?;
-        let sol = self.dynamics.solution();
+        let rest = self.rest.as_mut().filter(|r| {
+            t >= r.from && self.anchor >= r.from && self.modes.iter().any(|&m| m != Mode::Stick)
+        });
+        let sol = if let Some(rest) = rest {
+            // Drives at rest for good: the still chain ([`Rest`]).
+            rest.dynamics
+                .update(&rest.chain, t, self.anchor, &y[..d], &y[d..2 * d]);
+            rest.dynamics
+                .solve(&rest.chain, &self.modes, &self.loop_settings)?
+        } else {
+            // The RHS needs reactions only for friction and the drive's power (decided in
+            // solve); output rows and event functions ask for them by default.
+            self.dynamics.outputs_wanted = false;
+            let result = self.solve_at(t, y).map(|_| ());
+            self.dynamics.outputs_wanted = true;
+            result?;
+            self.dynamics.solution()
+        };
         dy[..d].copy_from_slice(&y[d..2 * d]);
         dy[d..2 * d].copy_from_slice(&sol.qdd);
         dy[2 * d] = sol.p_drive;
@@ -654,6 +767,128 @@ mod tests {
     use crate::drive::Input;
     use crate::friction::Direction;
     use crate::model::CraneSpec;
+
+    /// The still chain of [`Rest`] gives the RHS of the whole chain: on the paper's cycle (its
+    /// drives stop at 10 s: the base fixed where the slew left it, the rotator merged into the
+    /// gripper) and on a free swing with friction and the rotator locked at 0.4 rad (still from
+    /// the start), at random states and slip/stick modes (every mode but all stuck, with and
+    /// without the band), the same derivative within 1e-14 of its scale (the merged bodies'
+    /// sums are rounded differently). Before `from` the RHS is the whole chain's, bit for bit.
+    /// No rest chain for a chain with sources, a servo that only approaches its command, nor
+    /// for a frictionless chain whose drives hold still from the start.
+    #[test]
+    fn rest_chain_gives_the_whole_chains_rhs() {
+        let paper = Chain::crane(CraneSpec::paper(true)).unwrap();
+        let mut spec = CraneSpec::paper(true);
+        spec.slew = Input::fixed(0.0);
+        spec.rotation = Input::fixed(0.4);
+        let swing = Chain::crane(spec).unwrap();
+        let mut seed: u64 = 11;
+        let mut next = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let slip = |forward: bool, in_band: bool| Mode::Slip {
+            dir: if forward {
+                Direction::Forward
+            } else {
+                Direction::Backward
+            },
+            in_band,
+        };
+        for (chain, from, times) in [
+            (&paper, 10.0, [10.0, 12.5, 29.0]),
+            (&swing, f64::NEG_INFINITY, [0.0, 3.0, 40.0]),
+        ] {
+            let mut with = Hybrid::new(Cow::Borrowed(chain), &[0.0, 0.0], LoopSettings::default());
+            let mut without = with.clone_without_rest();
+            assert_eq!(with.rest.as_ref().map(|r| r.from), Some(from));
+            assert_eq!(with.rest.as_ref().unwrap().chain.bodies.len(), 2);
+            let mut worst: f64 = 0.0;
+            for i in 0..300 {
+                let t = times[i % 3];
+                let y = [
+                    0.4 * (next() - 0.5),
+                    0.4 * (next() - 0.5),
+                    next() - 0.5,
+                    next() - 0.5,
+                    0.0,
+                    0.0,
+                ];
+                let modes = match i % 4 {
+                    0 => vec![slip(y[2] > 0.0, false), slip(y[3] > 0.0, false)],
+                    1 => vec![slip(y[2] > 0.0, true), slip(y[3] > 0.0, false)],
+                    2 => vec![Mode::Stick, slip(y[3] > 0.0, false)],
+                    _ => vec![slip(y[2] > 0.0, false), Mode::Stick],
+                };
+                let mut y = y;
+                for (k, m) in modes.iter().enumerate() {
+                    if *m == Mode::Stick {
+                        y[2 + k] = 0.0;
+                    }
+                }
+                let mut dy = [[0.0; 6]; 2];
+                for (h, dy) in [&mut with, &mut without].into_iter().zip(&mut dy) {
+                    h.modes.clone_from(&modes);
+                    h.begin_step(t);
+                    h.rhs(t, &y, dy).unwrap();
+                }
+                let scale = dy[1].iter().fold(1.0_f64, |m, x| m.max(x.abs()));
+                for (a, b) in dy[0].iter().zip(&dy[1]) {
+                    worst = worst.max((a - b).abs() / scale);
+                }
+            }
+            assert!(worst < 1e-14, "largest difference {worst:e} of the scale");
+            eprintln!("rest chain: within {worst:.1e} of the scale");
+            // Before the drives stop: the whole chain's RHS, bit for bit.
+            if from.is_finite() {
+                let y = [0.05, -0.02, 0.1, -0.2, 0.0, 0.0];
+                let modes = vec![slip(true, false), slip(false, false)];
+                let mut dy = [[0.0; 6]; 2];
+                for (h, dy) in [&mut with, &mut without].into_iter().zip(&mut dy) {
+                    h.modes.clone_from(&modes);
+                    h.begin_step(9.5);
+                    h.rhs(9.5, &y, dy).unwrap();
+                }
+                assert_eq!(format!("{:?}", dy[0]), format!("{:?}", dy[1]));
+            }
+        }
+        // None where it does not apply.
+        let mut frictionless = CraneSpec::paper(false);
+        frictionless.slew = Input::fixed(0.0);
+        frictionless.rotation = Input::fixed(0.4);
+        let frictionless = Chain::crane(frictionless).unwrap();
+        assert!(Rest::of(&frictionless).is_none());
+        let mut damped = paper.clone();
+        let damper = crate::passive::ViscousDamping::new(&paper, &[("omega".to_string(), 50.0)]);
+        damped.sources.push(damper.unwrap().unwrap());
+        assert!(Rest::of(&damped).is_none());
+        // A servo commanded back to 0: still from the end of its last ramp; one with a lag
+        // only approaches its command.
+        let served = |lag: f64| {
+            let mut spec = CraneSpec::paper(true);
+            spec.slew = Input::Rate {
+                initial: 0.0,
+                rate: crate::drive::Profile::Servo(
+                    crate::drive::Servo::new(
+                        "slew",
+                        1.0,
+                        lag,
+                        None,
+                        0.0,
+                        &[3.0, 11.0],
+                        &[0.25, 0.0],
+                    )
+                    .unwrap(),
+                ),
+            };
+            Rest::of(&Chain::crane(spec).unwrap()).map(|r| r.from)
+        };
+        assert_eq!(served(0.0), Some(11.25));
+        assert_eq!(served(0.2), None);
+    }
 
     /// The memo of [`Hybrid::solve_at`] changes nothing: a run of calls that repeat and vary
     /// the time (before, during and after the slew), the state, the modes and whether outputs

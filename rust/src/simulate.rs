@@ -47,6 +47,12 @@ pub struct Settings {
     /// Sample only the columns the run's summary reads ([`crate::summary::reads`]): the same
     /// rows, a narrower table (a sweep that keeps summaries only). Default false.
     pub summary_only: bool,
+    /// Once the base and every driven joint hold still for good, evaluate the RHS on the chain
+    /// with the base fixed there and each body beyond a driven joint merged into its parent
+    /// (the same physics, fewer bodies, rounded differently; a chain with sources or a servo
+    /// that only approaches its command keeps the whole chain). Default true; off, the RHS
+    /// always sees the whole chain (tests compare the two).
+    pub still_chain: bool,
 }
 
 impl Default for Settings {
@@ -61,6 +67,7 @@ impl Default for Settings {
             max_steps: 100_000_000,
             max_rows: 10_000_000,
             summary_only: false,
+            still_chain: true,
         }
     }
 }
@@ -490,6 +497,10 @@ impl<'a> Stepper<'a> {
         let servos = servo_drives(&chain);
         let fixed_stops = fixed_breakpoints(&chain, &servos, settings.t_end);
         let mut sys = Hybrid::new(chain, qd0, settings.friction_loop);
+        if !settings.still_chain {
+            sys.forget();
+            sys.dynamics.keep_every_body();
+        }
         let failed = |error: SimError, sampler: Sampler, events: Vec<Event>, y: &[f64]| Failure {
             error,
             partial: Output {

@@ -972,3 +972,111 @@ fn stuck_rows_are_bitwise_constant_in_paper_scenario() {
         }
     }
 }
+
+/// Short steps ([`StepSettings::short_steps`], on by default) on the paper's run at the
+/// defaults and at rtol 1e-6: against the same run without them, the same events in the same
+/// order, at times and with angles no farther apart than the two runs' errors against the
+/// converged solution add up to (defaults: 5e-10 and 2.6e-10 s, 3.2e-11 and 5.7e-11 rad;
+/// rtol 1e-6: 1.0e-6 and 1.8e-6 s, 8e-8 and 2.3e-7 rad), and fewer evaluations: each of the 28 reversals through a
+/// stick band is three events a few microseconds apart, and two of them now cost a short step
+/// and a short retake instead of a full step and a full retake.
+#[test]
+fn short_steps_keep_the_paper_run_for_fewer_evaluations() {
+    let chain = Chain::crane(CraneSpec::paper(true)).unwrap();
+    for (rtol, atol, max_step, dt, dtheta, saved) in [
+        (3e-11, 1e-12, 0.2, 8e-10, 1e-10, 600),
+        (1e-6, 1e-9, 1.0, 3e-6, 3.5e-7, 700),
+    ] {
+        let run = |short_steps: bool| {
+            let mut s = Settings::default();
+            s.step.rtol = rtol;
+            s.step.atol = atol;
+            s.step.max_step = max_step;
+            s.step.short_steps = short_steps;
+            simulate(&chain, &[0.0, 0.0], &[0.0, 0.0], &s).unwrap()
+        };
+        let (short, long) = (run(true), run(false));
+        assert_eq!(short.events.len(), long.events.len());
+        let mut worst_t: f64 = 0.0;
+        for (a, b) in short.events.iter().zip(&long.events) {
+            assert_eq!(
+                (&a.joint, a.kind, a.from, a.to),
+                (&b.joint, b.kind, b.from, b.to)
+            );
+            worst_t = worst_t.max((a.t - b.t).abs());
+        }
+        let mut worst: f64 = 0.0;
+        for name in ["theta1", "theta2"] {
+            for (a, b) in col(&short, name).iter().zip(col(&long, name)) {
+                worst = worst.max((a - b).abs());
+            }
+        }
+        eprintln!(
+            "rtol {rtol:e}: events within {worst_t:.1e} s, angles within {worst:.1e} rad, {} vs {} evaluations",
+            short.stats.rhs_evals, long.stats.rhs_evals
+        );
+        assert!(
+            worst_t < dt,
+            "rtol {rtol:e}: event times differ by {worst_t:e} s"
+        );
+        assert!(
+            worst < dtheta,
+            "rtol {rtol:e}: angles differ by {worst:e} rad"
+        );
+        assert!(
+            short.stats.rhs_evals + saved <= long.stats.rhs_evals,
+            "rtol {rtol:e}: {:?} vs {:?}",
+            short.stats,
+            long.stats
+        );
+    }
+}
+
+/// The still chain (`Settings::still_chain`, on by default: after 10 s the paper's drives have
+/// stopped for good, and the RHS sees the base fixed and the rotator merged into the gripper)
+/// against the whole chain in every RHS, at the defaults: bit for bit until 10 s, then the same
+/// events and steps, apart by what rounding grows to through the free swing's stick–slip
+/// events (observed 7e-11 s and 3.5e-12 rad), far inside either run's own error against the
+/// converged solution (5e-10 s, 6e-11 rad).
+#[test]
+fn still_chain_moves_as_the_whole_chain() {
+    let chain = Chain::crane(CraneSpec::paper(true)).unwrap();
+    let run = |still_chain: bool| {
+        let s = Settings {
+            still_chain,
+            ..Settings::default()
+        };
+        simulate(&chain, &[0.0, 0.0], &[0.0, 0.0], &s).unwrap()
+    };
+    let (still, whole) = (run(true), run(false));
+    assert_eq!(still.events.len(), whole.events.len());
+    let mut worst_t: f64 = 0.0;
+    for (a, b) in still.events.iter().zip(&whole.events) {
+        assert_eq!(
+            (&a.joint, a.kind, a.from, a.to),
+            (&b.joint, b.kind, b.from, b.to)
+        );
+        worst_t = worst_t.max((a.t - b.t).abs());
+    }
+    let mut worst: f64 = 0.0;
+    for name in ["theta1", "theta2"] {
+        let (a, b) = (col(&still, name), col(&whole, name));
+        // Bit for bit until the drives stop (row 1000 is t = 10 s).
+        assert!(a[..=1000]
+            .iter()
+            .zip(&b[..=1000])
+            .all(|(x, y)| x.to_bits() == y.to_bits()));
+        for (x, y) in a.iter().zip(b) {
+            worst = worst.max((x - y).abs());
+        }
+    }
+    eprintln!(
+        "still chain: events within {worst_t:.1e} s, angles within {worst:.1e} rad; steps {} and {}",
+        still.stats.steps, whole.stats.steps
+    );
+    assert!(
+        worst_t < 2e-10 && worst < 1e-11,
+        "{worst_t:e} s, {worst:e} rad"
+    );
+    assert_eq!(still.stats.steps, whole.stats.steps);
+}

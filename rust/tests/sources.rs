@@ -344,7 +344,8 @@ fn energy_balance_holds_with_sources_and_reactions_see_the_body_force() {
 
 /// 4. A chain without sources: its run does not depend on sources pushed onto a clone, it has no
 ///    source columns, and a source that contributes nothing leaves the motion bit for bit as it
-///    was (the step control's max-norm sees an error of exactly 0 in the extra work).
+///    was with the whole chain in every RHS (the step control's max-norm sees an error of
+///    exactly 0 in the extra work).
 #[test]
 fn a_chain_without_sources_is_unchanged() {
     let chain = paper_crane();
@@ -391,13 +392,21 @@ fn a_chain_without_sources_is_unchanged() {
         power_or_work,
         ["P_drive", "W_drive", "P_friction", "W_friction"]
     );
-    // A source that is there but puts nothing on the chain: same motion, bit for bit.
+    // A source that is there but puts nothing on the chain: same motion, bit for bit, as the
+    // run whose RHS sees the whole chain throughout (a chain with sources keeps every body;
+    // without, the RHS merges the rotator into the gripper once the drives have stopped, the
+    // same physics rounded differently: `Settings::still_chain`).
     let mut null = chain.clone();
     null.sources.push(Damper {
         name: "idle",
         c: vec![0.0, 0.0],
     });
     let n = simulate(&null, &[0.0, 0.0], &[0.0, 0.0], &s).unwrap();
+    let whole = Settings {
+        still_chain: false,
+        ..Settings::default()
+    };
+    let a = simulate(&chain, &[0.0, 0.0], &[0.0, 0.0], &whole).unwrap();
     assert_eq!(n.table.names.len(), a.table.names.len() + 2);
     for (name, x) in a.table.names.iter().zip(a.table.columns()) {
         let y = n.table.column(name).unwrap();

@@ -77,6 +77,27 @@
 //! there ([`StopReason::Event`]): the state at the event is as accurate as at the end of any
 //! step, and nothing past the event, where the system may have changed, is kept.
 //!
+//! # Short steps (RK4)
+//!
+//! A step far shorter than the one its error control allows — at most [`SHORT`] (1/20) of it —
+//! is one plain RK4 step, 4 evaluations of f instead of step doubling's 11, and its error is not
+//! estimated: for a step of δ ≤ h/20, where a step of h meets the tolerance, the error of one
+//! RK4 step is about 16·(δ/h)⁵ ≤ 5·10⁻⁶ of the tolerance. Three kinds of step are short:
+//!
+//! - the retake to an event just past the start of the step that found it (compared with that
+//!   step, whose error was tested);
+//! - a landing just short of a stop time (compared with the proposed step);
+//! - the step to an event predicted just ahead after a restart. [`Integrator::reset`] takes each
+//!   event function's slope along the motion (a difference over a millionth of the proposed
+//!   step) and, if one reaches zero within a fortieth of the proposed step, makes the next step
+//!   twice the time to it, so that the event falls inside a short step and its retake is short
+//!   too. This is what a slipping joint's reversal needs: its velocity enters the stick band,
+//!   passes zero and leaves the band on the other side within microseconds, three events each
+//!   of which would otherwise take a full step (11 evaluations) just to find it, then a retake.
+//!
+//! A short step leaves the proposal for the next one as it was. [`StepSettings::short_steps`]
+//! turns them off (tests compare the two); the higher-order methods take none.
+//!
 //! An ordinary step allocates nothing: the record of the step being accepted is written into a
 //! spare that is then swapped with [`Integrator::last`].
 
@@ -200,7 +221,17 @@ pub struct StepSettings {
     pub estimate: ErrorEstimate,
     /// The method (default [`Method::Rk4`], the paper's).
     pub method: Method,
+    /// RK4 only (default on): a step far shorter than the error control allows (at most
+    /// [`SHORT`] of it: a retake to an event just past the step's start, a landing just short of
+    /// a stop time, the step to an event predicted just ahead) is one plain RK4 step, without
+    /// an error estimate; see the module docs. Off, every step is controlled (tests compare).
+    pub short_steps: bool,
 }
+
+/// A step of RK4 at most this fraction of the step its error control allows is short: one
+/// plain RK4 step, 4 evaluations instead of step doubling's 11. Its error, about
+/// `16·SHORT⁵ ≈ 5·10⁻⁶` of the tolerance (below), is far below what the controlled steps leave.
+pub const SHORT: f64 = 1.0 / 20.0;
 
 impl Default for StepSettings {
     fn default() -> Self {
@@ -213,6 +244,7 @@ impl Default for StepSettings {
             locator: EventLocator::default(),
             estimate: ErrorEstimate::StepDoubling,
             method: Method::Rk4,
+            short_steps: true,
         }
     }
 }
@@ -292,6 +324,12 @@ pub struct Integrator {
     mid_valid: bool,
     g_new: Vec<f64>,
     g_scratch: Vec<f64>,
+    /// The next step's length when [`Integrator::reset`] predicted an event just ahead (twice
+    /// the time to it: the event inside the step), else infinite; used once.
+    cap: f64,
+    /// The length the error control vouches for at the last attempt: the attempt's own if it
+    /// was controlled and accepted, the proposal it was short of if it was short.
+    vouched: f64,
 }
 
 impl Integrator {
@@ -341,6 +379,8 @@ impl Integrator {
             mid_valid: false,
             g_new: vec![0.0; ne],
             g_scratch: vec![0.0; ne],
+            cap: f64::INFINITY,
+            vouched: 0.0,
         };
         it.reset(sys, t0, y0)?;
         Ok(it)
@@ -362,6 +402,45 @@ impl Integrator {
         self.armed.iter_mut().for_each(|a| *a = true);
         self.last = StepRecord::new(t, t, y, &self.f, y, &self.f);
         self.last_lacks_dense = false;
+        self.cap = f64::INFINITY;
+        if self.short_allowed() && !self.g.is_empty() {
+            self.predict_event(sys)?;
+        }
+        Ok(())
+    }
+
+    /// Whether short steps are taken ([`StepSettings::short_steps`], RK4 only).
+    fn short_allowed(&self) -> bool {
+        self.settings.short_steps && self.settings.method == Method::Rk4
+    }
+
+    /// After a restart: if an event function is about to reach zero (each one's slope along
+    /// the motion from a difference over a millionth of the proposed step), far sooner than
+    /// the proposed step, make the next step twice as long as the time to it ([`Integrator::cap`]):
+    /// that step, and the retake to the event inside it, are short. A slipping joint whose
+    /// velocity enters the stick band reaches zero and leaves the band on the other side a few
+    /// microseconds later; each of these events would otherwise cost a full step that only
+    /// finds it.
+    fn predict_event(&mut self, sys: &mut impl System) -> Result<(), SimError> {
+        let h = self.h.min(self.settings.max_step);
+        let eta = 1e-6 * h;
+        for ((x, &y), &f) in self.tmp.iter_mut().zip(&self.y).zip(&self.f) {
+            *x = y + eta * f;
+        }
+        sys.events(self.t + eta, &self.tmp, &mut self.g_scratch)?;
+        self.stats.event_evals += 1;
+        let mut soonest = f64::INFINITY;
+        for ((&g, &g_eta), &armed) in self.g.iter().zip(&self.g_scratch).zip(&self.armed) {
+            let slope = (g_eta - g) / eta;
+            if armed && g > 0.0 && slope < 0.0 {
+                soonest = soonest.min(g / -slope);
+            }
+        }
+        let cap = 2.0 * soonest;
+        // Not below a thousand smallest steps: a step that short would barely move the time.
+        if cap <= SHORT * h && cap >= 1e3 * self.settings.min_step {
+            self.cap = cap;
+        }
         Ok(())
     }
 
@@ -427,7 +506,27 @@ impl Integrator {
             ErrorEstimate::Embedded => self.tableau.order_hat,
         } as i32;
         let mut h = self.h.min(s.max_step);
+        let cap = std::mem::replace(&mut self.cap, f64::INFINITY);
         sys.begin_step(self.t);
+        if self.short_allowed() {
+            // To an event predicted just ahead, or a landing just short of t_stop: far shorter
+            // than the control allows, one plain step. The proposal stays as it was.
+            let remaining = t_stop - self.t;
+            let lands = cap >= remaining * (1.0 - 1e-12);
+            let h_try = if lands { remaining } else { cap };
+            if h_try <= SHORT * h {
+                self.attempt_short(sys, h_try)?;
+                self.vouched = h;
+                let t_new = if lands {
+                    t_stop
+                } else {
+                    let (sum, err) = two_sum(self.t, h_try + self.t_comp);
+                    self.t_comp = err;
+                    sum
+                };
+                return self.accept(sys, t_new, lands);
+            }
+        }
         loop {
             let remaining = t_stop - self.t;
             // Land exactly on t_stop if it is within reach (or barely beyond it).
@@ -444,6 +543,7 @@ impl Integrator {
                     (0.9 * err.powf(-0.7 / k) * self.err_prev.powf(0.4 / k)).clamp(0.2, 5.0)
                 };
                 self.err_prev = err.max(1e-4);
+                self.vouched = h_try;
                 // Do not let a short landing step shrink the next proposal.
                 self.h = (if lands { h.max(h_try) } else { h_try } * factor).min(s.max_step);
                 let t_new = if lands {
@@ -507,6 +607,23 @@ impl Integrator {
         self.y_full = y_full;
         self.y_half = y_half;
         self.f_half = f_half;
+        self.y_new = y_new;
+        result
+    }
+
+    /// One plain RK4 step of h from the current point into `y_new`, without an error estimate
+    /// (a short step: [`SHORT`]); f at its end is evaluated when it is accepted.
+    fn attempt_short(&mut self, sys: &mut impl System, h: f64) -> Result<(), SimError> {
+        debug_assert!(self.short_allowed());
+        self.f_new_valid = false;
+        self.mid_valid = false;
+        let t = self.t;
+        let y = std::mem::take(&mut self.y);
+        let f = std::mem::take(&mut self.f);
+        let mut y_new = std::mem::take(&mut self.y_new);
+        let result = self.rk_step(sys, t, &y, &f, h, &mut y_new);
+        self.y = y;
+        self.f = f;
         self.y_new = y_new;
         result
     }
@@ -857,7 +974,9 @@ impl Integrator {
     ) -> Result<StopReason, SimError> {
         let h = te - self.t;
         sys.begin_step(self.t);
-        if h > 0.0 {
+        if h > 0.0 && self.short_allowed() && h <= SHORT * self.vouched {
+            self.attempt_short(sys, h)?;
+        } else if h > 0.0 {
             self.attempt(sys, h)?;
         } else {
             self.y_new.copy_from_slice(&self.y);
@@ -1014,6 +1133,80 @@ mod tests {
             "y(20) error {}",
             it.y[0] - 20f64.sin()
         );
+    }
+
+    /// y'' = −y (y = sin t) with three event functions that reach zero a microsecond apart,
+    /// v = 0, v = −10⁻⁶ and v = −2·10⁻⁶ (as a joint's velocity passes through its stick band),
+    /// the integrator restarted after each event as the hybrid system does. With short steps
+    /// the second and third are each found by a short step predicted from the restart and
+    /// retaken short: the same events at the same times (within 5·10⁻¹² s of the exact ones),
+    /// y(20) as accurate, at least 14 evaluations fewer for each pair of close events.
+    #[test]
+    fn short_steps_find_close_events_for_less() {
+        struct Band;
+        impl System for Band {
+            fn dim(&self) -> usize {
+                2
+            }
+            fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), SimError> {
+                dy[0] = y[1];
+                dy[1] = -y[0];
+                Ok(())
+            }
+            fn n_events(&self) -> usize {
+                3
+            }
+            fn events(&mut self, _t: f64, y: &[f64], g: &mut [f64]) -> Result<(), SimError> {
+                for (k, g) in g.iter_mut().enumerate() {
+                    *g = y[1] + 1e-6 * k as f64;
+                }
+                Ok(())
+            }
+        }
+        let run = |short_steps: bool| {
+            let settings = StepSettings {
+                rtol: 1e-10,
+                atol: 1e-12,
+                short_steps,
+                ..Default::default()
+            };
+            let mut it = Integrator::new(&mut Band, 0.0, &[0.0, 1.0], settings).unwrap();
+            let mut found = vec![];
+            while it.t < 20.0 {
+                if let StopReason::Event { index } = it.step(&mut Band, 20.0).unwrap() {
+                    found.push((index, it.t));
+                    let (t, y) = (it.t, it.y.clone());
+                    it.reset(&mut Band, t, &y).unwrap();
+                }
+            }
+            (found, it.y[0], it.stats)
+        };
+        let (long, y_long, stats_long) = run(false);
+        let (short, y_short, stats_short) = run(true);
+        // v = cos t falls through −a at π/2 + asin a + 2πk (three times in 20 s).
+        assert_eq!(short.len(), 9, "{short:?}");
+        for (i, (&(k, t), &(k_long, t_long))) in short.iter().zip(&long).enumerate() {
+            let turn = (i / 3) as f64;
+            let exact = std::f64::consts::FRAC_PI_2
+                + (1e-6 * k as f64).asin()
+                + 2.0 * std::f64::consts::PI * turn;
+            assert_eq!(k, k_long);
+            assert!((t - exact).abs() < 5e-12, "event {i}: {t} vs {exact}");
+            assert!((t_long - exact).abs() < 5e-12, "event {i} (long): {t_long}");
+        }
+        for y in [y_short, y_long] {
+            assert!(
+                (y - 20f64.sin()).abs() < 1e-9,
+                "y(20) error {}",
+                y - 20f64.sin()
+            );
+        }
+        assert!(
+            stats_short.rhs_evals + 14 * 6 <= stats_long.rhs_evals,
+            "{stats_short:?} vs {stats_long:?}"
+        );
+        assert_eq!(stats_short.events, stats_long.events);
+        eprintln!("short steps: {stats_short:?}\nwithout: {stats_long:?}");
     }
 
     /// Fixed steps on y'' = −y: halving h divides the error at t = 2 by 2ᵖ.

@@ -125,6 +125,8 @@ pub(crate) struct Hybrid<'a> {
     memo: Option<Memo>,
     /// The chain once its drives have stopped for good, for the RHS from then on ([`Rest`]).
     rest: Option<Rest>,
+    /// Whether to keep a rest chain at all.
+    rest_wanted: bool,
 }
 
 /// A chain whose base and driven joints hold still from some time on (the paper's cycle after
@@ -241,6 +243,7 @@ impl<'a> Hybrid<'a> {
         Hybrid {
             memo,
             rest: Rest::of(&chain),
+            rest_wanted: true,
             dynamics: Dynamics::new(&chain),
             chain,
             modes,
@@ -264,17 +267,28 @@ impl<'a> Hybrid<'a> {
             anchor: self.anchor,
             memo: None,
             rest: None,
+            rest_wanted: false,
         }
     }
 
-    /// Forget the last solve and the rest chain (the chain was changed: a servo's command; or
-    /// the whole chain is wanted for every RHS: [`crate::simulate::Settings::still_chain`]).
-    pub fn forget(&mut self) {
+    /// Forget the last solve: the chain was changed (a servo's command). If the motion changed,
+    /// the rest chain is made anew from the commands as they now are (a servo commanded back
+    /// to zero holds still from the end of its ramp; one commanded to move has none).
+    pub fn forget(&mut self, motion_changed: bool) {
         if let Some(m) = &mut self.memo {
             m.valid = false;
         }
-        // (A chain with a servo has none; a changed chain must not keep one.)
+        if motion_changed && self.rest_wanted {
+            self.rest = Rest::of(&self.chain);
+        }
+    }
+
+    /// Every RHS on the whole chain, no rest chain ([`crate::simulate::Settings::still_chain`]
+    /// off).
+    pub fn whole_chain(&mut self) {
+        self.rest_wanted = false;
         self.rest = None;
+        self.dynamics.keep_every_body();
     }
 
     /// Dimension of the continuous state: q, q̇, W_drive, W_friction, W_brake (with link

@@ -498,8 +498,7 @@ impl<'a> Stepper<'a> {
         let fixed_stops = fixed_breakpoints(&chain, &servos, settings.t_end);
         let mut sys = Hybrid::new(chain, qd0, settings.friction_loop);
         if !settings.still_chain {
-            sys.forget();
-            sys.dynamics.keep_every_body();
+            sys.whole_chain();
         }
         let failed = |error: SimError, sampler: Sampler, events: Vec<Event>, y: &[f64]| Failure {
             error,
@@ -605,7 +604,7 @@ impl<'a> Stepper<'a> {
             ))
         })?;
         let changed = servo.command(field, t, u)?;
-        self.sys.forget();
+        self.sys.forget(changed);
         self.changed |= changed;
         Ok(changed)
     }

@@ -973,6 +973,27 @@ fn stuck_rows_are_bitwise_constant_in_paper_scenario() {
     }
 }
 
+/// Two runs of the paper's chain with the same events (joint, kind, modes, in order): how far
+/// apart their event times [s] and their angles on the grid [rad] are.
+fn apart(a: &Output, b: &Output) -> (f64, f64) {
+    assert_eq!(a.events.len(), b.events.len());
+    let mut worst_t: f64 = 0.0;
+    for (x, y) in a.events.iter().zip(&b.events) {
+        assert_eq!(
+            (&x.joint, x.kind, x.from, x.to),
+            (&y.joint, y.kind, y.from, y.to)
+        );
+        worst_t = worst_t.max((x.t - y.t).abs());
+    }
+    let mut worst: f64 = 0.0;
+    for name in ["theta1", "theta2"] {
+        for (x, y) in col(a, name).iter().zip(col(b, name)) {
+            worst = worst.max((x - y).abs());
+        }
+    }
+    (worst_t, worst)
+}
+
 /// Short steps ([`StepSettings::short_steps`], on by default) on the paper's run at the
 /// defaults and at rtol 1e-6: against the same run without them, the same events in the same
 /// order, at times and with angles no farther apart than the two runs' errors against the
@@ -996,21 +1017,7 @@ fn short_steps_keep_the_paper_run_for_fewer_evaluations() {
             simulate(&chain, &[0.0, 0.0], &[0.0, 0.0], &s).unwrap()
         };
         let (short, long) = (run(true), run(false));
-        assert_eq!(short.events.len(), long.events.len());
-        let mut worst_t: f64 = 0.0;
-        for (a, b) in short.events.iter().zip(&long.events) {
-            assert_eq!(
-                (&a.joint, a.kind, a.from, a.to),
-                (&b.joint, b.kind, b.from, b.to)
-            );
-            worst_t = worst_t.max((a.t - b.t).abs());
-        }
-        let mut worst: f64 = 0.0;
-        for name in ["theta1", "theta2"] {
-            for (a, b) in col(&short, name).iter().zip(col(&long, name)) {
-                worst = worst.max((a - b).abs());
-            }
-        }
+        let (worst_t, worst) = apart(&short, &long);
         eprintln!(
             "rtol {rtol:e}: events within {worst_t:.1e} s, angles within {worst:.1e} rad, {} vs {} evaluations",
             short.stats.rhs_evals, long.stats.rhs_evals
@@ -1049,16 +1056,7 @@ fn still_chain_moves_as_the_whole_chain() {
         simulate(&chain, &[0.0, 0.0], &[0.0, 0.0], &s).unwrap()
     };
     let (still, whole) = (run(true), run(false));
-    assert_eq!(still.events.len(), whole.events.len());
-    let mut worst_t: f64 = 0.0;
-    for (a, b) in still.events.iter().zip(&whole.events) {
-        assert_eq!(
-            (&a.joint, a.kind, a.from, a.to),
-            (&b.joint, b.kind, b.from, b.to)
-        );
-        worst_t = worst_t.max((a.t - b.t).abs());
-    }
-    let mut worst: f64 = 0.0;
+    let (worst_t, worst) = apart(&still, &whole);
     for name in ["theta1", "theta2"] {
         let (a, b) = (col(&still, name), col(&whole, name));
         // Bit for bit until the drives stop (row 1000 is t = 10 s).
@@ -1066,9 +1064,6 @@ fn still_chain_moves_as_the_whole_chain() {
             .iter()
             .zip(&b[..=1000])
             .all(|(x, y)| x.to_bits() == y.to_bits()));
-        for (x, y) in a.iter().zip(b) {
-            worst = worst.max((x - y).abs());
-        }
     }
     eprintln!(
         "still chain: events within {worst_t:.1e} s, angles within {worst:.1e} rad; steps {} and {}",

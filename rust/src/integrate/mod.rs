@@ -409,6 +409,17 @@ impl Integrator {
         Ok(())
     }
 
+    /// The end of a step of `h` from the current time: `t_stop` if it lands there (t_stop − t is
+    /// exact, Sterbenz, so the compensation carries over), else the compensated sum.
+    fn end_time(&mut self, h: f64, lands: bool, t_stop: f64) -> f64 {
+        if lands {
+            return t_stop;
+        }
+        let (sum, err) = two_sum(self.t, h + self.t_comp);
+        self.t_comp = err;
+        sum
+    }
+
     /// Whether short steps are taken ([`StepSettings::short_steps`], RK4 only).
     fn short_allowed(&self) -> bool {
         self.settings.short_steps && self.settings.method == Method::Rk4
@@ -517,13 +528,7 @@ impl Integrator {
             if h_try <= SHORT * h {
                 self.attempt_short(sys, h_try)?;
                 self.vouched = h;
-                let t_new = if lands {
-                    t_stop
-                } else {
-                    let (sum, err) = two_sum(self.t, h_try + self.t_comp);
-                    self.t_comp = err;
-                    sum
-                };
+                let t_new = self.end_time(h_try, lands, t_stop);
                 return self.accept(sys, t_new, lands);
             }
         }
@@ -546,14 +551,7 @@ impl Integrator {
                 self.vouched = h_try;
                 // Do not let a short landing step shrink the next proposal.
                 self.h = (if lands { h.max(h_try) } else { h_try } * factor).min(s.max_step);
-                let t_new = if lands {
-                    // t_stop − t is exact (Sterbenz), so the compensation carries over.
-                    t_stop
-                } else {
-                    let (sum, err) = two_sum(self.t, h_try + self.t_comp);
-                    self.t_comp = err;
-                    sum
-                };
+                let t_new = self.end_time(h_try, lands, t_stop);
                 return self.accept(sys, t_new, lands);
             }
             self.stats.rejected += 1;
@@ -1148,10 +1146,8 @@ mod tests {
             fn dim(&self) -> usize {
                 2
             }
-            fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), SimError> {
-                dy[0] = y[1];
-                dy[1] = -y[0];
-                Ok(())
+            fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), SimError> {
+                Osc.rhs(t, y, dy)
             }
             fn n_events(&self) -> usize {
                 3

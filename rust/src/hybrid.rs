@@ -198,7 +198,12 @@ impl Rest {
             gravity: chain.gravity,
             sources: crate::sources::Sources::none(),
         };
-        let chain = crate::dynamics::merge_locked(&still).unwrap_or(still);
+        let chain = match crate::dynamics::merge_locked(&still) {
+            Some(merged) => merged,
+            // Nothing to merge and nothing that moved: the chain itself, no gain.
+            None if drives_still => return None,
+            None => still,
+        };
         let mut dynamics = Dynamics::new(&chain);
         dynamics.outputs_wanted = false;
         Some(Rest {
@@ -788,8 +793,9 @@ mod tests {
     /// the start), at random states and slip/stick modes (every mode but all stuck, with and
     /// without the band), the same derivative within 1e-14 of its scale (the merged bodies'
     /// sums are rounded differently). Before `from` the RHS is the whole chain's, bit for bit.
-    /// No rest chain for a chain with sources, a servo that only approaches its command, nor
-    /// for a frictionless chain whose drives hold still from the start.
+    /// No rest chain for a chain with sources, a servo that only approaches its command, a
+    /// frictionless chain whose drives hold still from the start, nor one with nothing to merge
+    /// and nothing that moves.
     #[test]
     fn rest_chain_gives_the_whole_chains_rhs() {
         let paper = Chain::crane(CraneSpec::paper(true)).unwrap();
@@ -902,6 +908,13 @@ mod tests {
         };
         assert_eq!(served(0.0), Some(11.25));
         assert_eq!(served(0.2), None);
+        // Nothing to merge and nothing that moves (free joints with friction on a fixed base):
+        // the chain itself, so none.
+        let mut rods = Chain::planar_rods(2, 10.0, 1.0).unwrap();
+        for joint in &mut rods.joints {
+            joint.friction = Some(crate::friction::JointFriction::PAPER_P);
+        }
+        assert!(Rest::of(&rods).is_none());
     }
 
     /// The memo of [`Hybrid::solve_at`] changes nothing: a run of calls that repeat and vary

@@ -80,12 +80,12 @@
 //! # Short steps (RK4)
 //!
 //! A step far shorter than the one its error control allows — at most [`SHORT`] (1/20) of it —
-//! is one plain RK4 step, 4 evaluations of f instead of step doubling's 11, and its error is not
-//! estimated: for a step of δ ≤ h/20, where a step of h meets the tolerance, the error of one
-//! RK4 step is about 16·(δ/h)⁵ ≤ 5·10⁻⁶ of the tolerance. Three kinds of step are short:
+//! is one plain RK4 step, 4 evaluations of f instead of step doubling's 11: for a step of
+//! δ ≤ h/20, where a step of h meets the tolerance, the error of one RK4 step is about
+//! 16·(δ/h)⁵ ≤ 5·10⁻⁶ of the tolerance. Three kinds of step are short:
 //!
 //! - the retake to an event just past the start of the step that found it (compared with that
-//!   step, whose error was tested);
+//!   step, whose error was tested: the retake's is not tested again, as for any retake);
 //! - a landing just short of a stop time (compared with the proposed step);
 //! - the step to an event predicted just ahead after a restart. [`Integrator::reset`] takes each
 //!   event function's slope along the motion (a difference over a millionth of the proposed
@@ -95,8 +95,12 @@
 //!   passes zero and leaves the band on the other side within microseconds, three events each
 //!   of which would otherwise take a full step (11 evaluations) just to find it, then a retake.
 //!
-//! A short step leaves the proposal for the next one as it was. [`StepSettings::short_steps`]
-//! turns them off (tests compare the two); the higher-order methods take none.
+//! The last two are compared with a proposal, which after a restart may be stale (a joint that
+//! breaks away from rest, where the steps had grown long): each is checked by RK4's embedded
+//! third-order estimate, free with the step's last stage, and taken only if that is within the
+//! tolerance; else the step is controlled as any other, from that length down. A short step
+//! leaves the proposal for the next one as it was. [`StepSettings::short_steps`] turns them off
+//! (tests compare the two); the higher-order methods take none.
 //!
 //! An ordinary step allocates nothing: the record of the step being accepted is written into a
 //! spare that is then swapped with [`Integrator::last`].
@@ -223,14 +227,16 @@ pub struct StepSettings {
     pub method: Method,
     /// RK4 only (default on): a step far shorter than the error control allows (at most
     /// [`SHORT`] of it: a retake to an event just past the step's start, a landing just short of
-    /// a stop time, the step to an event predicted just ahead) is one plain RK4 step, without
-    /// an error estimate; see the module docs. Off, every step is controlled (tests compare).
+    /// a stop time, the step to an event predicted just ahead) is one plain RK4 step, the last
+    /// two checked by RK4's embedded estimate; see the module docs. Off, every step is
+    /// controlled (tests compare).
     pub short_steps: bool,
 }
 
 /// A step of RK4 at most this fraction of the step its error control allows is short: one
 /// plain RK4 step, 4 evaluations instead of step doubling's 11. Its error, about
-/// `16·SHORT⁵ ≈ 5·10⁻⁶` of the tolerance (below), is far below what the controlled steps leave.
+/// `16·SHORT⁵ ≈ 5·10⁻⁶` of the tolerance, is far below what the controlled steps leave (module
+/// docs).
 pub const SHORT: f64 = 1.0 / 20.0;
 
 impl Default for StepSettings {
@@ -327,9 +333,10 @@ pub struct Integrator {
     /// The next step's length when [`Integrator::reset`] predicted an event just ahead (twice
     /// the time to it: the event inside the step), else infinite; used once.
     cap: f64,
-    /// The length the error control vouches for at the last attempt: the attempt's own if it
-    /// was controlled and accepted, the proposal it was short of if it was short.
-    vouched: f64,
+    /// The longest retake to an event in the step just accepted that may be one plain RK4 step:
+    /// [`SHORT`] of the step if it was controlled, all of it if it was short (its own estimate
+    /// was within the tolerance, and a part of it errs less).
+    short_retake: f64,
 }
 
 impl Integrator {
@@ -380,7 +387,7 @@ impl Integrator {
             g_new: vec![0.0; ne],
             g_scratch: vec![0.0; ne],
             cap: f64::INFINITY,
-            vouched: 0.0,
+            short_retake: 0.0,
         };
         it.reset(sys, t0, y0)?;
         Ok(it)
@@ -521,15 +528,20 @@ impl Integrator {
         sys.begin_step(self.t);
         if self.short_allowed() {
             // To an event predicted just ahead, or a landing just short of t_stop: far shorter
-            // than the control allows, one plain step. The proposal stays as it was.
+            // than the control allows, one plain step, checked by RK4's embedded estimate (the
+            // proposal may be stale after a restart into faster motion). The proposal stays as
+            // it was.
             let remaining = t_stop - self.t;
             let lands = cap >= remaining * (1.0 - 1e-12);
             let h_try = if lands { remaining } else { cap };
             if h_try <= SHORT * h {
-                self.attempt_short(sys, h_try)?;
-                self.vouched = h;
-                let t_new = self.end_time(h_try, lands, t_stop);
-                return self.accept(sys, t_new, lands);
+                if self.attempt_short(sys, h_try)? <= 1.0 {
+                    self.short_retake = h_try;
+                    let t_new = self.end_time(h_try, lands, t_stop);
+                    return self.accept(sys, t_new, lands);
+                }
+                // Not as smooth as that: a controlled step, from this length down.
+                h = h_try;
             }
         }
         loop {
@@ -548,7 +560,7 @@ impl Integrator {
                     (0.9 * err.powf(-0.7 / k) * self.err_prev.powf(0.4 / k)).clamp(0.2, 5.0)
                 };
                 self.err_prev = err.max(1e-4);
-                self.vouched = h_try;
+                self.short_retake = SHORT * h_try;
                 // Do not let a short landing step shrink the next proposal.
                 self.h = (if lands { h.max(h_try) } else { h_try } * factor).min(s.max_step);
                 let t_new = self.end_time(h_try, lands, t_stop);
@@ -609,21 +621,14 @@ impl Integrator {
         result
     }
 
-    /// One plain RK4 step of h from the current point into `y_new`, without an error estimate
-    /// (a short step: [`SHORT`]); f at its end is evaluated when it is accepted.
-    fn attempt_short(&mut self, sys: &mut impl System, h: f64) -> Result<(), SimError> {
+    /// One plain RK4 step of h from the current point into `y_new` (a short step: [`SHORT`]),
+    /// with f at its end (the first stage of the next step) and the error norm of RK4's
+    /// embedded third-order estimate, which that stage makes free: 4 evaluations.
+    fn attempt_short(&mut self, sys: &mut impl System, h: f64) -> Result<f64, SimError> {
         debug_assert!(self.short_allowed());
-        self.f_new_valid = false;
         self.mid_valid = false;
-        let t = self.t;
-        let y = std::mem::take(&mut self.y);
-        let f = std::mem::take(&mut self.f);
-        let mut y_new = std::mem::take(&mut self.y_new);
-        let result = self.rk_step(sys, t, &y, &f, h, &mut y_new);
-        self.y = y;
-        self.f = f;
-        self.y_new = y_new;
-        result
+        let b_hat = self.tableau.b_hat.expect("RK4 has its embedded companion");
+        self.attempt_embedded(sys, h, b_hat)
     }
 
     /// One step with the embedded estimate: y_new from the method, f_new = f(t+h, y_new) (the
@@ -972,7 +977,9 @@ impl Integrator {
     ) -> Result<StopReason, SimError> {
         let h = te - self.t;
         sys.begin_step(self.t);
-        if h > 0.0 && self.short_allowed() && h <= SHORT * self.vouched {
+        if h > 0.0 && self.short_allowed() && h <= self.short_retake {
+            // Shorter than a step whose error was tested, as any retake: its own estimate is
+            // not needed.
             self.attempt_short(sys, h)?;
         } else if h > 0.0 {
             self.attempt(sys, h)?;
@@ -1203,6 +1210,64 @@ mod tests {
         );
         assert_eq!(stats_short.events, stats_long.events);
         eprintln!("short steps: {stats_short:?}\nwithout: {stats_long:?}");
+    }
+
+    /// A predicted event after a restart on a stale proposal: y'' = −ω²y with ω = 100 rad/s,
+    /// from the phase 0.3 rad, the first step proposed 1 s long (`max_step`), an event where
+    /// y falls to cos(0.8) at t = 5 ms. The slope predicts it 8.7 ms ahead, so the first step
+    /// is a short one of 17 ms, far too long for one RK4 step at ω = 100 (ωh = 1.7): its
+    /// embedded estimate says so, and the step is controlled instead. The event is located
+    /// within 10⁻¹¹ s of its time and the motion is as accurate as without short steps.
+    #[test]
+    fn a_short_step_on_a_stale_proposal_is_controlled() {
+        const W: f64 = 100.0;
+        struct Fast;
+        impl System for Fast {
+            fn dim(&self) -> usize {
+                2
+            }
+            fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), SimError> {
+                dy[0] = y[1];
+                dy[1] = -W * W * y[0];
+                Ok(())
+            }
+            fn n_events(&self) -> usize {
+                1
+            }
+            fn events(&mut self, _t: f64, y: &[f64], g: &mut [f64]) -> Result<(), SimError> {
+                g[0] = y[0] - 0.8f64.cos();
+                Ok(())
+            }
+        }
+        let run = |short_steps: bool| {
+            let settings = StepSettings {
+                rtol: 1e-10,
+                atol: 1e-12,
+                max_step: 1.0,
+                short_steps,
+                ..Default::default()
+            };
+            let y0 = [0.3f64.cos(), -W * 0.3f64.sin()];
+            let mut it = Integrator::new(&mut Fast, 0.0, &y0, settings).unwrap();
+            assert!(
+                !short_steps || (it.cap > 0.01 && it.cap < 0.02),
+                "cap {}",
+                it.cap
+            );
+            loop {
+                if let StopReason::Event { .. } = it.step(&mut Fast, 1.0).unwrap() {
+                    return (it.t, it.y[0]);
+                }
+            }
+        };
+        let (t, y) = run(true);
+        let (t_long, y_long) = run(false);
+        assert!((t - 0.005).abs() < 1e-11, "event at {t}");
+        assert!(
+            (t_long - 0.005).abs() < 1e-11,
+            "event at {t_long} without short steps"
+        );
+        assert!((y - 0.8f64.cos()).abs() < 1e-10 && (y_long - 0.8f64.cos()).abs() < 1e-10);
     }
 
     /// Fixed steps on y'' = −y: halving h divides the error at t = 2 by 2ᵖ.

@@ -294,3 +294,18 @@ def test_boom_tip_servo_needs_its_start_and_only_there():
     with pytest.raises(cranepy.ScenarioError) as e:
         cranepy.Scenario.paper(slew=cranepy.Servo(accel=0.25, start=1.0)).validate()
     assert e.value.field == "slew.start" and "phi0" in str(e.value)
+
+
+def test_a_drive_that_stops_and_starts_again_is_its_commands_given_in_advance():
+    # The slew stops (2.25–5 s) with the rotator at rest: the chain is still on that stretch,
+    # and its right-hand side may use the still chain there (docs/model.md §4) only if the
+    # same commands given in advance do too: the controller's run must not depend on what it
+    # cannot know yet (that the slew will start again at 5 s).
+    sc = cranepy.Scenario.paper(slew=Servo(accel=1.0), rotation=Servo(accel=1.0), t_end=12.0)
+
+    def operator(t, state):
+        return {"slew": 0.25 if 1.0 <= t < 2.0 or 5.0 <= t < 6.0 else 0.0}
+
+    r = cranepy.simulate(sc, controller=operator, control_period=0.5)
+    assert r.scenario.slew.commands[-1] == 0.0
+    assert_same_run(r, cranepy.simulate(r.scenario))

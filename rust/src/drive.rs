@@ -674,12 +674,14 @@ impl Servo {
         self.pieces[i..].iter().map(|p| p.t0)
     }
 
-    /// The start of the last piece if it holds zero velocity (see [`Input::rests_from`]).
-    fn rests_from(&self) -> Option<f64> {
-        self.pieces
-            .last()
-            .filter(|p| matches!(p.shape, Shape::Hold) && p.v0 == 0.0)
-            .map(|p| p.t0)
+    /// Whether the piece containing `anchor` holds zero velocity (see [`Input::held_at`]).
+    fn holds_still_at(&self, anchor: f64) -> bool {
+        let i = self
+            .pieces
+            .partition_point(|x| x.t0 <= anchor)
+            .saturating_sub(1);
+        let p = &self.pieces[i];
+        matches!(p.shape, Shape::Hold) && p.v0 == 0.0
     }
 
     /// The pieces' starts after t = 0.
@@ -847,33 +849,36 @@ impl Input {
         }
     }
 
-    /// The time from which the coordinate holds still for good: a trapezoid's end, a table's
-    /// last point (a rate table's last rate must be zero), a servo's last piece if it holds
-    /// zero velocity (as commanded so far: a new command must drop what was built on this),
-    /// any time for a constant coordinate (−∞); None if it never does (a nonzero constant
-    /// rate, a servo still moving or approaching its command through its lag).
-    pub fn rests_from(&self) -> Option<f64> {
-        let last = |times: &[f64]| times.last().copied();
-        match self {
+    /// The value the coordinate holds on the whole smooth piece containing `anchor`, if it holds
+    /// still there (rate and acceleration zero throughout the piece): before a trapezoid's start
+    /// or after its end, outside a table (a rate table: where its held end value is zero), on a
+    /// servo's piece that holds zero velocity, always for a constant coordinate. None where it
+    /// moves, or may (a nonzero constant rate, a servo ramping or approaching its command).
+    /// The value is the one [`Input::eval_at`] gives anywhere on the piece, bit for bit.
+    pub fn held_at(&self, anchor: f64) -> Option<f64> {
+        let outside = |times: &[f64]| match (times.first(), times.last()) {
+            (Some(&t0), Some(&tn)) => anchor < t0 || anchor >= tn,
+            _ => false,
+        };
+        let still = match self {
             Input::Rate { rate, .. } => match rate {
-                Profile::Constant(r) => (*r == 0.0).then_some(f64::NEG_INFINITY),
-                Profile::Trapezoid { end, .. } => Some(*end),
-                Profile::Tabulated(p) => (p.values.last() == Some(&0.0))
-                    .then(|| last(&p.times))
-                    .flatten(),
-                Profile::Linear(p) => (p.values.last() == Some(&0.0))
-                    .then(|| last(&p.times))
-                    .flatten(),
-                Profile::Servo(s) => s.rests_from(),
+                Profile::Constant(r) => *r == 0.0,
+                Profile::Trapezoid { start, end, .. } => anchor < *start || anchor >= *end,
+                Profile::Tabulated(p) => outside(&p.times) && self.eval_at(anchor, anchor).1 == 0.0,
+                Profile::Linear(p) => outside(&p.times) && self.eval_at(anchor, anchor).1 == 0.0,
+                Profile::Servo(s) => s.holds_still_at(anchor),
             },
             Input::Value(p) => match p {
-                Profile::Constant(_) => Some(f64::NEG_INFINITY),
-                Profile::Trapezoid { end, .. } => Some(*end),
-                Profile::Tabulated(p) => last(&p.times),
-                Profile::Linear(p) => last(&p.times),
-                Profile::Servo(_) => None,
+                Profile::Constant(_) | Profile::Trapezoid { .. } => {
+                    // (A trapezoid as a value is 0 outside its ramps and plateau.)
+                    !matches!(p, Profile::Trapezoid { start, end, .. } if anchor >= *start && anchor < *end)
+                }
+                Profile::Tabulated(p) => outside(&p.times),
+                Profile::Linear(p) => outside(&p.times),
+                Profile::Servo(_) => false,
             },
-        }
+        };
+        still.then(|| self.eval_at(anchor, anchor).0)
     }
 
     /// (value, rate, acceleration) at t, after any jump at t.

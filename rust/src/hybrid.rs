@@ -123,72 +123,70 @@ pub(crate) struct Hybrid<'a> {
     /// The last solve's inputs, for [`Hybrid::solve_at`] to recognise a repeat; `None` for a
     /// chain with sources (a source may depend on time in ways the drives do not show).
     memo: Option<Memo>,
-    /// The chain once its drives have stopped for good, for the RHS from then on ([`Rest`]).
+    /// The still chain of the drives' last still stretch ([`Rest`]), kept for the next one
+    /// that holds the same values.
     rest: Option<Rest>,
-    /// Whether to keep a rest chain at all.
+    /// Whether the still chain can gain anything for this chain ([`Rest::wanted`]).
     rest_wanted: bool,
+    /// The anchor (its bits) at which the drives were last found still or not, and whether
+    /// they were: [`Hybrid::still_now`] asks again only when the anchor moves.
+    still_at: Option<(u64, bool)>,
 }
 
-/// A chain whose base and driven joints hold still from some time on (the paper's cycle after
-/// its slew and rotation, 10 s; a free swing from the start) moves from then on as the chain
-/// whose base is fixed where it stopped and in which each body beyond a driven joint is one
+/// Where the base and every driven joint hold still on the pieces a step starts on (the
+/// paper's cycle after its slew and rotation, 10 s; before they start; a free swing
+/// throughout; a servo commanded back to zero once its ramp is over), the chain moves as the
+/// chain whose base is fixed where it is and in which each body beyond a driven joint is one
 /// rigid body with its parent (`crate::dynamics::merge_locked`): the same physics with fewer
-/// bodies and no inputs to evaluate. [`Hybrid`]'s RHS takes it for every evaluation on a
-/// step that starts at or after `from`, unless every joint sticks (the memo answers those);
-/// output rows and event functions see the whole chain. Not for chains with sources (air drag
-/// acts on each body's faces) or servos (their commands are not known in advance), nor for a
-/// frictionless chain whose drives hold still from the start ([`Dynamics`] merges those
-/// itself).
+/// bodies and no inputs to evaluate. [`Hybrid`]'s RHS takes it for such a step unless every
+/// joint sticks (the memo answers those); output rows and event functions see the whole
+/// chain. Whether a step is still depends only on the pieces it starts on, never on what comes
+/// later: a controller's run, which cannot know its next command, is the run of its commands
+/// given in advance, bit for bit. Not for chains with sources (air drag acts on each body's
+/// faces), nor where it gains nothing ([`Rest::wanted`]).
 #[derive(Debug, Clone)]
 struct Rest {
-    from: f64,
+    /// The held values (bits) of the chain's inputs, in [`Chain::drive_inputs`] order.
+    key: Vec<u64>,
     chain: Chain,
     dynamics: Dynamics,
 }
 
 impl Rest {
-    fn of(chain: &Chain) -> Option<Rest> {
-        use crate::drive::Input;
-        use crate::model::{Base, JointKind};
-        if !chain.sources.is_empty() {
-            return None;
-        }
-        let mut from = f64::NEG_INFINITY;
-        for input in chain.drive_inputs() {
-            from = from.max(input.rests_from()?);
-        }
+    /// Whether a still chain can gain anything for `chain`: not with sources; not for a
+    /// frictionless chain whose drives hold still for the whole run ([`Dynamics`] merges
+    /// those itself); not where there is nothing to merge and nothing that moves.
+    fn wanted(chain: &Chain) -> bool {
+        use crate::model::JointKind;
         let has_friction = chain.joints.iter().any(|j| j.friction.is_some());
         let drives_still = chain.drive_inputs().all(|i| i.constant_value().is_some());
-        if drives_still && !has_friction {
-            return None;
-        }
-        // The value each input holds from `from` on: the same bits at any later time, with
-        // rate and acceleration zero (else no rest chain).
-        let held = |input: &Input| -> Option<Input> {
-            let at = if from.is_finite() { from } else { 0.0 };
-            let (v, _, _) = input.eval(at);
-            let still = [at, at + 1.0, at + 1e3, at + 1e6].iter().all(|&t| {
-                let (x, r, a) = input.eval_at(t, t);
-                x.to_bits() == v.to_bits() && r == 0.0 && a == 0.0
-            });
-            still.then(|| Input::fixed(v))
-        };
+        let mergeable = chain
+            .joints
+            .iter()
+            .skip(1)
+            .any(|j| matches!(j.kind, JointKind::Driven(_)));
+        chain.sources.is_empty() && (has_friction || !drives_still) && (mergeable || !drives_still)
+    }
+
+    /// The still chain of `chain` with its inputs held at `held` (in [`Chain::drive_inputs`]
+    /// order).
+    fn new(chain: &Chain, held: &[f64]) -> Rest {
+        use crate::drive::Input;
+        use crate::model::{Base, JointKind};
+        let mut values = held.iter().map(|&v| Input::fixed(v));
+        let mut next = || values.next().expect("a held value for each input");
         let base = match &chain.base {
             Base::Fixed { .. } => chain.base.clone(),
-            Base::BoomTip {
-                slew,
-                radius,
-                height,
-            } => Base::BoomTip {
-                slew: held(slew)?,
-                radius: held(radius)?,
-                height: held(height)?,
+            Base::BoomTip { .. } => Base::BoomTip {
+                slew: next(),
+                radius: next(),
+                height: next(),
             },
         };
         let mut joints = chain.joints.clone();
         for joint in &mut joints {
-            if let JointKind::Driven(input) = &joint.kind {
-                joint.kind = JointKind::Driven(held(input)?);
+            if let JointKind::Driven(_) = &joint.kind {
+                joint.kind = JointKind::Driven(next());
             }
         }
         let still = Chain {
@@ -198,19 +196,14 @@ impl Rest {
             gravity: chain.gravity,
             sources: crate::sources::Sources::none(),
         };
-        let chain = match crate::dynamics::merge_locked(&still) {
-            Some(merged) => merged,
-            // Nothing to merge and nothing that moved: the chain itself, no gain.
-            None if drives_still => return None,
-            None => still,
-        };
+        let chain = crate::dynamics::merge_locked(&still).unwrap_or(still);
         let mut dynamics = Dynamics::new(&chain);
         dynamics.outputs_wanted = false;
-        Some(Rest {
-            from,
+        Rest {
+            key: held.iter().map(|v| v.to_bits()).collect(),
             chain,
             dynamics,
-        })
+        }
     }
 }
 
@@ -247,8 +240,9 @@ impl<'a> Hybrid<'a> {
         });
         Hybrid {
             memo,
-            rest: Rest::of(&chain),
-            rest_wanted: true,
+            rest: None,
+            rest_wanted: Rest::wanted(&chain),
+            still_at: None,
             dynamics: Dynamics::new(&chain),
             chain,
             modes,
@@ -273,19 +267,49 @@ impl<'a> Hybrid<'a> {
             memo: None,
             rest: None,
             rest_wanted: false,
+            still_at: None,
         }
     }
 
-    /// Forget the last solve: the chain was changed (a servo's command). If the motion changed,
-    /// the rest chain is made anew from the commands as they now are (a servo commanded back
-    /// to zero holds still from the end of its ramp; one commanded to move has none).
-    pub fn forget(&mut self, motion_changed: bool) {
+    /// Forget the last solve: the chain was changed (a servo's command), so whether the drives
+    /// hold still is asked again.
+    pub fn forget(&mut self) {
         if let Some(m) = &mut self.memo {
             m.valid = false;
         }
-        if motion_changed && self.rest_wanted {
-            self.rest = Rest::of(&self.chain);
+        self.still_at = None;
+    }
+
+    /// Whether the base and every driven joint hold still on the pieces at the anchor; if so,
+    /// [`Hybrid::rest`] is their still chain (made anew when the held values differ from the
+    /// last one's).
+    fn still_now(&mut self) -> bool {
+        let anchor = self.anchor.to_bits();
+        if let Some((at, still)) = self.still_at {
+            if at == anchor {
+                return still;
+            }
         }
+        let held: Option<Vec<f64>> = self
+            .chain
+            .drive_inputs()
+            .map(|input| input.held_at(self.anchor))
+            .collect();
+        let still = match held {
+            Some(held) => {
+                let same = self.rest.as_ref().is_some_and(|r| {
+                    r.key.len() == held.len()
+                        && r.key.iter().zip(&held).all(|(&k, v)| k == v.to_bits())
+                });
+                if !same {
+                    self.rest = Some(Rest::new(&self.chain, &held));
+                }
+                true
+            }
+            None => false,
+        };
+        self.still_at = Some((anchor, still));
+        still
     }
 
     /// Every RHS on the whole chain, no rest chain ([`crate::simulate::Settings::still_chain`]
@@ -701,11 +725,10 @@ impl System for Hybrid<'_> {
 
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), SimError> {
         let d = self.dof;
-        let rest = self.rest.as_mut().filter(|r| {
-            t >= r.from && self.anchor >= r.from && self.modes.iter().any(|&m| m != Mode::Stick)
-        });
-        let sol = if let Some(rest) = rest {
-            // Drives at rest for good: the still chain ([`Rest`]).
+        let still =
+            self.rest_wanted && self.modes.iter().any(|&m| m != Mode::Stick) && self.still_now();
+        let sol = if let (true, Some(rest)) = (still, self.rest.as_mut()) {
+            // The drives hold still on this step's pieces: the still chain ([`Rest`]).
             rest.dynamics
                 .update(&rest.chain, t, self.anchor, &y[..d], &y[d..2 * d]);
             rest.dynamics
@@ -789,13 +812,14 @@ mod tests {
 
     /// The still chain of [`Rest`] gives the RHS of the whole chain: on the paper's cycle (its
     /// drives stop at 10 s: the base fixed where the slew left it, the rotator merged into the
-    /// gripper) and on a free swing with friction and the rotator locked at 0.4 rad (still from
-    /// the start), at random states and slip/stick modes (every mode but all stuck, with and
-    /// without the band), the same derivative within 1e-14 of its scale (the merged bodies'
-    /// sums are rounded differently). Before `from` the RHS is the whole chain's, bit for bit.
-    /// No rest chain for a chain with sources, a servo that only approaches its command, a
-    /// frictionless chain whose drives hold still from the start, nor one with nothing to merge
-    /// and nothing that moves.
+    /// gripper; still before 3 s too, not from 3 to 10 s) and on a free swing with friction and
+    /// the rotator locked at 0.4 rad (still throughout), at random states and slip/stick modes
+    /// (every mode but all stuck, with and without the band), the same derivative within 1e-14
+    /// of its scale (the merged bodies' sums are rounded differently). While the drives move
+    /// the RHS is the whole chain's, bit for bit. A servo holds still once its ramp to zero is
+    /// over, not while it ramps, never with a lag. None for a chain with sources, a
+    /// frictionless chain whose drives hold still throughout, nor one with nothing to merge and
+    /// nothing that moves.
     #[test]
     fn rest_chain_gives_the_whole_chains_rhs() {
         let paper = Chain::crane(CraneSpec::paper(true)).unwrap();
@@ -824,8 +848,16 @@ mod tests {
         ] {
             let mut with = Hybrid::new(Cow::Borrowed(chain), &[0.0, 0.0], LoopSettings::default());
             let mut without = with.clone_without_rest();
-            assert_eq!(with.rest.as_ref().map(|r| r.from), Some(from));
+            assert!(with.rest_wanted);
+            with.begin_step(times[0]);
+            assert!(with.still_now());
             assert_eq!(with.rest.as_ref().unwrap().chain.bodies.len(), 2);
+            if from.is_finite() {
+                for (t, still) in [(0.5, true), (3.0, false), (9.9, false), (from, true)] {
+                    with.begin_step(t);
+                    assert_eq!(with.still_now(), still, "t = {t}");
+                }
+            }
             let mut worst: f64 = 0.0;
             for i in 0..300 {
                 let t = times[i % 3];
@@ -880,14 +912,14 @@ mod tests {
         frictionless.slew = Input::fixed(0.0);
         frictionless.rotation = Input::fixed(0.4);
         let frictionless = Chain::crane(frictionless).unwrap();
-        assert!(Rest::of(&frictionless).is_none());
+        assert!(!Rest::wanted(&frictionless));
         let mut damped = paper.clone();
         let damper = crate::passive::ViscousDamping::new(&paper, &[("omega".to_string(), 50.0)]);
         damped.sources.push(damper.unwrap().unwrap());
-        assert!(Rest::of(&damped).is_none());
-        // A servo commanded back to 0: still from the end of its last ramp; one with a lag
-        // only approaches its command.
-        let served = |lag: f64| {
+        assert!(!Rest::wanted(&damped));
+        // A servo commanded back to 0: still once its ramp is over (the rotator's turn ends at
+        // 10 s); one with a lag only approaches its command.
+        let served = |lag: f64, t: f64| {
             let mut spec = CraneSpec::paper(true);
             spec.slew = Input::Rate {
                 initial: 0.0,
@@ -904,17 +936,21 @@ mod tests {
                     .unwrap(),
                 ),
             };
-            Rest::of(&Chain::crane(spec).unwrap()).map(|r| r.from)
+            let chain = Chain::crane(spec).unwrap();
+            let mut h = Hybrid::new(Cow::Borrowed(&chain), &[0.0, 0.0], LoopSettings::default());
+            h.begin_step(t);
+            h.still_now()
         };
-        assert_eq!(served(0.0), Some(11.25));
-        assert_eq!(served(0.2), None);
+        assert!(served(0.0, 11.25) && served(0.0, 20.0) && served(0.0, 1.0));
+        assert!(!served(0.0, 11.2) && !served(0.0, 5.0));
+        assert!(!served(0.2, 20.0));
         // Nothing to merge and nothing that moves (free joints with friction on a fixed base):
         // the chain itself, so none.
         let mut rods = Chain::planar_rods(2, 10.0, 1.0).unwrap();
         for joint in &mut rods.joints {
             joint.friction = Some(crate::friction::JointFriction::PAPER_P);
         }
-        assert!(Rest::of(&rods).is_none());
+        assert!(!Rest::wanted(&rods));
     }
 
     /// The memo of [`Hybrid::solve_at`] changes nothing: a run of calls that repeat and vary

@@ -47,11 +47,11 @@ pub struct Settings {
     /// Sample only the columns the run's summary reads ([`crate::summary::reads`]): the same
     /// rows, a narrower table (a sweep that keeps summaries only). Default false.
     pub summary_only: bool,
-    /// Once the base and every driven joint hold still for good, evaluate the RHS on the chain
-    /// with the base fixed there and each body beyond a driven joint merged into its parent
-    /// (the same physics, fewer bodies, rounded differently; a chain with sources or a servo
-    /// that only approaches its command keeps the whole chain). Default true; off, the RHS
-    /// always sees the whole chain (tests compare the two).
+    /// Where the base and every driven joint hold still (on the pieces a step starts on),
+    /// evaluate the RHS on the chain with the base fixed there and each body beyond a driven
+    /// joint merged into its parent (the same physics, fewer bodies, rounded differently; a
+    /// chain with sources keeps the whole chain). Default true; off, the RHS always sees the
+    /// whole chain (tests compare the two).
     pub still_chain: bool,
 }
 
@@ -604,7 +604,7 @@ impl<'a> Stepper<'a> {
             ))
         })?;
         let changed = servo.command(field, t, u)?;
-        self.sys.forget(changed);
+        self.sys.forget();
         self.changed |= changed;
         Ok(changed)
     }

@@ -1040,7 +1040,7 @@ fn short_steps_keep_the_paper_run_for_fewer_evaluations() {
 }
 
 /// The still chain (`Settings::still_chain`, on by default: after 10 s the paper's drives have
-/// stopped for good, and the RHS sees the base fixed and the rotator merged into the gripper)
+/// stopped, and the RHS sees the base fixed and the rotator merged into the gripper)
 /// against the whole chain in every RHS, at the defaults: bit for bit until 10 s, then the same
 /// events and steps, apart by what rounding grows to through the free swing's stick–slip
 /// events (observed 7e-11 s and 3.5e-12 rad), far inside either run's own error against the

@@ -411,7 +411,7 @@ impl Integrator {
         self.last_lacks_dense = false;
         self.cap = f64::INFINITY;
         if self.short_allowed() && !self.g.is_empty() {
-            self.predict_event(sys)?;
+            self.predict_event(sys);
         }
         Ok(())
     }
@@ -439,14 +439,21 @@ impl Integrator {
     /// velocity enters the stick band reaches zero and leaves the band on the other side a few
     /// microseconds later; each of these events would otherwise cost a full step that only
     /// finds it.
-    fn predict_event(&mut self, sys: &mut impl System) -> Result<(), SimError> {
+    fn predict_event(&mut self, sys: &mut impl System) {
         let h = self.h.min(self.settings.max_step);
         let eta = 1e-6 * h;
         for ((x, &y), &f) in self.tmp.iter_mut().zip(&self.y).zip(&self.f) {
             *x = y + eta * f;
         }
-        sys.events(self.t + eta, &self.tmp, &mut self.g_scratch)?;
         self.stats.event_evals += 1;
+        if sys
+            .events(self.t + eta, &self.tmp, &mut self.g_scratch)
+            .is_err()
+        {
+            // The probe is a guess ahead of the motion: where it cannot be evaluated, no
+            // prediction (the next step finds the events as any step does).
+            return;
+        }
         let mut soonest = f64::INFINITY;
         for ((&g, &g_eta), &armed) in self.g.iter().zip(&self.g_scratch).zip(&self.armed) {
             let slope = (g_eta - g) / eta;
@@ -459,7 +466,6 @@ impl Integrator {
         if cap <= SHORT * h && cap >= 1e3 * self.settings.min_step {
             self.cap = cap;
         }
-        Ok(())
     }
 
     /// The inputs changed at the current time (a new command, a breakpoint added there): f and
@@ -1268,6 +1274,46 @@ mod tests {
             "event at {t_long} without short steps"
         );
         assert!((y - 0.8f64.cos()).abs() < 1e-10 && (y_long - 0.8f64.cos()).abs() < 1e-10);
+    }
+
+    /// A restart's prediction probes the event functions a little ahead of the motion; where
+    /// they cannot be evaluated there, the run goes on without a prediction (the error is
+    /// not the run's: no step was taken to that point).
+    #[test]
+    fn a_probe_that_fails_is_no_prediction() {
+        struct Picky;
+        impl System for Picky {
+            fn dim(&self) -> usize {
+                2
+            }
+            fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), SimError> {
+                Osc.rhs(t, y, dy)
+            }
+            fn n_events(&self) -> usize {
+                1
+            }
+            fn events(&mut self, t: f64, y: &[f64], g: &mut [f64]) -> Result<(), SimError> {
+                if t > 0.0 && t < 1e-3 {
+                    return Err(SimError::StepSizeTooSmall {
+                        time: t,
+                        step: 0.0,
+                        min_step: 0.0,
+                    });
+                }
+                g[0] = y[1];
+                Ok(())
+            }
+        }
+        let settings = StepSettings {
+            max_step: 0.05,
+            ..Default::default()
+        };
+        let mut it = Integrator::new(&mut Picky, 0.0, &[0.0, 1.0], settings).unwrap();
+        assert_eq!(it.cap, f64::INFINITY);
+        while it.t < 2.0 {
+            it.step(&mut Picky, 2.0).unwrap();
+        }
+        assert!((it.y[0] - 2f64.sin()).abs() < 1e-9);
     }
 
     /// Fixed steps on y'' = −y: halving h divides the error at t = 2 by 2ᵖ.

@@ -328,12 +328,8 @@ impl Dynamics {
         let reach = (0..n)
             .map(|j| free.iter().filter(|&&i| i <= j).count())
             .collect();
-        let drive_static = chain.base.is_static()
-            && chain.joints.iter().all(|j| match &j.kind {
-                JointKind::Driven(input) => input.constant_value().is_some(),
-                JointKind::Free => true,
-            });
-        let has_friction = chain.joints.iter().any(|j| j.friction.is_some());
+        let drive_static = chain.drives_still();
+        let has_friction = chain.has_friction();
         let locked = if !has_friction && chain.sources.is_empty() && drive_static {
             merge_locked(chain).map(|chain| {
                 let mut dynamics = Dynamics::new(&chain);
@@ -369,9 +365,7 @@ impl Dynamics {
             rhs: vec![0.0; dof],
             levels,
             has_friction,
-            needs_velocities: chain.joints.iter().any(|j| j.friction.is_some())
-                || !chain.sources.is_empty()
-                || !drive_static,
+            needs_velocities: has_friction || !chain.sources.is_empty() || !drive_static,
             drive_static,
             has_brake: chain.has_brake(),
             outputs_wanted: true,

@@ -158,8 +158,7 @@ impl Rest {
     /// those itself); not where there is nothing to merge and nothing that moves.
     fn wanted(chain: &Chain) -> bool {
         use crate::model::JointKind;
-        let has_friction = chain.joints.iter().any(|j| j.friction.is_some());
-        let drives_still = chain.drive_inputs().all(|i| i.constant_value().is_some());
+        let (has_friction, drives_still) = (chain.has_friction(), chain.drives_still());
         let mergeable = chain
             .joints
             .iter()

@@ -1101,6 +1101,23 @@ mod tests {
         }
     }
 
+    /// [`Osc`]'s motion with `.0` event functions of one's own, `.1`.
+    struct OscWith<F>(usize, F);
+    impl<F: FnMut(f64, &[f64], &mut [f64]) -> Result<(), SimError>> System for OscWith<F> {
+        fn dim(&self) -> usize {
+            2
+        }
+        fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), SimError> {
+            Osc.rhs(t, y, dy)
+        }
+        fn n_events(&self) -> usize {
+            self.0
+        }
+        fn events(&mut self, t: f64, y: &[f64], g: &mut [f64]) -> Result<(), SimError> {
+            (self.1)(t, y, g)
+        }
+    }
+
     #[test]
     fn oscillator_events_at_pi_multiples() {
         for method in Method::ALL {
@@ -1154,24 +1171,15 @@ mod tests {
     /// y(20) as accurate, at least 14 evaluations fewer for each pair of close events.
     #[test]
     fn short_steps_find_close_events_for_less() {
-        struct Band;
-        impl System for Band {
-            fn dim(&self) -> usize {
-                2
-            }
-            fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), SimError> {
-                Osc.rhs(t, y, dy)
-            }
-            fn n_events(&self) -> usize {
-                3
-            }
-            fn events(&mut self, _t: f64, y: &[f64], g: &mut [f64]) -> Result<(), SimError> {
+        // Three velocity levels 1 µs apart, as a stick band's edges and its zero.
+        let band = || {
+            OscWith(3, |_t: f64, y: &[f64], g: &mut [f64]| {
                 for (k, g) in g.iter_mut().enumerate() {
                     *g = y[1] + 1e-6 * k as f64;
                 }
                 Ok(())
-            }
-        }
+            })
+        };
         let run = |short_steps: bool| {
             let settings = StepSettings {
                 rtol: 1e-10,
@@ -1179,13 +1187,14 @@ mod tests {
                 short_steps,
                 ..Default::default()
             };
-            let mut it = Integrator::new(&mut Band, 0.0, &[0.0, 1.0], settings).unwrap();
+            let mut sys = band();
+            let mut it = Integrator::new(&mut sys, 0.0, &[0.0, 1.0], settings).unwrap();
             let mut found = vec![];
             while it.t < 20.0 {
-                if let StopReason::Event { index } = it.step(&mut Band, 20.0).unwrap() {
+                if let StopReason::Event { index } = it.step(&mut sys, 20.0).unwrap() {
                     found.push((index, it.t));
                     let (t, y) = (it.t, it.y.clone());
-                    it.reset(&mut Band, t, &y).unwrap();
+                    it.reset(&mut sys, t, &y).unwrap();
                 }
             }
             (found, it.y[0], it.stats)
@@ -1281,37 +1290,25 @@ mod tests {
     /// not the run's: no step was taken to that point).
     #[test]
     fn a_probe_that_fails_is_no_prediction() {
-        struct Picky;
-        impl System for Picky {
-            fn dim(&self) -> usize {
-                2
+        let mut picky = OscWith(1, |t: f64, y: &[f64], g: &mut [f64]| {
+            if t > 0.0 && t < 1e-3 {
+                return Err(SimError::StepSizeTooSmall {
+                    time: t,
+                    step: 0.0,
+                    min_step: 0.0,
+                });
             }
-            fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), SimError> {
-                Osc.rhs(t, y, dy)
-            }
-            fn n_events(&self) -> usize {
-                1
-            }
-            fn events(&mut self, t: f64, y: &[f64], g: &mut [f64]) -> Result<(), SimError> {
-                if t > 0.0 && t < 1e-3 {
-                    return Err(SimError::StepSizeTooSmall {
-                        time: t,
-                        step: 0.0,
-                        min_step: 0.0,
-                    });
-                }
-                g[0] = y[1];
-                Ok(())
-            }
-        }
+            g[0] = y[1];
+            Ok(())
+        });
         let settings = StepSettings {
             max_step: 0.05,
             ..Default::default()
         };
-        let mut it = Integrator::new(&mut Picky, 0.0, &[0.0, 1.0], settings).unwrap();
+        let mut it = Integrator::new(&mut picky, 0.0, &[0.0, 1.0], settings).unwrap();
         assert_eq!(it.cap, f64::INFINITY);
         while it.t < 2.0 {
-            it.step(&mut Picky, 2.0).unwrap();
+            it.step(&mut picky, 2.0).unwrap();
         }
         assert!((it.y[0] - 2f64.sin()).abs() < 1e-9);
     }

@@ -455,6 +455,16 @@ impl Chain {
         Chain::new(Base::fixed(), joints, vec![rod; n])
     }
 
+    /// Whether any joint carries friction (MODEL.md §5–7).
+    pub fn has_friction(&self) -> bool {
+        self.joints.iter().any(|j| j.friction.is_some())
+    }
+
+    /// Whether the base and every driven joint hold still for the whole run (constant inputs).
+    pub fn drives_still(&self) -> bool {
+        self.drive_inputs().all(|i| i.constant_value().is_some())
+    }
+
     /// Whether any joint carries a link brake (MODEL.md §9).
     pub fn has_brake(&self) -> bool {
         self.joints

@@ -12,7 +12,7 @@ import math
 import numpy as np
 import polars as pl
 import pytest
-from hypothesis import given
+from hypothesis import example, given
 from hypothesis import strategies as st
 
 import cranepy
@@ -354,7 +354,22 @@ def friction_scenarios(draw) -> Scenario:
                     joints={"omega": fr(), "P": fr()}, t_end=6.0, output_step=0.02)
 
 
+# Found by this test: without friction (μ = 0), the rotator starting up at 1.9375 s turns P back
+# and forth within a single step while its velocity is inside the band; the step's ends did not
+# show the two velocity zeros, so the row at 1.94 s had θ̇₂ < 0 under slip+.
+FRICTIONLESS = Friction(static=0.0, kinetic=0.0, journal_radius=0.0625, ring_outer_radius=0.09375,
+                        stick_band=1e-6, ring=False, friction_circle=False)
+DIP_IN_A_STEP = Scenario(
+    bodies=(Body(dims=(0.1, 0.15, 1.125), density=7700.0), Body(dims=(0.15, 0.1, 1.0), density=7700.0),
+            Body(dims=(4.0, 0.125, 0.5), density=300.0)),
+    slew=Trapezoid(start=0.0, end=1.0, peak=0.0, ramp=0.5),
+    rotation=Trapezoid(start=1.9375, end=2.9375, peak=1.0, ramp=0.5),
+    initial={"theta1": 0.5, "theta2": 0.0, "dtheta1": 0.0, "dtheta2": 0.0},
+    joints={"omega": FRICTIONLESS, "P": FRICTIONLESS}, t_end=6.0, output_step=0.02)
+
+
 @given(sc=friction_scenarios())
+@example(sc=DIP_IN_A_STEP)
 def test_random_friction_moments_and_events(sc):
     r = cranepy.simulate(sc)
     check_friction_moments(r)

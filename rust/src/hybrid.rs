@@ -800,6 +800,22 @@ impl System for Hybrid<'_> {
     fn begin_step(&mut self, t0: f64) {
         self.anchor = t0;
     }
+
+    fn event_in_state(&self, i: usize) -> Option<(usize, f64, f64)> {
+        // As in `events`: s = sgn·θ̇, a component of the state.
+        let (k, slot) = Slot::of(i);
+        let eps = self.bands[k]?;
+        let Mode::Slip { dir, in_band } = self.modes[k] else {
+            return None;
+        };
+        let (c, sgn) = (self.dof + k, dir.sign());
+        match (in_band, slot) {
+            (true, Slot::Threshold) => Some((c, eps, -sgn)),
+            (true, Slot::Zero) => Some((c, 0.0, sgn)),
+            (false, Slot::Threshold) => Some((c, -eps, sgn)),
+            (false, Slot::Zero) => None,
+        }
+    }
 }
 
 #[cfg(test)]

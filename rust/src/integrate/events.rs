@@ -1,8 +1,13 @@
 //! Event location: the earliest event inside an accepted step, found on the step's
 //! interpolant.
 //!
-//! An event function fires where it goes from ≥ 0 at the start of a step to < 0 at its end;
-//! only the ends are compared, so a dip below zero and back within one step goes unseen. The
+//! An event function fires where it goes from ≥ 0 at the start of a step to < 0 at its end.
+//! Comparing the ends misses a dip below zero and back within one step: a slipping joint's
+//! velocity that passes zero twice, as when a drive starting up turns it back and forth. A
+//! function that is one component of the state, shifted and scaled
+//! ([`System::event_in_state`], as every one of a slipping joint is), is therefore also
+//! searched inside the step on its interpolant, which costs a few polynomial evaluations of
+//! that component and no evaluation of f or of the event functions ([`dip`]). The
 //! located time is within the time tolerance past the root, where g < 0 on the interpolant, but
 //! the step that ends there is retaken, and on its state the function can come out ≥ 0 again;
 //! it would then fire a second time in the next step. So an event that fired is disarmed until
@@ -93,8 +98,17 @@ impl EventLocator {
         let rec = step.record;
         let mut first: Option<(f64, usize)> = None;
         for i in 0..step.g0.len() {
-            if step.armed[i] && step.g0[i] >= 0.0 && step.g1[i] < 0.0 {
-                let te = self.locate(rec.t0, step.g0[i], rec.t1, step.g1[i], |t| {
+            if !step.armed[i] || step.g0[i] < 0.0 {
+                continue;
+            }
+            let bracket = if step.g1[i] < 0.0 {
+                Some((rec.t0, step.g0[i], rec.t1, step.g1[i]))
+            } else {
+                sys.event_in_state(i)
+                    .and_then(|affine| dip(rec, affine, step.g0[i], step.g1[i], self.time_tol))
+            };
+            if let Some((a, ga, b, gb)) = bracket {
+                let te = self.locate(a, ga, b, gb, |t| {
                     // Inside the step the inputs are those of the piece it started on, as for
                     // the step itself.
                     sys.begin_step(rec.t0);
@@ -110,6 +124,83 @@ impl EventLocator {
         }
         Ok(first)
     }
+}
+
+/// Samples of [`dip`] inside a step, besides its ends.
+const DIP_SAMPLES: usize = 8;
+
+/// A bracket `(a, g(a), b, g(b))` with g(a) ≥ 0 > g(b) inside the step where the event function
+/// g = a₀ + b₀·y[c] (`affine` = (c, a₀, b₀)) dips below zero although it is ≥ 0 at both ends
+/// (`g0`, `g1`), on the step's interpolant; `None` if it does not. The interpolant's component
+/// is sampled at [`DIP_SAMPLES`] evenly spaced interior points; if none is below zero but one is
+/// a local minimum, that minimum is refined by golden section to `time_tol`. A dip narrower
+/// than the samples' spacing and not near a sampled minimum would go unseen; the steps are
+/// those of an error control that resolves the motion, so the component's interpolant is a
+/// smooth low-degree polynomial over each.
+fn dip(
+    rec: &StepRecord,
+    (c, a0, b0): (usize, f64, f64),
+    g0: f64,
+    g1: f64,
+    time_tol: f64,
+) -> Option<(f64, f64, f64, f64)> {
+    let h = rec.t1 - rec.t0;
+    if h <= 0.0 || rec.lower_bound(c, a0, b0).is_some_and(|low| low >= 0.0) {
+        return None;
+    }
+    let g = |t: f64| a0 + b0 * rec.interpolate_one(t, c);
+    let n = DIP_SAMPLES + 1;
+    let time = |j: usize| {
+        if j == n {
+            rec.t1
+        } else {
+            rec.t0 + h * (j as f64) / (n as f64)
+        }
+    };
+    let mut v = [0.0; DIP_SAMPLES + 2];
+    (v[0], v[n]) = (g0, g1);
+    let mut lowest = 1;
+    for j in 1..n {
+        v[j] = g(time(j));
+        if v[j] < 0.0 {
+            return Some((time(j - 1), v[j - 1], time(j), v[j]));
+        }
+        if v[j] < v[lowest] {
+            lowest = j;
+        }
+    }
+    if v[lowest] > v[lowest - 1] || v[lowest] > v[lowest + 1] {
+        // Monotone at the lowest sample: the lowest value inside is at an end, which is ≥ 0.
+        return None;
+    }
+    // Golden section for the minimum between the lowest sample's neighbours; the left one is
+    // ≥ 0, so a value below zero found on the way closes a bracket with it.
+    let left = (time(lowest - 1), v[lowest - 1]);
+    let r = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut lo, mut hi) = (left.0, time(lowest + 1));
+    let (mut x1, mut x2) = (hi - r * (hi - lo), lo + r * (hi - lo));
+    let (mut f1, mut f2) = (g(x1), g(x2));
+    let tol = time_tol.max(4.0 * f64::EPSILON * rec.t1.abs());
+    for _ in 0..200 {
+        for (x, f) in [(x1, f1), (x2, f2)] {
+            if f < 0.0 {
+                return Some((left.0, left.1, x, f));
+            }
+        }
+        if hi - lo <= tol {
+            break;
+        }
+        if f1 < f2 {
+            (hi, x2, f2) = (x2, x1, f1);
+            x1 = hi - r * (hi - lo);
+            f1 = g(x1);
+        } else {
+            (lo, x1, f1) = (x1, x2, f2);
+            x2 = lo + r * (hi - lo);
+            f2 = g(x2);
+        }
+    }
+    None
 }
 
 /// An accepted step as [`EventLocator::first_in_step`] searches it.
@@ -155,6 +246,71 @@ mod tests {
         fn events(&mut self, _t: f64, y: &[f64], g: &mut [f64]) -> Result<(), SimError> {
             g.copy_from_slice(&[0.7 - y[0], 0.4 - y[0], 0.2 - y[0], 1.0 + y[0]]);
             Ok(())
+        }
+    }
+
+    /// y = (t − ½)² − δ (y' = 2t − 1): one event function y, which dips below zero between
+    /// ½ ∓ √δ and is ≥ 0 at both ends of the step [0, 1].
+    struct Dip {
+        affine: bool,
+    }
+    impl System for Dip {
+        fn dim(&self) -> usize {
+            1
+        }
+        fn rhs(&mut self, t: f64, _y: &[f64], dy: &mut [f64]) -> Result<(), SimError> {
+            dy[0] = 2.0 * t - 1.0;
+            Ok(())
+        }
+        fn n_events(&self) -> usize {
+            1
+        }
+        fn events(&mut self, _t: f64, y: &[f64], g: &mut [f64]) -> Result<(), SimError> {
+            g[0] = y[0];
+            Ok(())
+        }
+        fn event_in_state(&self, _i: usize) -> Option<(usize, f64, f64)> {
+            self.affine.then_some((0, 0.0, 1.0))
+        }
+    }
+
+    /// A dip below zero and back inside one step is found when the function is a component
+    /// of the state: where a sample falls inside it (δ = 0.01) and where none does (δ = 1e-6,
+    /// found by refining the lowest sample); not otherwise, and not where it stays ≥ 0.
+    #[test]
+    fn a_dip_inside_the_step_is_an_event() {
+        for (delta, found) in [(0.01, true), (1e-6, true), (-1e-9, false)] {
+            let y = 0.25 - delta;
+            // The cubic Hermite of the ends is exact for the quadratic.
+            let record = StepRecord::new(0.0, 1.0, &[y], &[-1.0], &[y], &[1.0]);
+            for affine in [true, false] {
+                let step = StepEvents {
+                    record: &record,
+                    g0: &[y],
+                    g1: &[y],
+                    armed: &[true],
+                };
+                let (mut yy, mut g, mut evals) = ([0.0], [0.0], 0);
+                let first = EventLocator::default()
+                    .first_in_step(&step, &mut Dip { affine }, &mut yy, &mut g, &mut evals)
+                    .unwrap();
+                let root = 0.5 - delta.max(0.0).sqrt();
+                match first {
+                    Some((te, 0)) if found && affine => {
+                        assert!(te >= root && te - root < 1e-11, "δ {delta}: {te}")
+                    }
+                    None if !(found && affine) => {}
+                    other => panic!("δ {delta}, affine {affine}: {other:?}"),
+                }
+                let disarmed = StepEvents {
+                    armed: &[false],
+                    ..step
+                };
+                let none = EventLocator::default()
+                    .first_in_step(&disarmed, &mut Dip { affine }, &mut yy, &mut g, &mut evals)
+                    .unwrap();
+                assert_eq!(none, None);
+            }
         }
     }
 

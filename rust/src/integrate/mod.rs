@@ -134,6 +134,13 @@ pub trait System {
     /// A step (or an interpolation inside one) starting at `t0` follows: evaluate the inputs on
     /// their smooth pieces containing t0, so that a jump at the step's end is not seen early.
     fn begin_step(&mut self, _t0: f64) {}
+    /// `Some((c, a, b))` when event function `i` is, in the current modes, a + b·y[c]: one
+    /// component of the state, shifted and scaled. Such a function is also searched inside
+    /// each step, on the step's interpolant, for a dip below zero and back, which comparing
+    /// the ends would miss ([`EventLocator`]). The default: none is.
+    fn event_in_state(&self, _i: usize) -> Option<(usize, f64, f64)> {
+        None
+    }
 }
 
 /// How the local error of a step is estimated.
@@ -900,9 +907,13 @@ impl Integrator {
         }
         sys.events(t_new, &self.y_new, &mut self.g_new)?;
         self.stats.event_evals += 1;
-        let fires =
-            (0..self.g.len()).any(|i| self.armed[i] && self.g[i] >= 0.0 && self.g_new[i] < 0.0);
-        if !fires {
+        // A function that crosses between the ends, or one that may dip and come back inside.
+        let search = (0..self.g.len()).any(|i| {
+            self.armed[i]
+                && self.g[i] >= 0.0
+                && (self.g_new[i] < 0.0 || sys.event_in_state(i).is_some())
+        });
+        if !search {
             return Ok(None);
         }
         if !self.pending_has_dense {

@@ -75,6 +75,15 @@ impl StepRecord {
     /// alternating form (DOP853), which this does not convert. A few flops: it lets
     /// [`super::events`] skip the search for a dip where there can be none.
     pub fn lower_bound(&self, i: usize, a: f64, b: f64) -> Option<f64> {
+        if self.form == Interpolant::Power && self.t1 > self.t0 {
+            // First the cruder a + b·y₀ − Σ|b·Fₖ| (θᵏ ≤ 1), in n flops rather than n².
+            let y0 = a + b * self.y0[i];
+            let spread: f64 = self.coef.iter().map(|f| (b * f[i]).abs()).sum();
+            let low = y0 - spread - 16.0 * f64::EPSILON * (y0.abs() + spread);
+            if low >= 0.0 {
+                return Some(low);
+            }
+        }
         let (c, n) = self.bernstein(i)?;
         let least = c[..=n].iter().fold(f64::INFINITY, |m, &x| m.min(a + b * x));
         // Round-off in forming the coefficients: a margin of a few ulps of their size.

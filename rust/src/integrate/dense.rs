@@ -58,9 +58,14 @@ impl StepRecord {
     /// continuous extension: that polynomial, of the method's dense order (DOP853: 7,
     /// Dormand–Prince: 4).
     pub fn interpolate(&self, t: f64, out: &mut [f64]) {
-        let w = self.weights(t);
-        for (i, x) in out.iter_mut().enumerate() {
-            *x = self.component(&w, i);
+        // One loop per form, so that the form is decided once, not per component.
+        let all = out.iter_mut().enumerate();
+        match self.weights(t) {
+            Weights::End => out.copy_from_slice(&self.y1),
+            Weights::Power(s) => all.for_each(|(i, x)| *x = self.power(s, i)),
+            Weights::Alternating(s) => all.for_each(|(i, x)| *x = self.alternating(s, i)),
+            Weights::Quintic(w) => all.for_each(|(i, x)| *x = self.quintic(&w, i)),
+            Weights::Cubic(w) => all.for_each(|(i, x)| *x = self.cubic(&w, i)),
         }
     }
 
@@ -143,6 +148,7 @@ impl StepRecord {
     }
 
     /// What the interpolant at `t` needs of `t`, shared by all components.
+    #[inline(always)]
     fn weights(&self, t: f64) -> Weights {
         let h = self.t1 - self.t0;
         if h == 0.0 {
@@ -158,20 +164,16 @@ impl StepRecord {
         if self.has_mid {
             let (u, v) = (s - 1.0, 2.0 * s - 1.0);
             let (u2, v2) = (u * u, v * v);
-            Weights::Quintic {
-                wm: 16.0 * s2 * u2,
-                w1: s2 * v2 * (7.0 - 6.0 * s),
-                k0: s * u2 * v2 * h,
-                km: 8.0 * s2 * u2 * v * h,
-                k1: s2 * u * v2 * h,
-            }
+            Weights::Quintic([
+                16.0 * s2 * u2,
+                s2 * v2 * (7.0 - 6.0 * s),
+                s * u2 * v2 * h,
+                8.0 * s2 * u2 * v * h,
+                s2 * u * v2 * h,
+            ])
         } else {
             let s3 = s2 * s;
-            Weights::Cubic {
-                h10: (s3 - 2.0 * s2 + s) * h,
-                h01: -2.0 * s3 + 3.0 * s2,
-                h11: (s3 - s2) * h,
-            }
+            Weights::Cubic([(s3 - 2.0 * s2 + s) * h, -2.0 * s3 + 3.0 * s2, (s3 - s2) * h])
         }
     }
 
@@ -179,36 +181,49 @@ impl StepRecord {
     /// than Σ weights·y + …: a component that does not change in the step (a stuck joint) is
     /// reproduced exactly, not to the last ulp.
     fn component(&self, w: &Weights, i: usize) -> f64 {
-        let y0 = self.y0[i];
-        match *w {
+        match w {
             Weights::End => self.y1[i],
-            Weights::Power(s) => {
-                // Horner in θ.
-                let mut acc = 0.0;
-                for f in self.coef.iter().rev() {
-                    acc = (acc + f[i]) * s;
-                }
-                y0 + acc
-            }
-            Weights::Alternating(s) => {
-                let r = 1.0 - s;
-                let mut acc = 0.0;
-                for (k, f) in self.coef.iter().enumerate().rev() {
-                    acc = (acc + f[i]) * if k % 2 == 0 { s } else { r };
-                }
-                y0 + acc
-            }
-            Weights::Quintic { wm, w1, k0, km, k1 } => {
-                y0 + wm * (self.ym[i] - y0)
-                    + w1 * (self.y1[i] - y0)
-                    + k0 * self.f0[i]
-                    + km * self.fm[i]
-                    + k1 * self.f1[i]
-            }
-            Weights::Cubic { h10, h01, h11 } => {
-                y0 + h01 * (self.y1[i] - y0) + h10 * self.f0[i] + h11 * self.f1[i]
-            }
+            Weights::Power(s) => self.power(*s, i),
+            Weights::Alternating(s) => self.alternating(*s, i),
+            Weights::Quintic(w) => self.quintic(w, i),
+            Weights::Cubic(w) => self.cubic(w, i),
         }
+    }
+
+    /// Horner in θ.
+    #[inline(always)]
+    fn power(&self, s: f64, i: usize) -> f64 {
+        let mut acc = 0.0;
+        for f in self.coef.iter().rev() {
+            acc = (acc + f[i]) * s;
+        }
+        self.y0[i] + acc
+    }
+
+    #[inline(always)]
+    fn alternating(&self, s: f64, i: usize) -> f64 {
+        let r = 1.0 - s;
+        let mut acc = 0.0;
+        for (k, f) in self.coef.iter().enumerate().rev() {
+            acc = (acc + f[i]) * if k % 2 == 0 { s } else { r };
+        }
+        self.y0[i] + acc
+    }
+
+    #[inline(always)]
+    fn quintic(&self, &[wm, w1, k0, km, k1]: &[f64; 5], i: usize) -> f64 {
+        let y0 = self.y0[i];
+        y0 + wm * (self.ym[i] - y0)
+            + w1 * (self.y1[i] - y0)
+            + k0 * self.f0[i]
+            + km * self.fm[i]
+            + k1 * self.f1[i]
+    }
+
+    #[inline(always)]
+    fn cubic(&self, &[h10, h01, h11]: &[f64; 3], i: usize) -> f64 {
+        let y0 = self.y0[i];
+        y0 + h01 * (self.y1[i] - y0) + h10 * self.f0[i] + h11 * self.f1[i]
     }
 }
 
@@ -221,16 +236,11 @@ enum Weights {
     Power(f64),
     /// A continuous extension in alternating factors s, 1 − s.
     Alternating(f64),
-    /// The quintic Hermite through the start, midpoint and end.
-    Quintic {
-        wm: f64,
-        w1: f64,
-        k0: f64,
-        km: f64,
-        k1: f64,
-    },
-    /// The cubic Hermite of the ends.
-    Cubic { h10: f64, h01: f64, h11: f64 },
+    /// The quintic Hermite through the start, midpoint and end: the weights of y_m − y₀,
+    /// y₁ − y₀, f₀, f_m, f₁.
+    Quintic([f64; 5]),
+    /// The cubic Hermite of the ends: the weights of f₀, y₁ − y₀, f₁.
+    Cubic([f64; 3]),
 }
 
 #[cfg(test)]

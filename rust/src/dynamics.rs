@@ -106,6 +106,11 @@ pub struct Solution {
     pub source_joint: Vec<Vec<f64>>,
     /// See `source_joint`.
     pub source_body: Vec<Vec<Vector3<f64>>>,
+    /// The axial part F·e [N] of the force from which each slipping joint's friction
+    /// capacity was computed (the friction loop's): the capacity has a kink where it passes
+    /// zero (the ring's |F·e|, eq. 10), an event of [`crate::hybrid::Hybrid`]. NaN for a joint
+    /// that is stuck or has no friction.
+    pub axial: Vec<f64>,
     /// Iterations of the friction loop.
     pub iterations: usize,
 }
@@ -404,6 +409,7 @@ impl Dynamics {
                 brake: vec![0.0; dof],
                 source_joint: vec![vec![0.0; dof]; chain.sources.len()],
                 source_body: vec![vec![Vector3::zeros(); n]; chain.sources.len()],
+                axial: vec![f64::NAN; dof],
                 iterations: 0,
             },
         }
@@ -736,6 +742,7 @@ impl Dynamics {
         settings: &LoopSettings,
     ) -> Result<(), SimError> {
         let all_moving = !modes.contains(&Mode::Stick);
+        self.sol.axial.fill(f64::NAN);
         let iterations = match (self.free.len(), all_moving && !self.general_only) {
             (1, true) => self.moving_loop::<1>(chain, modes, settings)?,
             (2, true) => self.moving_loop::<2>(chain, modes, settings)?,
@@ -862,6 +869,7 @@ impl Dynamics {
                     }
                     let (capacity, gradient) =
                         constants.capacity_and_gradient(&force, &kin.bodies[i].axis);
+                    sol.axial[k] = force.dot(&kin.bodies[i].axis);
                     let phi = -dir.sign() * capacity;
                     resid[r] = sol.tau[k] - phi;
                     change = change.max(resid[r].abs());
@@ -1002,6 +1010,7 @@ impl Dynamics {
                 }
                 let (capacity, gradient) =
                     constants.capacity_and_gradient(&force, &kin.bodies[free[k]].axis);
+                sol.axial[k] = force.dot(&kin.bodies[free[k]].axis);
                 let phi = sign[r] * capacity;
                 resid[r] = tau[r] - phi;
                 change = change.max(resid[r].abs());
@@ -1967,8 +1976,17 @@ mod tests {
                 for k in 0..dof {
                     if modes[k] == Mode::Stick {
                         assert_eq!(sol.qdd[k], 0.0);
+                        assert!(sol.axial[k].is_nan());
                         continue;
                     }
+                    // The loop's axial force (the kinks' event functions) is the full pass's.
+                    let load = &sol.loads[free[k]];
+                    assert!(
+                        (sol.axial[k] - load.axial()).abs() <= 1e-11 * load.force.norm().max(1.0),
+                        "joint {k}: axial {} against {}",
+                        sol.axial[k],
+                        load.axial()
+                    );
                     let r = mq[k] + d.bias[k] - sol.tau[k] - generalized[k];
                     assert!(r.abs() < 1e-11 * scale, "equation {k}: residual {r}");
                     let Mode::Slip { dir, in_band } = modes[k] else {

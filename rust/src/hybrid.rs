@@ -82,29 +82,26 @@ pub(crate) struct Change {
     pub to: Mode,
 }
 
-/// The two event functions of a frictional joint (see the module docs).
+/// The three event functions of a frictional joint (see the module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Slot {
     /// The band edge (slipping) or the breakaway threshold (stuck).
     Threshold = 0,
     /// The velocity reaching zero (slipping inside the band).
     Zero = 1,
+    /// The axial force through zero (slipping, with the ring's term): a kink of the capacity.
+    Kink = 2,
 }
 
 impl Slot {
-    /// Index of joint k's event function in the integrator's list.
-    fn index(self, k: usize) -> usize {
-        2 * k + self as usize
-    }
-
-    /// The joint and slot of event function `index`.
+    /// The joint and slot of event function `index` (joint k's slot s is 3k + s).
     fn of(index: usize) -> (usize, Slot) {
-        let slot = if index % 2 == 0 {
-            Slot::Threshold
-        } else {
-            Slot::Zero
+        let slot = match index % 3 {
+            0 => Slot::Threshold,
+            1 => Slot::Zero,
+            _ => Slot::Kink,
         };
-        (index / 2, slot)
+        (index / 3, slot)
     }
 }
 
@@ -131,6 +128,19 @@ pub(crate) struct Hybrid<'a> {
     /// The anchor (its bits) at which the drives were last found still or not, and whether
     /// they were: [`Hybrid::still_now`] asks again only when the anchor moves.
     still_at: Option<(u64, bool)>,
+    /// Per free joint: whether its capacity has the ring's kink at F·e = 0 (friction with the
+    /// ring's term and a coefficient above zero), which is then an event while it slips.
+    kinks: Vec<bool>,
+    /// Per free joint: the sign of its axial force F·e since it last passed zero or started
+    /// to slip, or since the last drive breakpoint (0: not slipping, not yet known). Discrete
+    /// state, as the modes are.
+    pub axial_sign: Vec<f64>,
+    /// The last RHS's (t, anchor, q, q̇) and modes, and the axial forces of its solution, while
+    /// a joint with a kink slips: the event functions at the end of a step are evaluated where
+    /// the step's last RHS was, and take the forces from it rather than solving again.
+    rhs_key: Vec<f64>,
+    rhs_modes: Vec<Mode>,
+    rhs_axial: Vec<f64>,
 }
 
 /// Where the base and every driven joint hold still on the pieces a step starts on (the
@@ -237,11 +247,25 @@ impl<'a> Hybrid<'a> {
             outputs: false,
             valid: false,
         });
+        let kinks = chain
+            .free_joints()
+            .iter()
+            .map(|&i| {
+                chain.joints[i].friction.is_some_and(|f| {
+                    f.ring && (f.static_friction > 0.0 || f.kinetic_friction > 0.0)
+                })
+            })
+            .collect();
         Hybrid {
             memo,
             rest: None,
             rest_wanted: Rest::wanted(&chain),
             still_at: None,
+            axial_sign: vec![0.0; bands.len()],
+            rhs_key: Vec::new(),
+            rhs_modes: Vec::new(),
+            rhs_axial: vec![f64::NAN; bands.len()],
+            kinks,
             dynamics: Dynamics::new(&chain),
             chain,
             modes,
@@ -267,6 +291,11 @@ impl<'a> Hybrid<'a> {
             rest: None,
             rest_wanted: false,
             still_at: None,
+            kinks: self.kinks.clone(),
+            axial_sign: self.axial_sign.clone(),
+            rhs_key: Vec::new(),
+            rhs_modes: Vec::new(),
+            rhs_axial: self.rhs_axial.clone(),
         }
     }
 
@@ -317,6 +346,11 @@ impl<'a> Hybrid<'a> {
         self.rest_wanted = false;
         self.rest = None;
         self.dynamics.keep_every_body();
+    }
+
+    /// No kinks located ([`crate::simulate::Settings::kinks`] off).
+    pub fn no_kinks(&mut self) {
+        self.kinks.fill(false);
     }
 
     /// Dimension of the continuous state: q, q̇, W_drive, W_friction, W_brake (with link
@@ -374,6 +408,115 @@ impl<'a> Hybrid<'a> {
             m.valid = true;
         }
         Ok(self.dynamics.solution())
+    }
+
+    /// Solve for the RHS at (t, y): on the still chain where the drives hold still
+    /// ([`Rest`]; returns true), else by [`Hybrid::solve_at`] without the outputs (false).
+    /// [`Hybrid::rhs_solution`] reads the solution.
+    fn rhs_solve(&mut self, t: f64, y: &[f64]) -> Result<bool, SimError> {
+        let d = self.dof;
+        let still =
+            self.rest_wanted && self.modes.iter().any(|&m| m != Mode::Stick) && self.still_now();
+        if let (true, Some(rest)) = (still, self.rest.as_mut()) {
+            // The drives hold still on this step's pieces: the still chain ([`Rest`]).
+            rest.dynamics
+                .update(&rest.chain, t, self.anchor, &y[..d], &y[d..2 * d]);
+            rest.dynamics
+                .solve(&rest.chain, &self.modes, &self.loop_settings)?;
+            return Ok(true);
+        }
+        // The RHS needs reactions only for friction and the drive's power (decided in solve);
+        // output rows and event functions ask for them by default.
+        self.dynamics.outputs_wanted = false;
+        let result = self.solve_at(t, y).map(|_| ());
+        self.dynamics.outputs_wanted = true;
+        result?;
+        Ok(false)
+    }
+
+    /// The solution of the last [`Hybrid::rhs_solve`], which returned `on_rest`.
+    fn rhs_solution(&self, on_rest: bool) -> &Solution {
+        match (on_rest, &self.rest) {
+            (true, Some(rest)) => rest.dynamics.solution(),
+            _ => self.dynamics.solution(),
+        }
+    }
+
+    /// Whether joint k slips with a kink to locate.
+    fn kink_slips(&self, k: usize) -> bool {
+        self.kinks[k] && self.modes[k] != Mode::Stick
+    }
+
+    /// What the event functions at (t, y) read of the dynamics: with a stuck joint, the whole
+    /// chain's solution (its threshold needs τ* and the static capacity); else the axial
+    /// forces of the RHS's solution, taken from the last RHS where that was at (t, y) with the
+    /// same modes (the end of a step), solved anew otherwise.
+    fn solve_for_events(&mut self, t: f64, y: &[f64]) -> Result<(), SimError> {
+        if self.modes.contains(&Mode::Stick) {
+            self.solve_at(t, y)?;
+            self.keep_axial(false);
+            return Ok(());
+        }
+        let d = self.dof;
+        let same = self.rhs_key.len() == 2 + 2 * d
+            && self.rhs_modes == self.modes
+            && [t, self.anchor]
+                .iter()
+                .chain(&y[..2 * d])
+                .zip(&self.rhs_key)
+                .all(|(a, b)| a.to_bits() == b.to_bits());
+        if !same {
+            let on_rest = self.rhs_solve(t, y)?;
+            self.keep_axial(on_rest);
+        }
+        Ok(())
+    }
+
+    /// Event function `i` (the table of the module docs) at the state `y`, from what
+    /// [`Hybrid::solve_for_events`] left where it needs the dynamics.
+    fn event_value(&mut self, i: usize, y: &[f64]) -> f64 {
+        let (k, slot) = Slot::of(i);
+        if slot == Slot::Kink {
+            if !self.kink_slips(k) {
+                self.axial_sign[k] = 0.0;
+                return 1.0;
+            }
+            let axial = self.rhs_axial[k];
+            // The sign is taken when the joint starts to slip (or after a breakpoint), and
+            // flipped at each zero.
+            if self.axial_sign[k] == 0.0 {
+                self.axial_sign[k] = if axial < 0.0 { -1.0 } else { 1.0 };
+            }
+            return self.axial_sign[k] * axial;
+        }
+        let Some(eps) = self.bands[k] else {
+            return 1.0;
+        };
+        match (self.modes[k], slot) {
+            (Mode::Stick, Slot::Threshold) => {
+                let sol = self.dynamics.solution();
+                sol.static_capacity[k] - sol.tau[k].abs()
+            }
+            (Mode::Slip { dir, in_band }, _) => {
+                let s = dir.sign() * y[self.dof + k];
+                match (in_band, slot) {
+                    (true, Slot::Threshold) => eps - s,
+                    (true, _) => s,
+                    (false, Slot::Threshold) => s - eps,
+                    (false, _) => 1.0,
+                }
+            }
+            (Mode::Stick, _) => 1.0,
+        }
+    }
+
+    /// Keep the axial forces of the last solve (as [`Hybrid::rhs_solution`] reads it).
+    fn keep_axial(&mut self, on_rest: bool) {
+        let sol = match (on_rest, &self.rest) {
+            (true, Some(rest)) => rest.dynamics.solution(),
+            _ => self.dynamics.solution(),
+        };
+        self.rhs_axial.copy_from_slice(&sol.axial);
     }
 
     /// Initial modes: the frictional joints at rest in `y` get consistent modes, each
@@ -604,7 +747,22 @@ impl<'a> Hybrid<'a> {
             StopReason::StopTime => {
                 if at_breakpoint {
                     self.rethink_stuck(t, it, &mut changed)?;
+                    if self.kinks.iter().any(|&k| k) {
+                        // The accelerations jump, and with them the axial forces, which may
+                        // pass zero in the jump: their signs anew, from the right.
+                        self.axial_sign.fill(0.0);
+                        it.refresh_events(self)?;
+                    }
                 }
+            }
+            StopReason::Event { index } if Slot::of(index).1 == Slot::Kink => {
+                // The axial force passed zero: no mode changes, but the steps restart here,
+                // so that none straddles the capacity's kink.
+                let k = Slot::of(index).0;
+                self.axial_sign[k] = -self.axial_sign[k];
+                let yy = it.y.clone();
+                self.begin_step(t);
+                it.reset(self, t, &yy)?;
             }
             StopReason::Event { index } => {
                 let (k, slot) = Slot::of(index);
@@ -724,23 +882,15 @@ impl System for Hybrid<'_> {
 
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), SimError> {
         let d = self.dof;
-        let still =
-            self.rest_wanted && self.modes.iter().any(|&m| m != Mode::Stick) && self.still_now();
-        let sol = if let (true, Some(rest)) = (still, self.rest.as_mut()) {
-            // The drives hold still on this step's pieces: the still chain ([`Rest`]).
-            rest.dynamics
-                .update(&rest.chain, t, self.anchor, &y[..d], &y[d..2 * d]);
-            rest.dynamics
-                .solve(&rest.chain, &self.modes, &self.loop_settings)?
-        } else {
-            // The RHS needs reactions only for friction and the drive's power (decided in
-            // solve); output rows and event functions ask for them by default.
-            self.dynamics.outputs_wanted = false;
-            let result = self.solve_at(t, y).map(|_| ());
-            self.dynamics.outputs_wanted = true;
-            result?;
-            self.dynamics.solution()
-        };
+        let on_rest = self.rhs_solve(t, y)?;
+        self.rhs_key.clear();
+        if (0..d).any(|k| self.kink_slips(k)) {
+            self.rhs_key.extend([t, self.anchor]);
+            self.rhs_key.extend_from_slice(&y[..2 * d]);
+            self.rhs_modes.clone_from(&self.modes);
+            self.keep_axial(on_rest);
+        }
+        let sol = self.rhs_solution(on_rest);
         dy[..d].copy_from_slice(&y[d..2 * d]);
         dy[d..2 * d].copy_from_slice(&sol.qdd);
         dy[2 * d] = sol.p_drive;
@@ -762,39 +912,34 @@ impl System for Hybrid<'_> {
     fn n_events(&self) -> usize {
         // Only joints with friction have events.
         if self.bands.iter().any(Option::is_some) {
-            2 * self.dof
+            3 * self.dof
         } else {
             0
         }
     }
 
     fn events(&mut self, t: f64, y: &[f64], g: &mut [f64]) -> Result<(), SimError> {
-        let d = self.dof;
-        if self.modes.contains(&Mode::Stick) {
-            self.solve_at(t, y)?;
+        if self.modes.contains(&Mode::Stick) || (0..self.dof).any(|k| self.kink_slips(k)) {
+            self.solve_for_events(t, y)?;
         }
-        for k in 0..d {
-            let (threshold, zero) = (Slot::Threshold.index(k), Slot::Zero.index(k));
-            g[threshold] = 1.0;
-            g[zero] = 1.0;
-            let Some(eps) = self.bands[k] else { continue };
-            match self.modes[k] {
-                Mode::Stick => {
-                    let sol = self.dynamics.solution();
-                    g[threshold] = sol.static_capacity[k] - sol.tau[k].abs();
-                }
-                Mode::Slip { dir, in_band } => {
-                    let s = dir.sign() * y[d + k];
-                    if in_band {
-                        g[threshold] = eps - s;
-                        g[zero] = s;
-                    } else {
-                        g[threshold] = s - eps;
-                    }
-                }
-            }
+        for (i, x) in g.iter_mut().enumerate() {
+            *x = self.event_value(i, y);
         }
         Ok(())
+    }
+
+    fn event(&mut self, t: f64, y: &[f64], i: usize) -> Result<f64, SimError> {
+        // Only a stuck joint's threshold and a kink need the dynamics solved.
+        let (k, slot) = Slot::of(i);
+        let solved = match slot {
+            Slot::Threshold => self.modes[k] == Mode::Stick,
+            Slot::Kink => self.kink_slips(k),
+            Slot::Zero => false,
+        };
+        if solved {
+            self.solve_for_events(t, y)?;
+        }
+        Ok(self.event_value(i, y))
     }
 
     fn begin_step(&mut self, t0: f64) {
@@ -804,6 +949,9 @@ impl System for Hybrid<'_> {
     fn event_in_state(&self, i: usize) -> Option<(usize, f64, f64)> {
         // As in `events`: s = sgn·θ̇, a component of the state.
         let (k, slot) = Slot::of(i);
+        if slot == Slot::Kink {
+            return None;
+        }
         let eps = self.bands[k]?;
         let Mode::Slip { dir, in_band } = self.modes[k] else {
             return None;
@@ -813,7 +961,7 @@ impl System for Hybrid<'_> {
             (true, Slot::Threshold) => Some((c, eps, -sgn)),
             (true, Slot::Zero) => Some((c, 0.0, sgn)),
             (false, Slot::Threshold) => Some((c, -eps, sgn)),
-            (false, Slot::Zero) => None,
+            (false, Slot::Zero) | (_, Slot::Kink) => None,
         }
     }
 }

@@ -53,6 +53,10 @@ pub struct Settings {
     /// chain with sources keeps the whole chain). Default true; off, the RHS always sees the
     /// whole chain (tests compare the two).
     pub still_chain: bool,
+    /// Locate the kinks of the friction moments (a slipping joint's axial force through zero,
+    /// with the ring's term) as events, so that no step straddles one. Default true; off, the
+    /// error control alone meets them (tests compare the two).
+    pub kinks: bool,
 }
 
 impl Default for Settings {
@@ -68,6 +72,7 @@ impl Default for Settings {
             max_rows: 10_000_000,
             summary_only: false,
             still_chain: true,
+            kinks: true,
         }
     }
 }
@@ -415,6 +420,7 @@ struct Pending {
 struct Snapshot {
     it: Integrator,
     modes: Vec<crate::friction::Mode>,
+    axial_sign: Vec<f64>,
     rows: usize,
     events: usize,
     next_stop: usize,
@@ -499,6 +505,9 @@ impl<'a> Stepper<'a> {
         let mut sys = Hybrid::new(chain, qd0, settings.friction_loop);
         if !settings.still_chain {
             sys.whole_chain();
+        }
+        if !settings.kinks {
+            sys.no_kinks();
         }
         let failed = |error: SimError, sampler: Sampler, events: Vec<Event>, y: &[f64]| Failure {
             error,
@@ -867,6 +876,7 @@ impl<'a> Stepper<'a> {
         Snapshot {
             it: self.it.clone(),
             modes: self.sys.modes.clone(),
+            axial_sign: self.sys.axial_sign.clone(),
             rows: self.sampler.table.rows(),
             events: self.events.len(),
             next_stop: self.next_stop,
@@ -881,6 +891,7 @@ impl<'a> Stepper<'a> {
     fn restore(&mut self, s: Snapshot) {
         self.it = s.it;
         self.sys.modes = s.modes;
+        self.sys.axial_sign = s.axial_sign;
         self.sampler.truncate(s.rows);
         self.events.truncate(s.events);
         self.next_stop = s.next_stop;

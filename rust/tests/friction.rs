@@ -849,8 +849,9 @@ fn paper_scenario_with_friction() {
             && (last_sticks[1].1 - 22.559997618).abs() < 1e-6,
         "{last_sticks:?}"
     );
-    // Located events: all but the two initial decisions and the breakaway at the breakpoint.
-    assert_eq!(out.stats.events, 85);
+    // Located events: all but the two initial decisions and the breakaway at the breakpoint
+    // (85), and the 25 kinks, where a slipping joint's axial force passes zero.
+    assert_eq!(out.stats.events, 85 + 25);
     // Steps: 30 000 steps of the 1 ms maximum plus the extra steps that end at events and
     // breakpoints (observed 30 076, none rejected: the maximum step, not the error, limits).
     assert!(
@@ -1042,9 +1043,11 @@ fn short_steps_keep_the_paper_run_for_fewer_evaluations() {
 /// The still chain (`Settings::still_chain`, on by default: after 10 s the paper's drives have
 /// stopped, and the RHS sees the base fixed and the rotator merged into the gripper)
 /// against the whole chain in every RHS, at the defaults: bit for bit until 10 s, then the same
-/// events and steps, apart by what rounding grows to through the free swing's stick–slip
-/// events (observed 7e-11 s and 3.5e-12 rad), far inside either run's own error against the
-/// converged solution (5e-10 s, 6e-11 rad).
+/// events, apart by what rounding grows to through the free swing's stick–slip events
+/// (observed 7e-11 s and 3.5e-12 rad), far inside either run's own error against the
+/// converged solution (5e-10 s, 6e-11 rad). The steps differ by what that rounding does to
+/// the kinks' event functions, the axial forces near zero, each run's from its own chain
+/// (observed 2 442 and 2 443).
 #[test]
 fn still_chain_moves_as_the_whole_chain() {
     let chain = Chain::crane(CraneSpec::paper(true)).unwrap();
@@ -1073,5 +1076,60 @@ fn still_chain_moves_as_the_whole_chain() {
         worst_t < 2e-10 && worst < 1e-11,
         "{worst_t:e} s, {worst:e} rad"
     );
-    assert_eq!(still.stats.steps, whole.stats.steps);
+    assert!(still.stats.steps.abs_diff(whole.stats.steps) <= still.stats.steps / 200);
+}
+
+/// Kinks located ([`Settings::kinks`], on by default). A slipping joint's friction moment has a
+/// kink where its axial force passes zero (the ring's term grows with |F·e|): a step across it
+/// loses its order, and its error estimate no longer measures its error. On the paper's run
+/// (25 kinks), against the converged solution (rtol 1e-13, kinks located), every free angle on
+/// the whole grid, with every event; atol = rtol/1000, max_step 1 s:
+///
+/// | | kinks located | left to the error control |
+/// |---|---|---|
+/// | RK4, rtol 1e-8 | 8.6e-10 rad | 7.4e-9 rad |
+/// | DOP853, rtol 1e-7 | 1.6e-8 rad | 8.0e-8 rad |
+/// | Dormand–Prince, rtol 1e-6 | 7.5e-8 rad | 2.0e-7 rad |
+///
+/// (observed). Located, each is well within what its tolerance gives a smooth run; left alone,
+/// each is several times farther off.
+#[test]
+fn located_kinks_keep_the_runs_to_their_tolerance() {
+    use cranepy::integrate::Method;
+    let chain = Chain::crane(CraneSpec::paper(true)).unwrap();
+    let mut tight = Settings::default();
+    (tight.step.rtol, tight.step.atol, tight.step.max_step) = (1e-13, 1e-15, 0.01);
+    let reference = simulate(&chain, &[0.0, 0.0], &[0.0, 0.0], &tight).unwrap();
+    for (method, rtol, located, alone) in [
+        (Method::Rk4, 1e-8, 1.5e-9, 5e-9),
+        (Method::Dop853, 1e-7, 3e-8, 6e-8),
+        (Method::Dp54, 1e-6, 1e-7, 1.5e-7),
+    ] {
+        let run = |kinks: bool| {
+            let mut s = Settings {
+                kinks,
+                ..Settings::default()
+            };
+            s.step.method = method;
+            (s.step.rtol, s.step.atol, s.step.max_step) = (rtol, rtol * 1e-3, 1.0);
+            simulate(&chain, &[0.0, 0.0], &[0.0, 0.0], &s).unwrap()
+        };
+        let (with, without) = (run(true), run(false));
+        let (_, err_with) = apart(&with, &reference);
+        let (_, err_without) = apart(&without, &reference);
+        eprintln!(
+            "{method:?} rtol {rtol:e}: {err_with:.1e} rad located, {err_without:.1e} rad alone"
+        );
+        assert!(
+            err_with < located,
+            "{method:?}: {err_with:e} rad with the kinks located"
+        );
+        assert!(
+            err_without > alone,
+            "{method:?}: {err_without:e} rad without"
+        );
+        // `apart` checked that both have the reference's events; only the located run stopped
+        // at the kinks as well.
+        assert_eq!(with.stats.events, reference.stats.events);
+    }
 }

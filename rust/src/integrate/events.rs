@@ -85,14 +85,13 @@ impl EventLocator {
 
     /// The earliest event inside the step `step`: `(time, index)` of the first root among the
     /// armed functions that go from ≥ 0 to < 0 over it, `None` if none does (ties go to the
-    /// lower index). `y` and `g` are scratch of the state's and the events' sizes; each
-    /// evaluation inside the step adds one to `event_evals`.
+    /// lower index). `y` is scratch of the state's size; each evaluation inside the step adds
+    /// one to `event_evals`.
     pub(super) fn first_in_step(
         &self,
         step: &StepEvents,
         sys: &mut impl System,
         y: &mut [f64],
-        g: &mut [f64],
         event_evals: &mut usize,
     ) -> Result<Option<(f64, usize)>, SimError> {
         let rec = step.record;
@@ -113,9 +112,8 @@ impl EventLocator {
                     // the step itself.
                     sys.begin_step(rec.t0);
                     rec.interpolate(t, y);
-                    sys.events(t, y, g)?;
                     *event_evals += 1;
-                    Ok::<f64, SimError>(g[i])
+                    sys.event(t, y, i)
                 })?;
                 if first.map_or(true, |(t, _)| te < t) {
                     first = Some((te, i));
@@ -290,9 +288,9 @@ mod tests {
                     g1: &[y],
                     armed: &[true],
                 };
-                let (mut yy, mut g, mut evals) = ([0.0], [0.0], 0);
+                let (mut yy, mut evals) = ([0.0], 0);
                 let first = EventLocator::default()
-                    .first_in_step(&step, &mut Dip { affine }, &mut yy, &mut g, &mut evals)
+                    .first_in_step(&step, &mut Dip { affine }, &mut yy, &mut evals)
                     .unwrap();
                 let root = 0.5 - delta.max(0.0).sqrt();
                 match first {
@@ -307,7 +305,7 @@ mod tests {
                     ..step
                 };
                 let none = EventLocator::default()
-                    .first_in_step(&disarmed, &mut Dip { affine }, &mut yy, &mut g, &mut evals)
+                    .first_in_step(&disarmed, &mut Dip { affine }, &mut yy, &mut evals)
                     .unwrap();
                 assert_eq!(none, None);
             }
@@ -326,9 +324,9 @@ mod tests {
             g1: &g1,
             armed: &[true, true, false, true],
         };
-        let (mut y, mut g, mut evals) = ([0.0], [0.0; 4], 0);
+        let (mut y, mut evals) = ([0.0], 0);
         let first = EventLocator::default()
-            .first_in_step(&step, &mut Ramp, &mut y, &mut g, &mut evals)
+            .first_in_step(&step, &mut Ramp, &mut y, &mut evals)
             .unwrap();
         let (te, index) = first.unwrap();
         assert_eq!(index, 1);
@@ -339,7 +337,7 @@ mod tests {
             ..step
         };
         let first = EventLocator::default()
-            .first_in_step(&none, &mut Ramp, &mut y, &mut g, &mut evals)
+            .first_in_step(&none, &mut Ramp, &mut y, &mut evals)
             .unwrap();
         assert_eq!(first, None);
     }

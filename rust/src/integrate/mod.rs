@@ -131,6 +131,13 @@ pub trait System {
     fn events(&mut self, _t: f64, _y: &[f64], _g: &mut [f64]) -> Result<(), SimError> {
         Ok(())
     }
+    /// Event function `i` alone at (t, y) (event location asks for one at a time; the
+    /// default evaluates them all).
+    fn event(&mut self, t: f64, y: &[f64], i: usize) -> Result<f64, SimError> {
+        let mut g = vec![0.0; self.n_events()];
+        self.events(t, y, &mut g)?;
+        Ok(g[i])
+    }
     /// A step (or an interpolation inside one) starting at `t0` follows: evaluate the inputs on
     /// their smooth pieces containing t0, so that a jump at the step's end is not seen early.
     fn begin_step(&mut self, _t0: f64) {}
@@ -419,6 +426,20 @@ impl Integrator {
         self.cap = f64::INFINITY;
         if self.short_allowed() && !self.g.is_empty() {
             self.predict_event(sys);
+        }
+        Ok(())
+    }
+
+    /// The event functions at the current point anew: the system's functions changed there
+    /// without a change of the state (a hybrid system's discrete state).
+    pub fn refresh_events(&mut self, sys: &mut impl System) -> Result<(), SimError> {
+        if !self.g.is_empty() {
+            sys.begin_step(self.t);
+            sys.events(self.t, &self.y, &mut self.g)?;
+            self.stats.event_evals += 1;
+            for (a, &g) in self.armed.iter_mut().zip(&self.g) {
+                *a |= g > 0.0;
+            }
         }
         Ok(())
     }
@@ -936,7 +957,6 @@ impl Integrator {
             &step,
             sys,
             &mut self.y_half,
-            &mut self.g_scratch,
             &mut self.stats.event_evals,
         )
     }

@@ -27,8 +27,10 @@ OUT = Path(__file__).parent / "results" / "defaults.md"
 SETTINGS = [
     ("the paper's own (max_step 1 ms)", dict(rtol=1e-9, atol=1e-12, max_step=1e-3)),
     ("rtol 1e-10, atol 1e-10, max_step 0.2", dict(rtol=1e-10, atol=1e-10, max_step=0.2)),
-    ("rtol 1e-10, atol 1e-12, max_step 0.2", dict(rtol=1e-10, atol=1e-12, max_step=0.2)),
-    ("**defaults** (rtol 3e-11, atol 1e-12, max_step 0.2)", {}),
+    ("rtol 3e-10, atol 1e-12, max_step 0.2", dict(rtol=3e-10, atol=1e-12, max_step=0.2)),
+    ("**defaults** (rtol 1e-10, atol 1e-12, max_step 0.2)", {}),
+    ("rtol 3e-11, atol 1e-12, max_step 0.2 (the defaults before the kinks were events)",
+     dict(rtol=3e-11, atol=1e-12, max_step=0.2)),
     ("rtol 1e-11, atol 1e-12, max_step 0.2", dict(rtol=1e-11, atol=1e-12, max_step=0.2)),
     ("rtol 1e-6, atol 1e-9, max_step 0.2", dict(rtol=1e-6, atol=1e-9, max_step=0.2)),
 ]

@@ -37,9 +37,9 @@ CHECKED = (0.20, 0.25, 0.30)
 #: The tolerances tried for each method, loosest first (max_step 1 s: a longer step cap saves
 #: steps in the free swing and while the load is at rest; a scan over 0.2–1 s found no better).
 LADDERS = {
-    "rk4": (1e-6, 5e-7, 3e-7, 2e-7, 1e-7, 5e-8),
-    "dp54": (1e-7, 5e-8, 3e-8, 2e-8, 1e-8),
-    "dop853": (1e-7, 5e-8, 3e-8, 2e-8, 1e-8),
+    "rk4": (2e-6, 1e-6, 5e-7, 3e-7, 2e-7, 1e-7, 5e-8),
+    "dp54": (3e-6, 2e-6, 1e-6, 5e-7, 2e-7, 1e-7, 5e-8),
+    "dop853": (3e-6, 1e-6, 5e-7, 2e-7, 1e-7, 5e-8),
 }
 
 

@@ -517,7 +517,7 @@ class Scenario:
       regular grid, each exact (the dense output at that time): a measurement's own sampling
       times, for :func:`cranepy.fit`.
     - ``t_end`` [s], ``output_step`` [s] (regular output grid), ``rtol``, ``atol`` (local error
-      tolerances of the step control; default 3e-11 and 1e-12; rtol ≥ 1e-15, what double
+      tolerances of the step control; default 1e-10 and 1e-12; rtol ≥ 1e-15, what double
       precision can meet), ``max_step`` [s] (default 0.2; the defaults are the cheapest settings
       that keep the paper's run within 1e-9 rad of the converged solution with every event
       found, docs/performance.md; 0.001 is the paper's own setting), ``min_step`` [s],
@@ -550,7 +550,7 @@ class Scenario:
     t_end: float = 30.0
     output_step: float = 0.01
     output_times: tuple[float, ...] | None = None
-    rtol: float = 3e-11
+    rtol: float = 1e-10
     atol: float = 1e-12
     max_step: float = 0.2
     min_step: float = 1e-12

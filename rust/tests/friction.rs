@@ -739,9 +739,9 @@ fn paper_run() -> Output {
     simulate(&chain, &[0.0, 0.0], &[0.0, 0.0], &Settings::paper()).unwrap()
 }
 
-/// The engine's defaults (rtol 3e-11, atol 1e-12, max step 0.2 s) against the paper's own
+/// The engine's defaults (rtol 1e-10, atol 1e-12, max step 0.2 s) against the paper's own
 /// setting: the same events in the same order, at times within 1e-8 s, angles within 1e-9 rad
-/// on the whole grid (the paper setting is within 3e-11 rad of the converged solution), at a
+/// on the whole grid (the paper setting is within 4e-13 rad of the converged solution), at a
 /// fraction of the steps. The step count is pinned, so that a change shows up and is looked at.
 #[test]
 fn defaults_reproduce_the_paper_setting() {
@@ -765,9 +765,9 @@ fn defaults_reproduce_the_paper_setting() {
         assert!(err < 1e-9, "{name}: {err:e}");
     }
     assert_eq!(col(&out, "t").len(), col(&fine, "t").len());
-    // Observed 2 445 steps (30 076 at the paper's setting).
+    // Observed 2 109 steps (30 096 at the paper's setting).
     assert!(
-        (2_300..=2_600).contains(&out.stats.steps),
+        (2_000..=2_250).contains(&out.stats.steps),
         "steps {}",
         out.stats.steps
     );
@@ -998,15 +998,17 @@ fn apart(a: &Output, b: &Output) -> (f64, f64) {
 /// Short steps ([`StepSettings::short_steps`], on by default) on the paper's run at the
 /// defaults and at rtol 1e-6: against the same run without them, the same events in the same
 /// order, at times and with angles no farther apart than the two runs' errors against the
-/// converged solution add up to (defaults: 5e-10 and 2.6e-10 s, 3.2e-11 and 5.7e-11 rad;
-/// rtol 1e-6: 1.0e-6 and 1.8e-6 s, 8e-8 and 2.3e-7 rad), and fewer evaluations: each of the 28 reversals through a
+/// converged solution add up to (bounds set from those errors before the kinks were events:
+/// defaults 5e-10 and 2.6e-10 s, 3.2e-11 and 5.7e-11 rad; rtol 1e-6: 1.0e-6 and 1.8e-6 s, 8e-8
+/// and 2.3e-7 rad; observed since: 1.9e-10 s and 2.5e-11 rad, 8.2e-9 s and 3.9e-9 rad), and
+/// fewer evaluations: each of the 28 reversals through a
 /// stick band is three events a few microseconds apart, and two of them now cost a short step
 /// and a short retake instead of a full step and a full retake.
 #[test]
 fn short_steps_keep_the_paper_run_for_fewer_evaluations() {
     let chain = Chain::crane(CraneSpec::paper(true)).unwrap();
     for (rtol, atol, max_step, dt, dtheta, saved) in [
-        (3e-11, 1e-12, 0.2, 8e-10, 1e-10, 600),
+        (1e-10, 1e-12, 0.2, 8e-10, 1e-10, 600),
         (1e-6, 1e-9, 1.0, 3e-6, 3.5e-7, 700),
     ] {
         let run = |short_steps: bool| {
@@ -1047,7 +1049,7 @@ fn short_steps_keep_the_paper_run_for_fewer_evaluations() {
 /// (observed 7e-11 s and 3.5e-12 rad), far inside either run's own error against the
 /// converged solution (5e-10 s, 6e-11 rad). The steps differ by what that rounding does to
 /// the kinks' event functions, the axial forces near zero, each run's from its own chain
-/// (observed 2 442 and 2 443).
+/// (observed 2 109 and 2 109; at rtol 3e-11, 2 442 and 2 443).
 #[test]
 fn still_chain_moves_as_the_whole_chain() {
     let chain = Chain::crane(CraneSpec::paper(true)).unwrap();

@@ -166,7 +166,7 @@ pub enum ErrorEstimate {
 /// whole output grid with every event found, with a margin that holds them on other chains,
 /// boom motion, overlapping drives, high friction and a 120 s free swing (MODEL.md §7;
 /// docs/performance.md has the table).
-pub const DEFAULT_RTOL: f64 = 3e-11;
+pub const DEFAULT_RTOL: f64 = 1e-10;
 /// Default absolute tolerance (state units: rad, rad/s, J).
 pub const DEFAULT_ATOL: f64 = 1e-12;
 /// Default largest step [s]: long enough that the error control, not the cap, sets the steps

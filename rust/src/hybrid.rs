@@ -466,6 +466,8 @@ impl<'a> Hybrid<'a> {
                 .zip(&self.rhs_key)
                 .all(|(a, b)| a.to_bits() == b.to_bits());
         if !same {
+            // The kept forces are no longer the last RHS's.
+            self.rhs_key.clear();
             let on_rest = self.rhs_solve(t, y)?;
             self.keep_axial(on_rest);
         }
@@ -944,6 +946,11 @@ impl System for Hybrid<'_> {
 
     fn begin_step(&mut self, t0: f64) {
         self.anchor = t0;
+    }
+
+    fn event_marks_kink(&self, i: usize) -> bool {
+        let (k, slot) = Slot::of(i);
+        slot == Slot::Kink && self.kink_slips(k)
     }
 
     fn event_in_state(&self, i: usize) -> Option<(usize, f64, f64)> {

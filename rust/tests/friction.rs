@@ -765,7 +765,7 @@ fn defaults_reproduce_the_paper_setting() {
         assert!(err < 1e-9, "{name}: {err:e}");
     }
     assert_eq!(col(&out, "t").len(), col(&fine, "t").len());
-    // Observed 2 109 steps (30 096 at the paper's setting).
+    // Observed 2 116 steps (30 096 at the paper's setting).
     assert!(
         (2_000..=2_250).contains(&out.stats.steps),
         "steps {}",
@@ -1000,7 +1000,7 @@ fn apart(a: &Output, b: &Output) -> (f64, f64) {
 /// order, at times and with angles no farther apart than the two runs' errors against the
 /// converged solution add up to (bounds set from those errors before the kinks were events:
 /// defaults 5e-10 and 2.6e-10 s, 3.2e-11 and 5.7e-11 rad; rtol 1e-6: 1.0e-6 and 1.8e-6 s, 8e-8
-/// and 2.3e-7 rad; observed since: 1.9e-10 s and 2.5e-11 rad, 8.2e-9 s and 3.9e-9 rad), and
+/// and 2.3e-7 rad; observed since: 1.7e-10 s and 2.1e-11 rad, 1.5e-8 s and 3.9e-9 rad), and
 /// fewer evaluations: each of the 28 reversals through a
 /// stick band is three events a few microseconds apart, and two of them now cost a short step
 /// and a short retake instead of a full step and a full retake.
@@ -1046,10 +1046,10 @@ fn short_steps_keep_the_paper_run_for_fewer_evaluations() {
 /// stopped, and the RHS sees the base fixed and the rotator merged into the gripper)
 /// against the whole chain in every RHS, at the defaults: bit for bit until 10 s, then the same
 /// events, apart by what rounding grows to through the free swing's stick–slip events
-/// (observed 7e-11 s and 3.5e-12 rad), far inside either run's own error against the
+/// (observed 9.6e-13 s and 4.7e-14 rad; 7e-11 s and 3.5e-12 rad before the kinks were events), far inside either run's own error against the
 /// converged solution (5e-10 s, 6e-11 rad). The steps differ by what that rounding does to
 /// the kinks' event functions, the axial forces near zero, each run's from its own chain
-/// (observed 2 109 and 2 109; at rtol 3e-11, 2 442 and 2 443).
+/// (observed 2 116 and 2 116; at rtol 3e-11 before the kinks' retry, 2 442 and 2 443).
 #[test]
 fn still_chain_moves_as_the_whole_chain() {
     let chain = Chain::crane(CraneSpec::paper(true)).unwrap();
@@ -1090,11 +1090,11 @@ fn still_chain_moves_as_the_whole_chain() {
 /// | | kinks located | left to the error control |
 /// |---|---|---|
 /// | RK4, rtol 1e-8 | 8.6e-10 rad | 7.4e-9 rad |
-/// | DOP853, rtol 1e-7 | 1.6e-8 rad | 8.0e-8 rad |
-/// | Dormand–Prince, rtol 1e-6 | 7.5e-8 rad | 2.0e-7 rad |
+/// | Dormand–Prince, rtol 1e-7 | 7.3e-9 rad | 8.8e-8 rad |
+/// | DOP853, rtol 1e-9 | 2.1e-11 rad | 8.4e-9 rad |
 ///
 /// (observed). Located, each is well within what its tolerance gives a smooth run; left alone,
-/// each is several times farther off.
+/// each is ten times farther off or more.
 #[test]
 fn located_kinks_keep_the_runs_to_their_tolerance() {
     use cranepy::integrate::Method;
@@ -1104,8 +1104,8 @@ fn located_kinks_keep_the_runs_to_their_tolerance() {
     let reference = simulate(&chain, &[0.0, 0.0], &[0.0, 0.0], &tight).unwrap();
     for (method, rtol, located, alone) in [
         (Method::Rk4, 1e-8, 1.5e-9, 5e-9),
-        (Method::Dop853, 1e-7, 3e-8, 6e-8),
-        (Method::Dp54, 1e-6, 1e-7, 1.5e-7),
+        (Method::Dp54, 1e-7, 1.5e-8, 5e-8),
+        (Method::Dop853, 1e-9, 1e-10, 4e-9),
     ] {
         let run = |kinks: bool| {
             let mut s = Settings {

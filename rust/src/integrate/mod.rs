@@ -148,6 +148,12 @@ pub trait System {
     fn event_in_state(&self, _i: usize) -> Option<(usize, f64, f64)> {
         None
     }
+    /// Whether event function `i` marks, in the current modes, a kink of f (where f is
+    /// continuous and its slope is not): a rejected step that crosses one is retried to just
+    /// past it ([`Integrator::step`]). The default: none does.
+    fn event_marks_kink(&self, _i: usize) -> bool {
+        false
+    }
 }
 
 /// How the local error of a step is estimated.
@@ -430,6 +436,34 @@ impl Integrator {
         Ok(())
     }
 
+    /// After a rejected attempt of `h` (its end in `y_new`): if it crossed a kink of f (an armed
+    /// event function that marks one, [`System::event_marks_kink`], > 0 at the start and < 0 at
+    /// the attempt's end), the step to just past the earliest, 1.02 times the linear estimate of
+    /// its time (at least a hundredth of `h`). Shrinking by the error alone takes several tries
+    /// there, since the error of a step across a kink does not fall as the method's order
+    /// promises; a step that barely straddles it errs little, and the kink is then located inside
+    /// it and the step retaken to end there. One evaluation of the event functions.
+    fn past_kink(&mut self, sys: &mut impl System, h: f64) -> Result<Option<f64>, SimError> {
+        let any = (0..self.g.len()).any(|i| self.watches_kink(&*sys, i));
+        if !any || self.y_new.iter().any(|v| !v.is_finite()) {
+            return Ok(None);
+        }
+        sys.events(self.t + h, &self.y_new, &mut self.g_scratch)?;
+        self.stats.event_evals += 1;
+        let mut theta = f64::INFINITY;
+        for i in 0..self.g.len() {
+            if self.watches_kink(&*sys, i) && self.g_scratch[i] < 0.0 {
+                theta = theta.min(self.g[i] / (self.g[i] - self.g_scratch[i]));
+            }
+        }
+        Ok(theta.is_finite().then(|| h * (1.02 * theta).max(0.01)))
+    }
+
+    /// Whether event function `i` marks a kink that a step from here can cross: armed, > 0 now.
+    fn watches_kink(&self, sys: &impl System, i: usize) -> bool {
+        self.armed[i] && self.g[i] > 0.0 && sys.event_marks_kink(i)
+    }
+
     /// The event functions at the current point anew: the system's functions changed there
     /// without a change of the state (a hybrid system's discrete state).
     pub fn refresh_events(&mut self, sys: &mut impl System) -> Result<(), SimError> {
@@ -602,6 +636,9 @@ impl Integrator {
             }
             self.stats.rejected += 1;
             h = h_try * (0.9 * err.powf(-1.0 / (order as f64 + 1.0))).clamp(0.1, 0.9);
+            if let Some(past) = self.past_kink(sys, h_try)? {
+                h = h.min(past);
+            }
             if h < s.min_step {
                 return Err(SimError::StepSizeTooSmall {
                     time: self.t,
@@ -1256,6 +1293,92 @@ mod tests {
         );
         assert_eq!(stats_short.events, stats_long.events);
         eprintln!("short steps: {stats_short:?}\nwithout: {stats_long:?}");
+    }
+
+    /// y' = |sin t|·sin 3t: f is continuous, its slope jumps at t = π, 2π, … (a kink, as the
+    /// friction moment's at an axial force through zero). One event function, sin t·σ, with σ
+    /// flipped at each zero, marks the kinks.
+    struct Kinked {
+        marks: bool,
+        sign: f64,
+    }
+    impl System for Kinked {
+        fn dim(&self) -> usize {
+            1
+        }
+        fn rhs(&mut self, t: f64, _y: &[f64], dy: &mut [f64]) -> Result<(), SimError> {
+            dy[0] = t.sin().abs() * (3.0 * t).sin();
+            Ok(())
+        }
+        fn n_events(&self) -> usize {
+            1
+        }
+        fn events(&mut self, t: f64, _y: &[f64], g: &mut [f64]) -> Result<(), SimError> {
+            g[0] = self.sign * t.sin();
+            Ok(())
+        }
+        fn event_marks_kink(&self, _i: usize) -> bool {
+            self.marks
+        }
+    }
+
+    /// A rejected step across a kink is retried to just past it ([`Integrator::past_kink`]):
+    /// on y' = |sin t|·sin 3t over 20 s (six kinks, each located and restarted at), the same
+    /// kinks at the same times to 1e-12 s and y(20) to 1e-10 of the exact
+    /// ∫₀²⁰, with fewer rejected steps and evaluations than shrinking by the error alone.
+    #[test]
+    fn a_rejected_step_across_a_kink_is_retried_just_past_it() {
+        // ∫ sin t sin 3t dt = sin 2t/4 − sin 4t/8 on each arch of sin t, the sign alternating.
+        let arch = |a: f64, b: f64| {
+            let f = |t: f64| (2.0 * t).sin() / 4.0 - (4.0 * t).sin() / 8.0;
+            f(b) - f(a)
+        };
+        let pi = std::f64::consts::PI;
+        let mut exact = 0.0;
+        for k in 0..7 {
+            let (a, b) = (k as f64 * pi, ((k + 1) as f64 * pi).min(20.0));
+            exact += if k % 2 == 0 { 1.0 } else { -1.0 } * arch(a, b);
+        }
+        let run = |marks: bool| {
+            let settings = StepSettings {
+                rtol: 1e-9,
+                atol: 1e-12,
+                max_step: 1.0,
+                ..Default::default()
+            };
+            let mut sys = Kinked { marks, sign: 1.0 };
+            let mut it = Integrator::new(&mut sys, 0.0, &[0.0], settings).unwrap();
+            let mut kinks = vec![];
+            while it.t < 20.0 {
+                if let StopReason::Event { .. } = it.step(&mut sys, 20.0).unwrap() {
+                    kinks.push(it.t);
+                    sys.sign = -sys.sign;
+                    let (t, y) = (it.t, it.y.clone());
+                    it.reset(&mut sys, t, &y).unwrap();
+                }
+            }
+            (kinks, it.y[0], it.stats)
+        };
+        let (retried, y_retried, with) = run(true);
+        let (shrunk, y_shrunk, without) = run(false);
+        eprintln!("kinks retried: {with:?}\nshrunk: {without:?}");
+        assert_eq!(retried.len(), 6);
+        assert_eq!(shrunk.len(), 6);
+        for (k, (&a, &b)) in retried.iter().zip(&shrunk).enumerate() {
+            let t = (k + 1) as f64 * pi;
+            assert!(
+                a >= t && a - t < 1e-12 && b >= t && b - t < 1e-12,
+                "{a} {b} {t}"
+            );
+        }
+        for y in [y_retried, y_shrunk] {
+            assert!((y - exact).abs() < 1e-10, "y(20) {y} against {exact}");
+        }
+        assert!(with.rejected < without.rejected, "{with:?} vs {without:?}");
+        assert!(
+            with.rhs_evals < without.rhs_evals,
+            "{with:?} vs {without:?}"
+        );
     }
 
     /// A predicted event after a restart on a stale proposal: y'' = −ω²y with ω = 100 rad/s,

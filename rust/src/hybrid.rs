@@ -306,6 +306,7 @@ impl<'a> Hybrid<'a> {
             m.valid = false;
         }
         self.still_at = None;
+        self.rhs_key.clear();
     }
 
     /// Whether the base and every driven joint hold still on the pieces at the anchor; if so,

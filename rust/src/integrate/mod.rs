@@ -448,8 +448,15 @@ impl Integrator {
         if !any || self.y_new.iter().any(|v| !v.is_finite()) {
             return Ok(None);
         }
-        sys.events(self.t + h, &self.y_new, &mut self.g_scratch)?;
+        // A rejected attempt's end may be far off the motion; functions that cannot be
+        // evaluated there give no estimate (the step shrinks by the error alone).
         self.stats.event_evals += 1;
+        if sys
+            .events(self.t + h, &self.y_new, &mut self.g_scratch)
+            .is_err()
+        {
+            return Ok(None);
+        }
         let mut theta = f64::INFINITY;
         for i in 0..self.g.len() {
             if self.watches_kink(&*sys, i) && self.g_scratch[i] < 0.0 {
@@ -1301,6 +1308,9 @@ mod tests {
     struct Kinked {
         marks: bool,
         sign: f64,
+        /// The event function cannot be evaluated the first time past a kink (where the
+        /// first attempt across it ends, and is rejected).
+        fragile: bool,
     }
     impl System for Kinked {
         fn dim(&self) -> usize {
@@ -1314,6 +1324,15 @@ mod tests {
             1
         }
         fn events(&mut self, t: f64, _y: &[f64], g: &mut [f64]) -> Result<(), SimError> {
+            if self.fragile && self.sign * t.sin() < 0.0 {
+                // Once: the first evaluation past the first kink (a rejected attempt's end).
+                self.fragile = false;
+                return Err(SimError::StepSizeTooSmall {
+                    time: t,
+                    step: 0.0,
+                    min_step: 0.0,
+                });
+            }
             g[0] = self.sign * t.sin();
             Ok(())
         }
@@ -1325,7 +1344,8 @@ mod tests {
     /// A rejected step across a kink is retried to just past it ([`Integrator::past_kink`]):
     /// on y' = |sin t|·sin 3t over 20 s (six kinks, each located and restarted at), the same
     /// kinks at the same times to 1e-12 s and y(20) to 1e-10 of the exact
-    /// ∫₀²⁰, with fewer rejected steps and evaluations than shrinking by the error alone.
+    /// ∫₀²⁰, with fewer rejected steps and evaluations than shrinking by the error alone; and
+    /// event functions that cannot be evaluated at a rejected attempt's end do not fail the run.
     #[test]
     fn a_rejected_step_across_a_kink_is_retried_just_past_it() {
         // ∫ sin t sin 3t dt = sin 2t/4 − sin 4t/8 on each arch of sin t, the sign alternating.
@@ -1339,14 +1359,18 @@ mod tests {
             let (a, b) = (k as f64 * pi, ((k + 1) as f64 * pi).min(20.0));
             exact += if k % 2 == 0 { 1.0 } else { -1.0 } * arch(a, b);
         }
-        let run = |marks: bool| {
+        let run = |marks: bool, fragile: bool| {
             let settings = StepSettings {
                 rtol: 1e-9,
                 atol: 1e-12,
                 max_step: 1.0,
                 ..Default::default()
             };
-            let mut sys = Kinked { marks, sign: 1.0 };
+            let mut sys = Kinked {
+                marks,
+                sign: 1.0,
+                fragile,
+            };
             let mut it = Integrator::new(&mut sys, 0.0, &[0.0], settings).unwrap();
             let mut kinks = vec![];
             while it.t < 20.0 {
@@ -1359,8 +1383,11 @@ mod tests {
             }
             (kinks, it.y[0], it.stats)
         };
-        let (retried, y_retried, with) = run(true);
-        let (shrunk, y_shrunk, without) = run(false);
+        let (retried, y_retried, with) = run(true, false);
+        let (shrunk, y_shrunk, without) = run(false, false);
+        // Event functions that fail at a rejected attempt's end give no estimate, not an error.
+        let (fragile, _, _) = run(true, true);
+        assert_eq!(fragile.len(), 6);
         eprintln!("kinks retried: {with:?}\nshrunk: {without:?}");
         assert_eq!(retried.len(), 6);
         assert_eq!(shrunk.len(), 6);

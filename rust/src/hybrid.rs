@@ -5,16 +5,18 @@
 //! integrated with the motion so that `E(t) − E(0) = W_drive + W_friction + Σ W_s` holds to the
 //! integration tolerance (MODEL.md §3, §9).
 //!
-//! Each free joint with friction has two event functions ([`Slot`]); an event fires where its
+//! Each free joint with friction has three event functions ([`Slot`]); an event fires where its
 //! function goes from ≥ 0 to < 0:
 //!
-//! | mode                | [`Slot::Threshold`]                    | [`Slot::Zero`]    |
-//! |---------------------|----------------------------------------|-------------------|
-//! | slip, outside band  | `s − ε` (enters the band)              | —                 |
-//! | slip, inside band   | `ε − s` (leaves the band)              | `s` (velocity 0)  |
-//! | stick               | `M_T(μ_S) − |τ*|` (breakaway)          | —                 |
+//! | mode                | [`Slot::Threshold`]                    | [`Slot::Zero`]    | [`Slot::Kink`] |
+//! |---------------------|----------------------------------------|-------------------|----------------|
+//! | slip, outside band  | `s − ε` (enters the band)              | —                 | `σ·F_ax`       |
+//! | slip, inside band   | `ε − s` (leaves the band)              | `s` (velocity 0)  | `σ·F_ax`       |
+//! | stick               | `M_T(μ_S) − |τ*|` (breakaway)          | —                 | —              |
 //!
-//! with `s = sgn·θ̇` the speed in the slip direction. At a velocity zero, at a breakaway, at a
+//! with `s = sgn·θ̇` the speed in the slip direction, `F_ax` the joint's axial force (the kink
+//! slot only with the ring's term: its moment's kink, where no step should straddle) and σ its
+//! sign since the joint started to slip, the last breakpoint or mode change, or the last kink. At a velocity zero, at a breakaway, at a
 //! drive breakpoint and at the start, the joints at rest get a consistent set of modes
 //! ([`Hybrid::decide`]).
 
@@ -820,6 +822,12 @@ impl<'a> Hybrid<'a> {
                 }
                 it.reset(self, t, &yy)?;
             }
+        }
+        if !changed.is_empty() && self.kinks.iter().any(|&k| k) {
+            // A mode change makes q̈ jump, and with it the axial forces, which may pass zero
+            // in the jump (a reversal of Ω flips P's): their signs anew, as at a breakpoint.
+            self.axial_sign.fill(0.0);
+            it.refresh_events(self)?;
         }
         Ok(changed)
     }

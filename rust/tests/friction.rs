@@ -850,8 +850,8 @@ fn paper_scenario_with_friction() {
         "{last_sticks:?}"
     );
     // Located events: all but the two initial decisions and the breakaway at the breakpoint
-    // (85), and the 25 kinks, where a slipping joint's axial force passes zero.
-    assert_eq!(out.stats.events, 85 + 25);
+    // (85), and the 27 kinks, where a slipping joint's axial force passes zero.
+    assert_eq!(out.stats.events, 85 + 27);
     // Steps: 30 000 steps of the 1 ms maximum plus the extra steps that end at events and
     // breakpoints (observed 30 076, none rejected: the maximum step, not the error, limits).
     assert!(
@@ -1000,7 +1000,7 @@ fn apart(a: &Output, b: &Output) -> (f64, f64) {
 /// order, at times and with angles no farther apart than the two runs' errors against the
 /// converged solution add up to (bounds set from those errors before the kinks were events:
 /// defaults 5e-10 and 2.6e-10 s, 3.2e-11 and 5.7e-11 rad; rtol 1e-6: 1.0e-6 and 1.8e-6 s, 8e-8
-/// and 2.3e-7 rad; observed since: 1.7e-10 s and 2.1e-11 rad, 1.5e-8 s and 3.9e-9 rad), and
+/// and 2.3e-7 rad; observed since: 2.2e-12 s and 9.5e-13 rad, 9.8e-9 s and 3.9e-9 rad), and
 /// fewer evaluations: each of the 28 reversals through a
 /// stick band is three events a few microseconds apart, and two of them now cost a short step
 /// and a short retake instead of a full step and a full retake.
@@ -1046,7 +1046,7 @@ fn short_steps_keep_the_paper_run_for_fewer_evaluations() {
 /// stopped, and the RHS sees the base fixed and the rotator merged into the gripper)
 /// against the whole chain in every RHS, at the defaults: bit for bit until 10 s, then the same
 /// events, apart by what rounding grows to through the free swing's stick–slip events
-/// (observed 9.6e-13 s and 4.7e-14 rad; 7e-11 s and 3.5e-12 rad before the kinks were events), far inside either run's own error against the
+/// (observed 8.9e-13 s and 4.7e-14 rad; 7e-11 s and 3.5e-12 rad before the kinks were events), far inside either run's own error against the
 /// converged solution (5e-10 s, 6e-11 rad). The steps differ by what that rounding does to
 /// the kinks' event functions, the axial forces near zero, each run's from its own chain
 /// (observed 2 116 and 2 116; at rtol 3e-11 before the kinks' retry, 2 442 and 2 443).
@@ -1084,14 +1084,14 @@ fn still_chain_moves_as_the_whole_chain() {
 /// Kinks located ([`Settings::kinks`], on by default). A slipping joint's friction moment has a
 /// kink where its axial force passes zero (the ring's term grows with |F·e|): a step across it
 /// loses its order, and its error estimate no longer measures its error. On the paper's run
-/// (25 kinks), against the converged solution (rtol 1e-13, kinks located), every free angle on
+/// (27 kinks), against the converged solution (rtol 1e-13, kinks located), every free angle on
 /// the whole grid, with every event; atol = rtol/1000, max_step 1 s:
 ///
 /// | | kinks located | left to the error control |
 /// |---|---|---|
-/// | RK4, rtol 1e-8 | 8.6e-10 rad | 7.4e-9 rad |
-/// | Dormand–Prince, rtol 1e-7 | 7.3e-9 rad | 8.8e-8 rad |
-/// | DOP853, rtol 1e-9 | 2.1e-11 rad | 8.4e-9 rad |
+/// | RK4, rtol 1e-8 | 9.6e-10 rad | 7.4e-9 rad |
+/// | Dormand–Prince, rtol 1e-7 | 8.0e-9 rad | 8.8e-8 rad |
+/// | DOP853, rtol 1e-9 | 1.8e-11 rad | 8.4e-9 rad |
 ///
 /// (observed). Located, each is well within what its tolerance gives a smooth run; left alone,
 /// each is ten times farther off or more.

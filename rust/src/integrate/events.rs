@@ -5,7 +5,7 @@
 //! Comparing the ends misses a dip below zero and back within one step: a slipping joint's
 //! velocity that passes zero twice, as when a drive starting up turns it back and forth. A
 //! function that is one component of the state, shifted and scaled
-//! ([`System::event_in_state`], as every one of a slipping joint is), is therefore also
+//! ([`System::event_in_state`], as a slipping joint's velocity events are), is therefore also
 //! searched inside the step on its interpolant, which costs a few polynomial evaluations of
 //! that component and no evaluation of f or of the event functions ([`dip`]). The
 //! located time is within the time tolerance past the root, where g < 0 on the interpolant, but

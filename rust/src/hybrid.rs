@@ -752,12 +752,6 @@ impl<'a> Hybrid<'a> {
             StopReason::StopTime => {
                 if at_breakpoint {
                     self.rethink_stuck(t, it, &mut changed)?;
-                    if self.kinks.iter().any(|&k| k) {
-                        // The accelerations jump, and with them the axial forces, which may
-                        // pass zero in the jump: their signs anew, from the right.
-                        self.axial_sign.fill(0.0);
-                        it.refresh_events(self)?;
-                    }
                 }
             }
             StopReason::Event { index } if Slot::of(index).1 == Slot::Kink => {
@@ -823,9 +817,11 @@ impl<'a> Hybrid<'a> {
                 it.reset(self, t, &yy)?;
             }
         }
-        if !changed.is_empty() && self.kinks.iter().any(|&k| k) {
-            // A mode change makes q̈ jump, and with it the axial forces, which may pass zero
-            // in the jump (a reversal of Ω flips P's): their signs anew, as at a breakpoint.
+        let jumps = at_breakpoint && matches!(reason, StopReason::StopTime);
+        if (jumps || !changed.is_empty()) && self.kinks.iter().any(|&k| k) {
+            // At a drive breakpoint or a mode change q̈ jumps, and with it the axial forces,
+            // which may pass zero in the jump (a reversal of Ω flips P's): their signs anew,
+            // from the right.
             self.axial_sign.fill(0.0);
             it.refresh_events(self)?;
         }

@@ -1,8 +1,8 @@
 //! What leaves the engine: the output columns as data, the table that holds them and the
 //! sampler that fills a row of it from the state.
 //!
-//! [`Columns::new`] lists, once per run, every column of a chain's table: its name, unit,
-//! description and a typed [`Quantity`] that says what it holds. Every layer reads this list
+//! [`Columns::new`] lists every column of a chain's table: its name, unit and a typed
+//! [`Quantity`] that says what it holds ([`Columns::described`] adds each one's description). Every layer reads this list
 //! (the sampler, the summary, the bindings and so the Python package); none types a column
 //! name again. Names follow the chain's own names: a free joint's coordinate (`theta1`,
 //! `dtheta1`, `ddtheta1`), a driven joint's coordinate (`Phi`, `dPhi`), a joint's point, its
@@ -83,7 +83,7 @@ pub struct Column {
     pub name: String,
     /// SI unit (`"-"` for a code or a pure number).
     pub unit: &'static str,
-    /// What it is, in words.
+    /// What it is, in words (empty unless made by [`Columns::described`]).
     pub description: String,
     /// What it holds.
     pub quantity: Quantity,
@@ -118,17 +118,33 @@ impl Columns {
     /// per driven joint its angle and rate; per joint its point; per body its centre;
     /// `E_kin, E_pot, E, P_drive, W_drive`; per free joint the friction moment, the radial and
     /// axial reactions and the mode; `P_friction, W_friction`; per source `P_<name>, W_<name>`.
+    /// Without their descriptions (empty): [`Columns::described`] has them.
     pub fn new(chain: &Chain) -> Self {
+        Columns::build(chain, false)
+    }
+
+    /// [`Columns::new`] with each column's description (what the column listings show; a run
+    /// needs the names alone, and writing the texts cost more than a short run).
+    pub fn described(chain: &Chain) -> Self {
+        Columns::build(chain, true)
+    }
+
+    fn build(chain: &Chain, describe: bool) -> Self {
         let mut out = Vec::new();
-        let mut add = |name: String, unit: &'static str, description: String, q: Quantity| {
-            out.push(Column {
-                name,
-                unit,
-                description,
-                quantity: q,
-            })
-        };
-        add("t".into(), "s", "time".into(), Quantity::Time);
+        let mut add =
+            |name: String, unit: &'static str, description: &dyn Fn() -> String, q: Quantity| {
+                out.push(Column {
+                    name,
+                    unit,
+                    description: if describe {
+                        description()
+                    } else {
+                        String::new()
+                    },
+                    quantity: q,
+                })
+            };
+        add("t".into(), "s", &|| "time".into(), Quantity::Time);
         let free: Vec<(usize, &crate::model::Joint)> = chain
             .joints
             .iter()
@@ -150,7 +166,7 @@ impl Columns {
                 add(
                     format!("{prefix}{}", j.coordinate),
                     unit,
-                    format!("{what} of joint {} (free)", j.name),
+                    &|| format!("{what} of joint {} (free)", j.name),
                     q(k),
                 );
             }
@@ -159,13 +175,13 @@ impl Columns {
             add(
                 "phi".into(),
                 "rad",
-                "slewing angle φ of the boom".into(),
+                &|| "slewing angle φ of the boom".into(),
                 Quantity::Slew,
             );
             add(
                 "dphi".into(),
                 "rad/s",
-                "slewing rate φ̇".into(),
+                &|| "slewing rate φ̇".into(),
                 Quantity::SlewRate,
             );
         }
@@ -174,13 +190,13 @@ impl Columns {
                 add(
                     j.coordinate.clone(),
                     "rad",
-                    format!("angle of joint {} (driven)", j.name),
+                    &|| format!("angle of joint {} (driven)", j.name),
                     Quantity::DrivenAngle(i),
                 );
                 add(
                     format!("d{}", j.coordinate),
                     "rad/s",
-                    format!("rate of joint {} (driven)", j.name),
+                    &|| format!("rate of joint {} (driven)", j.name),
                     Quantity::DrivenRate(i),
                 );
             }
@@ -190,7 +206,7 @@ impl Columns {
                 add(
                     format!("{}_{axis}", point_name(&j.name)),
                     "m",
-                    format!("{axis} of joint {}'s point, global frame", j.name),
+                    &|| format!("{axis} of joint {}'s point, global frame", j.name),
                     Quantity::Point(i, a),
                 );
             }
@@ -200,7 +216,7 @@ impl Columns {
                 add(
                     format!("C{}_{axis}", i + 1),
                     "m",
-                    format!("{axis} of body {}'s centre of mass, global frame", i + 1),
+                    &|| format!("{axis} of body {}'s centre of mass, global frame", i + 1),
                     Quantity::Centre(i, a),
                 );
             }
@@ -208,41 +224,43 @@ impl Columns {
         add(
             "E_kin".into(),
             "J",
-            "kinetic energy".into(),
+            &|| "kinetic energy".into(),
             Quantity::KineticEnergy,
         );
         add(
             "E_pot".into(),
             "J",
-            "potential energy of gravity (Z = 0 level)".into(),
+            &|| "potential energy of gravity (Z = 0 level)".into(),
             Quantity::PotentialEnergy,
         );
         add(
             "E".into(),
             "J",
-            "total energy E_kin + E_pot".into(),
+            &|| "total energy E_kin + E_pot".into(),
             Quantity::Energy,
         );
         add(
             "P_drive".into(),
             "W",
-            "power of the drive (boom tip and driven joints) on the chain".into(),
+            &|| "power of the drive (boom tip and driven joints) on the chain".into(),
             Quantity::DrivePower,
         );
         add(
             "W_drive".into(),
             "J",
-            "work of the drive, integrated with the motion".into(),
+            &|| "work of the drive, integrated with the motion".into(),
             Quantity::DriveWork,
         );
         for (k, (_, j)) in free.iter().enumerate() {
             add(
                 format!("M_f{}", k + 1),
                 "N·m",
-                format!(
-                    "friction moment in joint {} (while stuck: the moment friction holds)",
-                    j.name
-                ),
+                &|| {
+                    format!(
+                        "friction moment in joint {} (while stuck: the moment friction holds)",
+                        j.name
+                    )
+                },
                 Quantity::FrictionMoment(k),
             );
         }
@@ -251,13 +269,13 @@ impl Columns {
             add(
                 format!("F_{p}_radial"),
                 "N",
-                format!("radial reaction |R⊥| at joint {}", j.name),
+                &|| format!("radial reaction |R⊥| at joint {}", j.name),
                 Quantity::RadialForce(k),
             );
             add(
                 format!("F_{p}_axial"),
                 "N",
-                format!("axial reaction F·e at joint {} (signed)", j.name),
+                &|| format!("axial reaction F·e at joint {} (signed)", j.name),
                 Quantity::AxialForce(k),
             );
         }
@@ -265,23 +283,25 @@ impl Columns {
             add(
                 format!("mode{}", k + 1),
                 "-",
-                format!(
-                    "stick/slip mode of joint {}: stick, slip+, slip- (0, +1, −1)",
-                    j.name
-                ),
+                &|| {
+                    format!(
+                        "stick/slip mode of joint {}: stick, slip+, slip- (0, +1, −1)",
+                        j.name
+                    )
+                },
                 Quantity::Mode(k),
             );
         }
         add(
             "P_friction".into(),
             "W",
-            "power of joint friction (≤ 0)".into(),
+            &|| "power of joint friction (≤ 0)".into(),
             Quantity::FrictionPower,
         );
         add(
             "W_friction".into(),
             "J",
-            "work of joint friction, integrated with the motion (≤ 0)".into(),
+            &|| "work of joint friction, integrated with the motion (≤ 0)".into(),
             Quantity::FrictionWork,
         );
         if chain.has_brake() {
@@ -289,20 +309,22 @@ impl Columns {
                 add(
                     format!("M_b{}", k + 1),
                     "N·m",
-                    format!("link brake moment in joint {} (part of M_f{}; while stuck: what the brake holds, at most M_bS)", j.name, k + 1),
+                    &|| {
+                        format!("link brake moment in joint {} (part of M_f{}; while stuck: what the brake holds, at most M_bS)", j.name, k + 1)
+                    },
                     Quantity::BrakeMoment(k),
                 );
             }
             add(
                 "P_brake".into(),
                 "W",
-                "power of the link brakes (part of P_friction, ≤ 0)".into(),
+                &|| "power of the link brakes (part of P_friction, ≤ 0)".into(),
                 Quantity::BrakePower,
             );
             add(
                 "W_brake".into(),
                 "J",
-                "work of the link brakes (part of W_friction, ≤ 0)".into(),
+                &|| "work of the link brakes (part of W_friction, ≤ 0)".into(),
                 Quantity::BrakeWork,
             );
         }
@@ -312,7 +334,7 @@ impl Columns {
                     add(
                         format!("{}{}", c.prefix, k + 1),
                         c.unit,
-                        format!("{} in joint {}", c.description, j.name),
+                        &|| format!("{} in joint {}", c.description, j.name),
                         Quantity::SourceJointMoment(s, k),
                     );
                 }
@@ -323,7 +345,7 @@ impl Columns {
                         add(
                             format!("{}{}_{axis}", c.prefix, i + 1),
                             c.unit,
-                            format!("{axis} of the {} on body {}", c.description, i + 1),
+                            &|| format!("{axis} of the {} on body {}", c.description, i + 1),
                             Quantity::SourceBodyForce(s, i, a),
                         );
                     }
@@ -334,13 +356,13 @@ impl Columns {
             add(
                 format!("P_{}", source.name()),
                 "W",
-                format!("power of {}", source.name()),
+                &|| format!("power of {}", source.name()),
                 Quantity::SourcePower(s),
             );
             add(
                 format!("W_{}", source.name()),
                 "J",
-                format!("work of {}, integrated with the motion", source.name()),
+                &|| format!("work of {}, integrated with the motion", source.name()),
                 Quantity::SourceWork(s),
             );
         }
@@ -403,6 +425,9 @@ impl Columns {
                     owner(c.quantity).or(owner(other.quantity))
                 }
                 .unwrap_or(0);
+                // The descriptions say which two columns clash: taken only here.
+                let described = Columns::described(chain);
+                let (other, c) = (&described.0[self.position(other)], &described.0[i]);
                 return Err(crate::error::ModelError::structure(
                     format!("joints.{}", chain.joints[joint].name),
                     format!(
@@ -414,6 +439,14 @@ impl Columns {
             }
         }
         Ok(())
+    }
+
+    /// Position of `column` (one of these) among the columns.
+    fn position(&self, column: &Column) -> usize {
+        self.0
+            .iter()
+            .position(|c| std::ptr::eq(c, column))
+            .expect("a column of these")
     }
 
     /// Position of the column holding `q`.
@@ -643,5 +676,41 @@ impl Sampler {
                 Quantity::SourceBodyForce(i, b, a) => sol.source_body[i][b][a],
             });
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::CraneSpec;
+    use crate::passive::ViscousDamping;
+
+    /// The run's columns (no descriptions) are the listing's, less the texts: the same names,
+    /// units and quantities in the same order, and every listed column says what it is.
+    #[test]
+    fn described_columns_are_the_runs_with_their_texts() {
+        let mut chain = Chain::crane(CraneSpec::paper(true)).unwrap();
+        chain.sources.push(ViscousDamping {
+            coefficients: vec![50.0; chain.dof()],
+        });
+        let (bare, described) = (Columns::new(&chain), Columns::described(&chain));
+        assert_eq!(bare.len(), described.len());
+        for (b, d) in bare.iter().zip(described.iter()) {
+            assert_eq!((&b.name, b.unit, b.quantity), (&d.name, d.unit, d.quantity));
+            assert!(b.description.is_empty(), "{}", b.name);
+            assert!(!d.description.is_empty(), "{} has no description", d.name);
+        }
+        let time = described.iter().next().unwrap();
+        assert_eq!((time.name.as_str(), time.description.as_str()), ("t", "time"));
+    }
+
+    /// A clash of names is refused with both columns' descriptions, though a run's columns
+    /// carry none.
+    #[test]
+    fn a_clash_names_both_columns() {
+        let mut chain = Chain::pendulum(1.0, 1.0, 0.1).unwrap();
+        chain.joints[0].coordinate = "t".into();
+        let e = chain.validate().unwrap_err().to_string();
+        assert!(e.contains("\"t\" twice (time; angle of joint"), "{e}");
     }
 }

@@ -52,6 +52,19 @@ pub struct Metric {
 
 /// The metrics of a run of `chain`, in the order of [`Summary::values`].
 pub fn metrics(chain: &Chain) -> Vec<Metric> {
+    metrics_with(chain, true)
+}
+
+/// The metrics' names alone, in the order of [`Summary::values`] (what a run's summary needs;
+/// [`metrics`] also writes the descriptions).
+pub fn metric_names(chain: &Chain) -> Vec<String> {
+    metrics_with(chain, false)
+        .into_iter()
+        .map(|m| m.name)
+        .collect()
+}
+
+fn metrics_with(chain: &Chain, describe: bool) -> Vec<Metric> {
     let columns = Columns::new(chain);
     let name = |q: Quantity| {
         columns
@@ -65,81 +78,71 @@ pub fn metrics(chain: &Chain) -> Vec<Metric> {
             })
             .unwrap_or_default()
     };
-    let m = |name: String, unit, description: String| Metric {
+    let m = |name: String, unit, description: &dyn Fn() -> String| Metric {
         name,
         unit,
-        description,
+        description: if describe {
+            description()
+        } else {
+            String::new()
+        },
     };
     let dof = chain.dof();
-    let mut out = vec![m(
-        "drive_end".into(),
-        "s",
-        "time after which every drive input is constant (0 if none moves)".into(),
-    )];
+    let mut out = vec![m("drive_end".into(), "s", &|| {
+        "time after which every drive input is constant (0 if none moves)".into()
+    })];
     for k in 0..dof {
         let c = name(Quantity::Angle(k));
-        out.push(m(
-            format!("peak_{c}"),
-            "rad",
-            format!("max |{c}| over the run"),
-        ));
+        out.push(m(format!("peak_{c}"), "rad", &|| {
+            format!("max |{c}| over the run")
+        }));
     }
     for k in 0..dof {
         let c = name(Quantity::Angle(k));
-        out.push(m(
-            format!("residual_{c}"),
-            "rad",
-            format!("half the peak-to-peak range of {c} once the drive has stopped"),
-        ));
+        out.push(m(format!("residual_{c}"), "rad", &|| {
+            format!("half the peak-to-peak range of {c} once the drive has stopped")
+        }));
     }
-    out.push(m("time_to_rest".into(), "s", "the last mode change, when every joint with friction is stuck at the end; null if the chain still moves at t_end or no joint has friction".into()));
-    out.push(m(
-        "energy_dissipated".into(),
-        "J",
-        "energy dissipated by joint friction, −W_friction(t_end)".into(),
-    ));
+    out.push(m("time_to_rest".into(), "s", &|| "the last mode change, when every joint with friction is stuck at the end; null if the chain still moves at t_end or no joint has friction".into()));
+    out.push(m("energy_dissipated".into(), "J", &|| {
+        "energy dissipated by joint friction, −W_friction(t_end)".into()
+    }));
     for k in 0..dof {
         let r = name(Quantity::RadialForce(k));
-        out.push(m(format!("max_{r}"), "N", format!("largest {r}")));
+        out.push(m(format!("max_{r}"), "N", &|| format!("largest {r}")));
     }
     for k in 0..dof {
         let a = name(Quantity::AxialForce(k));
-        out.push(m(format!("max_abs_{a}"), "N", format!("largest |{a}|")));
+        out.push(m(format!("max_abs_{a}"), "N", &|| format!("largest |{a}|")));
     }
     for k in 0..dof {
         let f = name(Quantity::FrictionMoment(k));
-        out.push(m(format!("max_abs_{f}"), "N·m", format!("largest |{f}|")));
+        out.push(m(format!("max_abs_{f}"), "N·m", &|| {
+            format!("largest |{f}|")
+        }));
     }
     if chain.has_brake() {
-        out.push(m(
-            "energy_brake".into(),
-            "J",
+        out.push(m("energy_brake".into(), "J", &|| {
             "energy dissipated by the link brakes, −W_brake(t_end) (part of energy_dissipated)"
-                .into(),
-        ));
+                .into()
+        }));
         for k in 0..dof {
             let b = name(Quantity::BrakeMoment(k));
-            out.push(m(
-                format!("max_{b}"),
-                "N·m",
-                format!("largest brake moment used, {b}"),
-            ));
+            out.push(m(format!("max_{b}"), "N·m", &|| {
+                format!("largest brake moment used, {b}")
+            }));
         }
     }
     for source in chain.sources.iter() {
         let n = source.name();
         out.push(if source.dissipative() {
-            m(
-                format!("energy_{n}"),
-                "J",
-                format!("energy dissipated by {n}, −W_{n}(t_end)"),
-            )
+            m(format!("energy_{n}"), "J", &|| {
+                format!("energy dissipated by {n}, −W_{n}(t_end)")
+            })
         } else {
-            m(
-                format!("work_{n}"),
-                "J",
-                format!("work of {n} on the chain, W_{n}(t_end)"),
-            )
+            m(format!("work_{n}"), "J", &|| {
+                format!("work of {n} on the chain, W_{n}(t_end)")
+            })
         });
     }
     out
@@ -291,6 +294,21 @@ mod tests {
 
     /// A run that samples only what the summary reads has the same summary, bit for bit, and
     /// the same values in the columns it keeps.
+    /// The run's summary keys are the listed metrics' names, in order; each listed metric says
+    /// what it is.
+    #[test]
+    fn metric_names_are_the_listed_ones() {
+        let mut chain = Chain::crane(CraneSpec::paper(true)).unwrap();
+        chain.sources.push(ViscousDamping {
+            coefficients: vec![50.0; chain.dof()],
+        });
+        let listed = metrics(&chain);
+        let names: Vec<String> = listed.iter().map(|m| m.name.clone()).collect();
+        assert_eq!(metric_names(&chain), names);
+        assert!(listed.iter().all(|m| !m.description.is_empty()));
+        assert_eq!(names[0], "drive_end");
+    }
+
     #[test]
     fn summary_only_run_has_the_same_summary() {
         let mut spec = CraneSpec::paper(true);

@@ -359,8 +359,13 @@ impl Chain {
                 seen.push(&j.coordinate);
             }
             for k in 0..3 {
-                crate::error::finite(format!("{field}.offset[{k}]"), j.offset[k])?;
-                crate::error::finite(format!("{field}.axis[{k}]"), j.axis[k])?;
+                // (The field's name is written only for the error.)
+                if !j.offset[k].is_finite() {
+                    crate::error::finite(format!("{field}.offset[{k}]"), j.offset[k])?;
+                }
+                if !j.axis[k].is_finite() {
+                    crate::error::finite(format!("{field}.axis[{k}]"), j.axis[k])?;
+                }
             }
             if let Some(f) = &j.friction {
                 if !j.is_free() {

@@ -18,18 +18,18 @@ use crate::model::Chain;
 use crate::output::Columns;
 use crate::scenario::ScenarioData;
 use crate::simulate::{simulate_with_progress, Control, Output};
-use crate::summary::{metrics, summarize, Summary};
+use crate::summary::{metric_names, metrics, summarize, Summary};
 
 fn prepare(py: Python<'_>, scenario_json: &str) -> PyResult<crate::scenario::Prepared> {
     let sc = ScenarioData::from_json(scenario_json).map_err(|e| errors::model_error(py, &e))?;
     sc.prepare().map_err(|e| errors::model_error(py, &e))
 }
 
-/// The summary as a flat dict, keyed by the metric names of [`metrics`].
+/// The summary as a flat dict, keyed by the metric names ([`metric_names`]).
 fn summary_dict<'py>(py: Python<'py>, chain: &Chain, s: &Summary) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    for (m, v) in metrics(chain).iter().zip(s.values()) {
-        d.set_item(&m.name, v)?;
+    for (name, v) in metric_names(chain).iter().zip(s.values()) {
+        d.set_item(name, v)?;
     }
     Ok(d)
 }
@@ -431,7 +431,7 @@ fn dynamics_at<'py>(
 #[pyfunction]
 fn columns(py: Python<'_>, scenario_json: &str) -> PyResult<Described> {
     let p = prepare(py, scenario_json)?;
-    Ok(Columns::new(&p.chain)
+    Ok(Columns::described(&p.chain)
         .iter()
         .map(|c| (c.name.clone(), c.unit.to_string(), c.description.clone()))
         .collect())

@@ -15,7 +15,8 @@
 //! | stick               | `M_T(μ_S) − |τ*|` (breakaway)          | —                 | —              |
 //!
 //! with `s = sgn·θ̇` the speed in the slip direction, `F_ax` the joint's axial force (the kink
-//! slot only with the ring's term: its moment's kink, where no step should straddle) and σ its
+//! slot only with the ring's term and a coefficient above zero at the level in use, μ_S inside
+//! the band and μ_K outside: its moment's kink, where no step should straddle) and σ its
 //! sign since the joint started to slip, the last breakpoint or mode change, or the last kink. At a velocity zero, at a breakaway, at a
 //! drive breakpoint and at the start, the joints at rest get a consistent set of modes
 //! ([`Hybrid::decide`]).
@@ -130,9 +131,10 @@ pub(crate) struct Hybrid<'a> {
     /// The anchor (its bits) at which the drives were last found still or not, and whether
     /// they were: [`Hybrid::still_now`] asks again only when the anchor moves.
     still_at: Option<(u64, bool)>,
-    /// Per free joint: whether its capacity has the ring's kink at F·e = 0 (friction with the
-    /// ring's term and a coefficient above zero), which is then an event while it slips.
-    kinks: Vec<bool>,
+    /// Per free joint and friction level (inside the stick band: static; outside: kinetic):
+    /// whether its capacity there has the ring's kink at F·e = 0 (the ring's term with that
+    /// level's coefficient above zero), which is then an event while it slips at that level.
+    kinks: Vec<[bool; 2]>,
     /// Per free joint: the sign of its axial force F·e since it last passed zero or started
     /// to slip, or since the last drive breakpoint (0: not slipping, not yet known). Discrete
     /// state, as the modes are.
@@ -253,8 +255,8 @@ impl<'a> Hybrid<'a> {
             .free_joints()
             .iter()
             .map(|&i| {
-                chain.joints[i].friction.is_some_and(|f| {
-                    f.ring && (f.static_friction > 0.0 || f.kinetic_friction > 0.0)
+                chain.joints[i].friction.map_or([false; 2], |f| {
+                    [f.static_friction, f.kinetic_friction].map(|mu| f.ring && mu > 0.0)
                 })
             })
             .collect();
@@ -353,7 +355,7 @@ impl<'a> Hybrid<'a> {
 
     /// No kinks located ([`crate::simulate::Settings::kinks`] off).
     pub fn no_kinks(&mut self) {
-        self.kinks.fill(false);
+        self.kinks.fill([false; 2]);
     }
 
     /// Dimension of the continuous state: q, q̇, W_drive, W_friction, W_brake (with link
@@ -445,9 +447,13 @@ impl<'a> Hybrid<'a> {
         }
     }
 
-    /// Whether joint k slips with a kink to locate.
+    /// Whether joint k slips with a kink to locate: at a friction level whose moment has one
+    /// (a joint with μ_K = 0 has none outside the stick band).
     fn kink_slips(&self, k: usize) -> bool {
-        self.kinks[k] && self.modes[k] != Mode::Stick
+        match self.modes[k] {
+            Mode::Stick => false,
+            Mode::Slip { in_band, .. } => self.kinks[k][usize::from(!in_band)],
+        }
     }
 
     /// What the event functions at (t, y) read of the dynamics: with a stuck joint, the whole
@@ -818,7 +824,7 @@ impl<'a> Hybrid<'a> {
             }
         }
         let jumps = at_breakpoint && matches!(reason, StopReason::StopTime);
-        if (jumps || !changed.is_empty()) && self.kinks.iter().any(|&k| k) {
+        if (jumps || !changed.is_empty()) && self.kinks.iter().flatten().any(|&k| k) {
             // At a drive breakpoint or a mode change q̈ jumps, and with it the axial forces,
             // which may pass zero in the jump (a reversal of Ω flips P's): their signs anew,
             // from the right.

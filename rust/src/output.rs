@@ -701,7 +701,10 @@ mod tests {
             assert!(!d.description.is_empty(), "{} has no description", d.name);
         }
         let time = described.iter().next().unwrap();
-        assert_eq!((time.name.as_str(), time.description.as_str()), ("t", "time"));
+        assert_eq!(
+            (time.name.as_str(), time.description.as_str()),
+            ("t", "time")
+        );
     }
 
     /// A clash of names is refused with both columns' descriptions, though a run's columns

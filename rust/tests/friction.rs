@@ -1135,3 +1135,40 @@ fn located_kinks_keep_the_runs_to_their_tolerance() {
         assert_eq!(with.stats.events, reference.stats.events);
     }
 }
+
+/// With μ_K = 0 a joint's moment outside the stick band is its brake's alone, with no kink at
+/// F·e = 0: no kink is located there. The paper's run with μ_K = 0 on both joints, whose slips
+/// inside the band hold no kink, is the run with the kinks left alone, bit for bit (it stopped
+/// 40 times more, at kinks of a moment that has none, when the kink slot followed the joint's
+/// friction rather than the level in use).
+#[test]
+fn no_kink_where_the_moment_has_none() {
+    let mut spec = CraneSpec::paper(true);
+    for f in spec.friction.iter_mut().flatten() {
+        f.kinetic_friction = 0.0;
+    }
+    let chain = Chain::crane(spec).unwrap();
+    let run = |kinks: bool| {
+        let s = Settings {
+            kinks,
+            ..Settings::default()
+        };
+        simulate(&chain, &[0.0, 0.0], &[0.0, 0.0], &s).unwrap()
+    };
+    let (with, without) = (run(true), run(false));
+    // (The event functions are evaluated more often with kink slots: their signs are taken
+    // anew at each mode change.)
+    let work = |o: &Output| {
+        (
+            o.stats.steps,
+            o.stats.rejected,
+            o.stats.rhs_evals,
+            o.stats.events,
+        )
+    };
+    assert_eq!(work(&with), work(&without));
+    assert_eq!(with.events, without.events);
+    assert!(with.table == without.table);
+    // The run has slips inside the band, where the static level's moment has its kink.
+    assert!(with.events.len() > 100, "{} events", with.events.len());
+}

@@ -17,9 +17,9 @@
 //! with `s = sgn·θ̇` the speed in the slip direction, `F_ax` the joint's axial force (the kink
 //! slot only with the ring's term and a coefficient above zero at the level in use, μ_S inside
 //! the band and μ_K outside: its moment's kink, where no step should straddle) and σ its
-//! sign since the joint started to slip, the last breakpoint or mode change, or the last kink. At a velocity zero, at a breakaway, at a
-//! drive breakpoint and at the start, the joints at rest get a consistent set of modes
-//! ([`Hybrid::decide`]).
+//! sign since the joint started to slip, the last breakpoint or mode change, or the last
+//! kink. At a velocity zero, at a breakaway, at a drive breakpoint and at the start, the
+//! joints at rest get a consistent set of modes ([`Hybrid::decide`]).
 
 use std::borrow::Cow;
 
@@ -92,7 +92,8 @@ pub(crate) enum Slot {
     Threshold = 0,
     /// The velocity reaching zero (slipping inside the band).
     Zero = 1,
-    /// The axial force through zero (slipping, with the ring's term): a kink of the capacity.
+    /// The axial force through zero (slipping at a level whose moment has the ring's term): a
+    /// kink of the capacity.
     Kink = 2,
 }
 
@@ -136,8 +137,8 @@ pub(crate) struct Hybrid<'a> {
     /// level's coefficient above zero), which is then an event while it slips at that level.
     kinks: Vec<[bool; 2]>,
     /// Per free joint: the sign of its axial force F·e since it last passed zero or started
-    /// to slip, or since the last drive breakpoint (0: not slipping, not yet known). Discrete
-    /// state, as the modes are.
+    /// to slip, or since the last drive breakpoint or mode change (0: not slipping, slipping at
+    /// a level without a kink, or not yet known). Discrete state, as the modes are.
     pub axial_sign: Vec<f64>,
     /// The last RHS's (t, anchor, q, q̇) and modes, and the axial forces of its solution, while
     /// a joint with a kink slips: the event functions at the end of a step are evaluated where
@@ -493,8 +494,8 @@ impl<'a> Hybrid<'a> {
                 return 1.0;
             }
             let axial = self.rhs_axial[k];
-            // The sign is taken when the joint starts to slip (or after a breakpoint), and
-            // flipped at each zero.
+            // The sign is taken when the joint starts to slip at a level with a kink (or after
+            // a breakpoint or mode change), and flipped at each zero.
             if self.axial_sign[k] == 0.0 {
                 self.axial_sign[k] = if axial < 0.0 { -1.0 } else { 1.0 };
             }

@@ -2,7 +2,8 @@
 //! sampler that fills a row of it from the state.
 //!
 //! [`Columns::new`] lists every column of a chain's table: its name, unit and a typed
-//! [`Quantity`] that says what it holds ([`Columns::described`] adds each one's description). Every layer reads this list
+//! [`Quantity`] that says what it holds ([`Columns::described`] adds each one's
+//! description). Every layer reads this list
 //! (the sampler, the summary, the bindings and so the Python package); none types a column
 //! name again. Names follow the chain's own names: a free joint's coordinate (`theta1`,
 //! `dtheta1`, `ddtheta1`), a driven joint's coordinate (`Phi`, `dPhi`), a joint's point, its
@@ -124,7 +125,8 @@ impl Columns {
     }
 
     /// [`Columns::new`] with each column's description (what the column listings show; a run
-    /// needs the names alone, and writing the texts cost more than a short run).
+    /// needs the names alone, and writing the texts was about half the engine call of a run of
+    /// one step).
     pub fn described(chain: &Chain) -> Self {
         Columns::build(chain, true)
     }
@@ -425,28 +427,28 @@ impl Columns {
                     owner(c.quantity).or(owner(other.quantity))
                 }
                 .unwrap_or(0);
-                // The descriptions say which two columns clash: taken only here.
+                // The descriptions say which two columns clash: written only here.
                 let described = Columns::described(chain);
-                let (other, c) = (&described.0[self.position(other)], &described.0[i]);
+                let text = |q: Quantity| {
+                    described
+                        .iter()
+                        .find(|d| d.quantity == q)
+                        .map_or("", |d| d.description.as_str())
+                        .to_string()
+                };
                 return Err(crate::error::ModelError::structure(
                     format!("joints.{}", chain.joints[joint].name),
                     format!(
                         "its names make the output column {:?} twice ({}; {}): \
                          choose other joint or coordinate names",
-                        c.name, other.description, c.description
+                        c.name,
+                        text(other.quantity),
+                        text(c.quantity)
                     ),
                 ));
             }
         }
         Ok(())
-    }
-
-    /// Position of `column` (one of these) among the columns.
-    fn position(&self, column: &Column) -> usize {
-        self.0
-            .iter()
-            .position(|c| std::ptr::eq(c, column))
-            .expect("a column of these")
     }
 
     /// Position of the column holding `q`.
@@ -682,17 +684,31 @@ impl Sampler {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::drive::Profile;
+    use crate::friction::JointFriction;
     use crate::model::CraneSpec;
-    use crate::passive::ViscousDamping;
+    use crate::passive::{AirDrag, ViscousDamping};
 
     /// The run's columns (no descriptions) are the listing's, less the texts: the same names,
-    /// units and quantities in the same order, and every listed column says what it is.
+    /// units and quantities in the same order, and every listed column says what it is (with
+    /// a link brake, damping and air drag: every kind of column).
     #[test]
     fn described_columns_are_the_runs_with_their_texts() {
-        let mut chain = Chain::crane(CraneSpec::paper(true)).unwrap();
+        let mut spec = CraneSpec::paper(true);
+        spec.friction[1] = Some(JointFriction {
+            brake_static: 30.0,
+            ..JointFriction::PAPER_P
+        });
+        let mut chain = Chain::crane(spec).unwrap();
         chain.sources.push(ViscousDamping {
             coefficients: vec![50.0; chain.dof()],
         });
+        let areas = chain.bodies.iter().map(|b| b.face_areas).collect();
+        let wind = [3.0, 5.0, 0.0].map(Profile::Constant);
+        let (rho, cd) = (AirDrag::AIR_DENSITY, AirDrag::DRAG_COEFFICIENT);
+        chain
+            .sources
+            .push(AirDrag::new(wind, rho, cd, areas).unwrap());
         let (bare, described) = (Columns::new(&chain), Columns::described(&chain));
         assert_eq!(bare.len(), described.len());
         for (b, d) in bare.iter().zip(described.iter()) {
@@ -700,6 +716,10 @@ mod tests {
             assert!(b.description.is_empty(), "{}", b.name);
             assert!(!d.description.is_empty(), "{} has no description", d.name);
         }
+        let has = |f: fn(&Quantity) -> bool| described.iter().any(|c| f(&c.quantity));
+        assert!(has(|q| matches!(q, Quantity::BrakeMoment(_))));
+        assert!(has(|q| matches!(q, Quantity::SourceJointMoment(..))));
+        assert!(has(|q| matches!(q, Quantity::SourceBodyForce(..))));
         let time = described.iter().next().unwrap();
         assert_eq!(
             (time.name.as_str(), time.description.as_str()),

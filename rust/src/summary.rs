@@ -292,25 +292,9 @@ mod tests {
     use crate::passive::ViscousDamping;
     use crate::simulate::{simulate, Settings};
 
-    /// A run that samples only what the summary reads has the same summary, bit for bit, and
-    /// the same values in the columns it keeps.
-    /// The run's summary keys are the listed metrics' names, in order; each listed metric says
-    /// what it is.
-    #[test]
-    fn metric_names_are_the_listed_ones() {
-        let mut chain = Chain::crane(CraneSpec::paper(true)).unwrap();
-        chain.sources.push(ViscousDamping {
-            coefficients: vec![50.0; chain.dof()],
-        });
-        let listed = metrics(&chain);
-        let names: Vec<String> = listed.iter().map(|m| m.name.clone()).collect();
-        assert_eq!(metric_names(&chain), names);
-        assert!(listed.iter().all(|m| !m.description.is_empty()));
-        assert_eq!(names[0], "drive_end");
-    }
-
-    #[test]
-    fn summary_only_run_has_the_same_summary() {
+    /// The paper's chain with a link brake on P and damping on both joints: every kind of
+    /// metric.
+    fn braked_and_damped() -> Chain {
         let mut spec = CraneSpec::paper(true);
         spec.friction[1] = Some(JointFriction {
             brake_static: 30.0,
@@ -321,6 +305,26 @@ mod tests {
         chain.sources.push(ViscousDamping {
             coefficients: vec![5.0; chain.dof()],
         });
+        chain
+    }
+
+    /// The run's summary keys are the listed metrics' names, in order; each listed metric says
+    /// what it is.
+    #[test]
+    fn metric_names_are_the_listed_ones() {
+        let chain = braked_and_damped();
+        let listed = metrics(&chain);
+        let names: Vec<String> = listed.iter().map(|m| m.name.clone()).collect();
+        assert_eq!(metric_names(&chain), names);
+        assert!(listed.iter().all(|m| !m.description.is_empty()));
+        assert_eq!(names[0], "drive_end");
+    }
+
+    /// A run that samples only what the summary reads has the same summary, bit for bit, and
+    /// the same values in the columns it keeps.
+    #[test]
+    fn summary_only_run_has_the_same_summary() {
+        let chain = braked_and_damped();
         let mut s = Settings {
             t_end: 30.0,
             output_step: 0.05,

@@ -1137,10 +1137,11 @@ fn located_kinks_keep_the_runs_to_their_tolerance() {
 }
 
 /// With μ_K = 0 a joint's moment outside the stick band is its brake's alone, with no kink at
-/// F·e = 0: no kink is located there. The paper's run with μ_K = 0 on both joints, whose slips
-/// inside the band hold no kink, is the run with the kinks left alone, bit for bit (it stopped
-/// 40 times more, at kinks of a moment that has none, when the kink slot followed the joint's
-/// friction rather than the level in use).
+/// F·e = 0: no kink is located there. The paper's run with μ_K = 0 on both joints is the run
+/// with the kinks left alone, bit for bit (it stopped 40 times more, at kinks of a moment that
+/// has none, when the kink slot followed the joint's friction rather than the level in use).
+/// That equality is this scenario's: its slips inside the band, where the static level's
+/// moment has its kink and the slot is watched, are short and cross no F·e = 0.
 #[test]
 fn no_kink_where_the_moment_has_none() {
     let mut spec = CraneSpec::paper(true);
@@ -1169,6 +1170,13 @@ fn no_kink_where_the_moment_has_none() {
     assert_eq!(work(&with), work(&without));
     assert_eq!(with.events, without.events);
     assert!(with.table == without.table);
-    // The run has slips inside the band, where the static level's moment has its kink.
-    assert!(with.events.len() > 100, "{} events", with.events.len());
+    // It slips inside the band (40 times), where the kink slot is watched: its functions are
+    // evaluated there, and taken anew at each mode change.
+    let in_band = with
+        .events
+        .iter()
+        .filter(|e| e.kind == EventKind::EnterBand)
+        .count();
+    assert!(in_band >= 20, "{in_band} slips inside the band");
+    assert!(with.stats.event_evals > without.stats.event_evals);
 }

@@ -1,6 +1,6 @@
 //! PyO3 bindings (feature `python`, turned on by maturin): a scenario in as JSON, the table out
-//! as one NumPy array (column after column) with its column table (name, unit, description).
-//! The polars frame is built on the Python side.
+//! as one NumPy array (column after column) with its column names; the column and metric
+//! listings (name, unit, description) apart. The polars frame is built on the Python side.
 
 mod errors;
 mod simulator;
@@ -108,7 +108,7 @@ fn output_dict<'py>(py: Python<'py>, chain: &Chain, out: Output) -> PyResult<Bou
 
 /// Simulate a scenario given as JSON; returns a dict: `names`, `data` (the table, one
 /// NumPy array, column i at `data[i·capacity : i·capacity + rows]`), `capacity`, `rows`,
-/// `columns` ((name, unit, description) of each), `events`, `stats`, `summary`.
+/// `kinds` (how Python builds each column), `events`, `stats`, `summary`.
 /// Raises `cranepy.exceptions.ScenarioError` for bad input, `IntegrationError` (with the
 /// partial results as `partial_data`) for a run that fails. Every 0.05 s of wall time the run
 /// looks for signals (Ctrl-C stops it: `cranepy.exceptions.Interrupted`, a

@@ -105,6 +105,15 @@ pub fn point_name(joint: &str) -> String {
 
 const AXES: [&str; 3] = ["x", "y", "z"];
 
+/// `text()` if `describe`, else an empty string: a description, written only for a listing.
+pub(crate) fn written_if(describe: bool, text: &dyn Fn() -> String) -> String {
+    if describe {
+        text()
+    } else {
+        String::new()
+    }
+}
+
 /// A per-free-joint column family: name prefix, unit, what it is, and its quantity for the
 /// k-th free joint.
 type FreeColumnKind = (
@@ -138,11 +147,7 @@ impl Columns {
                 out.push(Column {
                     name,
                     unit,
-                    description: if describe {
-                        description()
-                    } else {
-                        String::new()
-                    },
+                    description: written_if(describe, description),
                     quantity: q,
                 })
             };

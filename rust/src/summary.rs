@@ -81,11 +81,7 @@ fn metrics_with(chain: &Chain, describe: bool) -> Vec<Metric> {
     let m = |name: String, unit, description: &dyn Fn() -> String| Metric {
         name,
         unit,
-        description: if describe {
-            description()
-        } else {
-            String::new()
-        },
+        description: crate::output::written_if(describe, description),
     };
     let dof = chain.dof();
     let mut out = vec![m("drive_end".into(), "s", &|| {

@@ -368,8 +368,28 @@ DIP_IN_A_STEP = Scenario(
     joints={"omega": FRICTIONLESS, "P": FRICTIONLESS}, t_end=6.0, output_step=0.02)
 
 
+# Found by this test: P (μ_S = 0.125, μ_K = 0) breaks away at 0.165 s where its slipping
+# acceleration, (|τ*| − M_T(μ_S))/inertia, is zero up to round-off: it came out 3e-15 rad/s²
+# the wrong way, the velocity zero that followed stuck P again with |τ*| above M_T(μ_S) by 8e-15
+# of it (which the choice of modes allows, within 1e-12), and the breakaway's function, negative
+# from the start, never crossed zero: P carried 28 N·m against its 16 N·m capacity until the
+# drive's breakpoint at 0.25 s. Both now read the same bound (`holds` in rust/src/hybrid.rs).
+SINGLE_STICKS = Friction(static=0.5, kinetic=0.5, journal_radius=0.0625, ring_outer_radius=0.09375,
+                         stick_band=1e-6, ring=True, friction_circle=False)
+NO_KINETIC = Friction(static=0.125, kinetic=0.0, journal_radius=0.0625, ring_outer_radius=0.09375,
+                      stick_band=1e-6, ring=False, friction_circle=False)
+STUCK_PAST_CAPACITY = Scenario(
+    bodies=(Body(dims=(0.1, 0.15, 1.0), density=7700.0), Body(dims=(0.15, 0.1, 1.0), density=7700.0),
+            Body(dims=(3.0, 0.5, 0.5), density=300.0)),
+    slew=Trapezoid(start=0.0, end=1.0, peak=0.0, ramp=0.5),
+    rotation=Trapezoid(start=0.0, end=1.0, peak=1.0, ramp=0.25),
+    initial={"theta1": 0.5, "theta2": 0.0, "dtheta1": 0.0, "dtheta2": 0.0},
+    joints={"omega": SINGLE_STICKS, "P": NO_KINETIC}, t_end=6.0, output_step=0.02)
+
+
 @given(sc=friction_scenarios())
 @example(sc=DIP_IN_A_STEP)
+@example(sc=STUCK_PAST_CAPACITY)
 def test_random_friction_moments_and_events(sc):
     r = cranepy.simulate(sc)
     check_friction_moments(r)

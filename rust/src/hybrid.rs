@@ -12,7 +12,7 @@
 //! |---------------------|----------------------------------------|-------------------|----------------|
 //! | slip, outside band  | `s − ε` (enters the band)              | —                 | `σ·F_ax`       |
 //! | slip, inside band   | `ε − s` (leaves the band)              | `s` (velocity 0)  | `σ·F_ax`       |
-//! | stick               | `M_T(μ_S) − |τ*|` (breakaway)          | —                 | —              |
+//! | stick               | `holds(M_T(μ_S)) − |τ*|` (breakaway)   | —                 | —              |
 //!
 //! with `s = sgn·θ̇` the speed in the slip direction, `F_ax` the joint's axial force (the kink
 //! slot only with the ring's term and a coefficient above zero at the level in use, μ_S inside
@@ -83,6 +83,15 @@ pub(crate) struct Change {
     pub kind: EventKind,
     pub from: Mode,
     pub to: Mode,
+}
+
+/// The largest |τ*| a stuck joint of static capacity `capacity` holds [N·m]: the capacity and
+/// a relative 10⁻¹² of it, what its τ* may exceed it by in round-off. Both the choice of modes
+/// at rest ([`Hybrid::decide`]) and the breakaway's event function read it, so that a joint
+/// found stuck is never already past its breakaway: its event function starts ≥ 0 and the
+/// breakaway is located where |τ*| grows past this.
+fn holds(capacity: f64) -> f64 {
+    capacity * (1.0 + 1e-12)
 }
 
 /// The three event functions of a frictional joint (see the module docs).
@@ -507,7 +516,7 @@ impl<'a> Hybrid<'a> {
         match (self.modes[k], slot) {
             (Mode::Stick, Slot::Threshold) => {
                 let sol = self.dynamics.solution();
-                sol.static_capacity[k] - sol.tau[k].abs()
+                holds(sol.static_capacity[k]) - sol.tau[k].abs()
             }
             (Mode::Slip { dir, in_band }, _) => {
                 let s = dir.sign() * y[self.dof + k];
@@ -631,8 +640,8 @@ impl<'a> Hybrid<'a> {
                 for (&k, &m) in rest.iter().zip(&cand) {
                     match m {
                         Mode::Stick => {
-                            let excess = sol.tau[k].abs() - sol.static_capacity[k];
-                            if excess > 1e-12 * sol.static_capacity[k] {
+                            let excess = sol.tau[k].abs() - holds(sol.static_capacity[k]);
+                            if excess > 0.0 {
                                 violation += excess / sol.static_capacity[k].max(1e-300);
                             }
                         }

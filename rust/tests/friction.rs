@@ -1089,12 +1089,14 @@ fn still_chain_moves_as_the_whole_chain() {
 ///
 /// | | kinks located | left to the error control |
 /// |---|---|---|
-/// | RK4, rtol 1e-8 | 9.6e-10 rad | 7.4e-9 rad |
+/// | RK4, rtol 1e-8 | 9.6e-10 rad | 7.2e-9 rad |
 /// | Dormand–Prince, rtol 1e-7 | 8.0e-9 rad | 8.8e-8 rad |
-/// | DOP853, rtol 1e-9 | 1.8e-11 rad | 8.4e-9 rad |
+/// | DOP853, rtol 1e-9 | 1.8e-11 rad | 2.9e-9 rad |
 ///
 /// (observed). Located, each is well within what its tolerance gives a smooth run; left alone,
-/// each is ten times farther off or more.
+/// each is seven times farther off or more. The errors left alone are erratic: they follow
+/// where the steps happen to straddle the kinks (DOP853's was 8.4e-9 rad before the breakaway
+/// moved by 10⁻¹² of the capacity: `holds` in rust/src/hybrid.rs).
 #[test]
 fn located_kinks_keep_the_runs_to_their_tolerance() {
     use cranepy::integrate::Method;
@@ -1105,7 +1107,7 @@ fn located_kinks_keep_the_runs_to_their_tolerance() {
     for (method, rtol, located, alone) in [
         (Method::Rk4, 1e-8, 1.5e-9, 5e-9),
         (Method::Dp54, 1e-7, 1.5e-8, 5e-8),
-        (Method::Dop853, 1e-9, 1e-10, 4e-9),
+        (Method::Dop853, 1e-9, 1e-10, 2e-9),
     ] {
         let run = |kinks: bool| {
             let mut s = Settings {

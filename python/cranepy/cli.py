@@ -230,8 +230,8 @@ def _cmd_fit(args: argparse.Namespace) -> int:
         print(f"  rms residual {c}: {rms:.3g}")
     for w in caught:
         print(f"cranepy: warning: {w.message}", file=sys.stderr)
-    for p in written:
-        print(f"  wrote {p}")
+    for path in written:
+        print(f"  wrote {path}")
     return 0
 
 

@@ -354,18 +354,25 @@ def friction_scenarios(draw) -> Scenario:
                     joints={"omega": fr(), "P": fr()}, t_end=6.0, output_step=0.02)
 
 
+def drawn(link: float, load: tuple[float, float, float], rotation: Trapezoid, omega: Friction,
+          p: Friction) -> Scenario:
+    """A scenario this test drew: the boom at rest, θ₁ = 0.5 rad, 6 s; the link's length, the
+    load's dimensions (density 300 kg/m³), the rotator's drive and the joints' friction as drawn."""
+    return Scenario(
+        bodies=(Body(dims=(0.1, 0.15, link), density=7700.0), Body(dims=(0.15, 0.1, 1.0), density=7700.0),
+                Body(dims=load, density=300.0)),
+        slew=Trapezoid(start=0.0, end=1.0, peak=0.0, ramp=0.5), rotation=rotation,
+        initial={"theta1": 0.5, "theta2": 0.0, "dtheta1": 0.0, "dtheta2": 0.0},
+        joints={"omega": omega, "P": p}, t_end=6.0, output_step=0.02)
+
+
 # Found by this test: without friction (μ = 0), the rotator starting up at 1.9375 s turns P back
 # and forth within a single step while its velocity is inside the band; the step's ends did not
 # show the two velocity zeros, so the row at 1.94 s had θ̇₂ < 0 under slip+.
 FRICTIONLESS = Friction(static=0.0, kinetic=0.0, journal_radius=0.0625, ring_outer_radius=0.09375,
                         stick_band=1e-6, ring=False, friction_circle=False)
-DIP_IN_A_STEP = Scenario(
-    bodies=(Body(dims=(0.1, 0.15, 1.125), density=7700.0), Body(dims=(0.15, 0.1, 1.0), density=7700.0),
-            Body(dims=(4.0, 0.125, 0.5), density=300.0)),
-    slew=Trapezoid(start=0.0, end=1.0, peak=0.0, ramp=0.5),
-    rotation=Trapezoid(start=1.9375, end=2.9375, peak=1.0, ramp=0.5),
-    initial={"theta1": 0.5, "theta2": 0.0, "dtheta1": 0.0, "dtheta2": 0.0},
-    joints={"omega": FRICTIONLESS, "P": FRICTIONLESS}, t_end=6.0, output_step=0.02)
+DIP_IN_A_STEP = drawn(1.125, (4.0, 0.125, 0.5), Trapezoid(start=1.9375, end=2.9375, peak=1.0, ramp=0.5),
+                      FRICTIONLESS, FRICTIONLESS)
 
 
 # Found by this test: P (μ_S = 0.125, μ_K = 0) breaks away at 0.165 s where its slipping
@@ -378,13 +385,8 @@ SINGLE_STICKS = Friction(static=0.5, kinetic=0.5, journal_radius=0.0625, ring_ou
                          stick_band=1e-6, ring=True, friction_circle=False)
 NO_KINETIC = Friction(static=0.125, kinetic=0.0, journal_radius=0.0625, ring_outer_radius=0.09375,
                       stick_band=1e-6, ring=False, friction_circle=False)
-STUCK_PAST_CAPACITY = Scenario(
-    bodies=(Body(dims=(0.1, 0.15, 1.0), density=7700.0), Body(dims=(0.15, 0.1, 1.0), density=7700.0),
-            Body(dims=(3.0, 0.5, 0.5), density=300.0)),
-    slew=Trapezoid(start=0.0, end=1.0, peak=0.0, ramp=0.5),
-    rotation=Trapezoid(start=0.0, end=1.0, peak=1.0, ramp=0.25),
-    initial={"theta1": 0.5, "theta2": 0.0, "dtheta1": 0.0, "dtheta2": 0.0},
-    joints={"omega": SINGLE_STICKS, "P": NO_KINETIC}, t_end=6.0, output_step=0.02)
+STUCK_PAST_CAPACITY = drawn(1.0, (3.0, 0.5, 0.5), Trapezoid(start=0.0, end=1.0, peak=1.0, ramp=0.25),
+                            SINGLE_STICKS, NO_KINETIC)
 
 
 @given(sc=friction_scenarios())

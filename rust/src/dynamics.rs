@@ -429,8 +429,8 @@ impl Dynamics {
                 // Nothing but q̈ wanted of a chain with locked bodies: M and h of the merged
                 // chain, whose kinematics stand in for this one's ([`Locked`]).
                 locked.dynamics.update(&locked.chain, t, anchor, q, qd);
-                self.mass.copy_from(&locked.dynamics.mass);
-                self.bias.copy_from(&locked.dynamics.bias);
+                copy_small(self.mass.as_mut_slice(), locked.dynamics.mass.as_slice());
+                copy_small(self.bias.as_mut_slice(), locked.dynamics.bias.as_slice());
                 self.merged_update = true;
                 return;
             }
@@ -578,27 +578,32 @@ impl Dynamics {
         let velocities = self.outputs_wanted || self.needs_velocities;
         self.kin.update_with(chain, t, anchor, q, qd, velocities);
         let kin = &self.kin;
-        let free = &self.free[..D];
+        // The free joints' bodies, by reference (their frames are read where they are, not
+        // copied: copies of these 24-byte vectors stall the loads that follow them).
+        let frames: [&crate::kinematics::BodyKinematics; D] =
+            std::array::from_fn(|k| &kin.bodies[self.free[k]]);
         let mut mass = [[0.0; D]; D];
         let mut bias = [0.0; D];
-        for (j, body) in chain.bodies.iter().enumerate() {
-            let bk = &kin.bodies[j];
+        // Body by body, zipped (no index checks in the loop).
+        for (((body, bk), (jv, &reach)), gyroscopic) in chain
+            .bodies
+            .iter()
+            .zip(&kin.bodies)
+            .zip(self.jv.chunks_exact_mut(D).zip(&self.reach))
+            .zip(self.gyroscopic.iter_mut())
+        {
             // (Computed for every body: the reaction pass reads the gyroscopic part.)
-            let moment = inertial_moment(bk, &mut self.gyroscopic[j]);
-            let reach = self.reach[j];
+            let moment = inertial_moment(bk, gyroscopic);
             if reach == 0 {
                 continue;
             }
             let m = body.mass;
             let force = (bk.com_acceleration - g) * m;
-            // The free joints' frames are read where they are, not copied: copies of these
-            // 24-byte vectors stall the loads that follow them. (Loops to D, unrolled: the
-            // sums stay in registers.)
-            let jv = &mut self.jv[j * D..(j + 1) * D];
+            // (Loops to D, unrolled: the sums stay in registers.)
             let mut inertia_axis = [Vector3::zeros(); D];
             for k in 0..D {
                 if k < reach {
-                    let frame = &kin.bodies[free[k]];
+                    let frame = frames[k];
                     jv[k] = frame.axis.cross(&(bk.com - frame.origin));
                     bias[k] += jv[k].dot(&force) + frame.axis.dot(&moment);
                     inertia_axis[k] = bk.inertia * frame.axis;
@@ -607,8 +612,7 @@ impl Dynamics {
             for k in 0..D {
                 for l in 0..=k {
                     if k < reach {
-                        mass[k][l] +=
-                            m * jv[k].dot(&jv[l]) + inertia_axis[k].dot(&kin.bodies[free[l]].axis);
+                        mass[k][l] += m * jv[k].dot(&jv[l]) + inertia_axis[k].dot(&frames[l].axis);
                     }
                 }
             }
@@ -1352,6 +1356,16 @@ fn reaction_pass(
 }
 
 /// The bias moment `I_j α⁰_j + ω_j × I_j ω_j` of body j [N·m], with its gyroscopic part
+/// `dst.copy_from_slice(src)` for the few values of M or h of a small chain: element by
+/// element, without the call to `memcpy` a copy of unknown length makes.
+#[inline(always)]
+fn copy_small(dst: &mut [f64], src: &[f64]) {
+    assert_eq!(dst.len(), src.len());
+    for (d, s) in dst.iter_mut().zip(src) {
+        *d = *s;
+    }
+}
+
 /// `ω_j × I_j ω_j` written to `gyroscopic`. Products with a zero α or ω are left out: they add
 /// ±0 and change no sum.
 #[inline(always)]

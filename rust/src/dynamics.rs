@@ -182,6 +182,9 @@ pub struct Dynamics {
     levels: Vec<Option<[LevelConstants; 2]>>,
     /// Whether any joint carries friction (else the force Jacobian is not needed).
     has_friction: bool,
+    /// Whether every free joint carries friction (the friction loop's unknowns are then all
+    /// of them: [`Dynamics::moving_loop_all`]).
+    all_friction: bool,
     /// Whether any joint carries a link brake (its power is integrated apart).
     pub has_brake: bool,
     /// Whether the evaluation serves an output row: [`Dynamics::solve`] then computes the
@@ -335,6 +338,7 @@ impl Dynamics {
             .collect();
         let drive_static = chain.drives_still();
         let has_friction = chain.has_friction();
+        let all_friction = free.iter().all(|&i| chain.joints[i].friction.is_some());
         let locked = if !has_friction && chain.sources.is_empty() && drive_static {
             merge_locked(chain).map(|chain| {
                 let mut dynamics = Dynamics::new(&chain);
@@ -370,6 +374,7 @@ impl Dynamics {
             rhs: vec![0.0; dof],
             levels,
             has_friction,
+            all_friction,
             needs_velocities: has_friction || !chain.sources.is_empty() || !drive_static,
             drive_static,
             has_brake: chain.has_brake(),
@@ -502,20 +507,29 @@ impl Dynamics {
         let g = chain.gravity;
         let mut below = [Vector3::zeros(); D];
         let mut next = Vector3::zeros();
-        for (j, body) in chain.bodies.iter().enumerate().rev() {
+        // From the chain's end, zipped (no index checks in the loop).
+        let external = &self.applied.body;
+        for (j, (((body, bk), jv), (force_jac, force_bias))) in chain
+            .bodies
+            .iter()
+            .zip(&self.kin.bodies)
+            .zip(self.jv.chunks_exact(D))
+            .zip(self.force_jac.chunks_exact_mut(D).zip(&mut self.force_bias))
+            .enumerate()
+            .rev()
+        {
             let m = body.mass;
-            let jv = &self.jv[j * D..(j + 1) * D];
             for k in 0..D {
                 below[k] += jv[k] * m;
             }
-            self.force_jac[j * D..(j + 1) * D].copy_from_slice(&below);
+            force_jac.copy_from_slice(&below);
             // F⁰_j: the force of joint j at q̈ = 0 (MODEL.md §4, §9).
-            let mut f = (self.kin.bodies[j].com_acceleration - g) * m;
-            if let Some(external) = self.applied.body.get(j) {
+            let mut f = (bk.com_acceleration - g) * m;
+            if let Some(external) = external.get(j) {
                 f -= external;
             }
             next = f + next;
-            self.force_bias[j] = next;
+            *force_bias = next;
         }
     }
 
@@ -749,8 +763,11 @@ impl Dynamics {
         self.sol.axial.fill(f64::NAN);
         let iterations = match (self.free.len(), all_moving && !self.general_only) {
             (1, true) => self.moving_loop::<1>(chain, modes, settings)?,
+            (2, true) if self.all_friction => self.moving_loop_all::<2>(chain, modes, settings)?,
             (2, true) => self.moving_loop::<2>(chain, modes, settings)?,
+            (3, true) if self.all_friction => self.moving_loop_all::<3>(chain, modes, settings)?,
             (3, true) => self.moving_loop::<3>(chain, modes, settings)?,
+            (4, true) if self.all_friction => self.moving_loop_all::<4>(chain, modes, settings)?,
             (4, true) => self.moving_loop::<4>(chain, modes, settings)?,
             _ => self.friction_loop(chain, modes, settings)?,
         };
@@ -923,6 +940,30 @@ impl Dynamics {
         modes: &[Mode],
         settings: &LoopSettings,
     ) -> Result<usize, SimError> {
+        self.moving_loop_of::<D, false>(chain, modes, settings)
+    }
+
+    /// [`Dynamics::moving_loop`] where every free joint has friction (the crane's): the number
+    /// of the loop's unknowns is then `D`, known to the compiler, and its loops are unrolled.
+    /// The same operations in the same order.
+    fn moving_loop_all<const D: usize>(
+        &mut self,
+        chain: &Chain,
+        modes: &[Mode],
+        settings: &LoopSettings,
+    ) -> Result<usize, SimError> {
+        debug_assert!(self.all_friction);
+        self.moving_loop_of::<D, true>(chain, modes, settings)
+    }
+
+    /// [`Dynamics::moving_loop`]; with `ALL`, every free joint has friction.
+    #[inline(always)]
+    fn moving_loop_of<const D: usize, const ALL: bool>(
+        &mut self,
+        chain: &Chain,
+        modes: &[Mode],
+        settings: &LoopSettings,
+    ) -> Result<usize, SimError> {
         let Dynamics {
             kin,
             free,
@@ -954,11 +995,13 @@ impl Dynamics {
         let mut slipping = [0usize; D];
         let mut ns = 0;
         for k in 0..D {
-            if chain.joints[free[k]].friction.is_some() {
+            if ALL || chain.joints[free[k]].friction.is_some() {
                 slipping[ns] = k;
                 ns += 1;
             }
         }
+        // (With `ALL` a constant: `slipping` is 0, 1, …, D − 1.)
+        let ns = if ALL { D } else { ns };
         let mut minv = [[0.0; D]; D];
         for c in 0..ns {
             minv[c][slipping[c]] = 1.0;
@@ -1723,6 +1766,10 @@ mod tests {
         let mut chains: Vec<Chain> = (1..=5).map(|n| random_chain(n, &mut rng)).collect();
         chains.push(Chain::crane(CraneSpec::paper(true)).unwrap());
         chains.push(Chain::crane(CraneSpec::paper(false)).unwrap());
+        // Friction on one of the two joints (the loop's unknowns are not all the joints).
+        let mut partial = CraneSpec::paper(true);
+        partial.friction[0] = None;
+        chains.push(Chain::crane(partial).unwrap());
         chains.push(Chain::planar_rods(4, 3.0, 0.7).unwrap());
         // A drive at rest (the free oscillation: zero terms left out, velocities not computed
         // when only q̈ is wanted), with and without friction, and a resting chain with a

@@ -48,7 +48,7 @@ use nalgebra::{DMatrix, DVector, Matrix3, Rotation3, Unit, Vector3};
 
 use crate::error::SimError;
 use crate::friction::{Level, LevelConstants, Mode};
-use crate::kinematics::Kinematics;
+use crate::kinematics::{Kinematics, Velocities};
 use crate::model::{Chain, JointKind};
 
 /// Force and moment a joint transmits from its parent to its body (world frame).
@@ -157,10 +157,11 @@ pub struct Dynamics {
     /// F⁰_j = Σ_{i≥j} (m_i (a⁰_i − g) − F_i): joint j's force at q̈ = 0, so that
     /// `F_j = F⁰_j + Σ_k A_jk q̈_k` (with friction only).
     force_bias: Vec<Vector3<f64>>,
-    /// Something besides q̈ may read the bodies' velocities after an update: friction and the
-    /// drive's power ([`Dynamics::solve`] computes them), a source (air drag), a moving drive.
-    /// Else, with [`Dynamics::outputs_wanted`] off, the fixed-size path leaves them out.
-    needs_velocities: bool,
+    /// What besides q̈ may read the bodies' velocities after an update, with
+    /// [`Dynamics::outputs_wanted`] off (the fixed-size path leaves out the rest): a source
+    /// (air drag) reads them all; the drive's power, which [`Dynamics::solve`] computes with
+    /// friction or a moving drive, reads body 0's joint point's.
+    needs_velocities: Velocities,
     /// The base and every driven joint are at rest for the whole run (constant inputs): the
     /// drive never does work, and [`Dynamics::solve`] need not ask.
     drive_static: bool,
@@ -375,7 +376,13 @@ impl Dynamics {
             levels,
             has_friction,
             all_friction,
-            needs_velocities: has_friction || !chain.sources.is_empty() || !drive_static,
+            needs_velocities: if !chain.sources.is_empty() {
+                Velocities::All
+            } else if has_friction || !drive_static {
+                Velocities::FirstJoint
+            } else {
+                Velocities::None
+            },
             drive_static,
             has_brake: chain.has_brake(),
             outputs_wanted: true,
@@ -507,7 +514,15 @@ impl Dynamics {
         let g = chain.gravity;
         let mut below = [Vector3::zeros(); D];
         let mut next = Vector3::zeros();
-        // From the chain's end, zipped (no index checks in the loop).
+        // From the chain's end, zipped (no index checks in the loop; every sequence has one
+        // entry, or `D`, per body).
+        let n = chain.bodies.len();
+        debug_assert!(
+            self.kin.bodies.len() == n
+                && self.force_bias.len() == n
+                && self.jv.len() == n * D
+                && self.force_jac.len() == n * D
+        );
         let external = &self.applied.body;
         for (j, (((body, bk), jv), (force_jac, force_bias))) in chain
             .bodies
@@ -589,7 +604,11 @@ impl Dynamics {
         let g = chain.gravity;
         debug_assert_eq!(self.free.len(), D);
         // Velocities do not enter q̈: left out when nothing else can ask for them.
-        let velocities = self.outputs_wanted || self.needs_velocities;
+        let velocities = if self.outputs_wanted {
+            Velocities::All
+        } else {
+            self.needs_velocities
+        };
         self.kin.update_with(chain, t, anchor, q, qd, velocities);
         let kin = &self.kin;
         // The free joints' bodies, by reference (their frames are read where they are, not
@@ -1366,39 +1385,59 @@ fn reaction_pass(
 ) {
     let dof = free.len();
     let g = chain.gravity;
-    let n = chain.bodies.len();
     let mut f_next = Vector3::zeros();
     let mut n_next = Vector3::zeros();
-    for j in (0..n).rev() {
-        let bk = &kin.bodies[j];
+    // (Zipped from the end: every sequence has one entry, or `dof`, per body.)
+    debug_assert!(
+        [
+            chain.bodies.len(),
+            reach.len(),
+            gyroscopic.len(),
+            loads.len()
+        ]
+        .iter()
+        .all(|&l| l == kin.bodies.len())
+            && jv.len() == kin.bodies.len() * dof
+    );
+    // The joint point of the body after j (none after the last).
+    let mut next_origin: Option<&Vector3<f64>> = None;
+    // From the chain's end, zipped (no index checks in the loop).
+    for (j, (((bk, body), (jv, &reach)), (gyroscopic, load))) in kin
+        .bodies
+        .iter()
+        .zip(&chain.bodies)
+        .zip(jv.chunks_exact(dof).zip(reach))
+        .zip(gyroscopic.iter().zip(loads.iter_mut()))
+        .enumerate()
+        .rev()
+    {
         let mut a = bk.com_acceleration;
         let mut alpha = bk.alpha;
-        let (jv, reach) = (&jv[j * dof..(j + 1) * dof], reach[j]);
         for k in 0..dof {
             if k < reach {
                 a += jv[k] * qdd[k];
                 alpha += kin.bodies[free[k]].axis * qdd[k];
             }
         }
-        let mut f = (a - g) * chain.bodies[j].mass;
+        let mut f = (a - g) * body.mass;
         if let Some(external) = external.get(j) {
             f -= external;
         }
-        let mut moment = bk.inertia * alpha + gyroscopic[j] + (bk.com - bk.origin).cross(&f);
-        if j + 1 < n {
-            moment += n_next + (kin.bodies[j + 1].origin - bk.origin).cross(&f_next);
+        let mut moment = bk.inertia * alpha + gyroscopic + (bk.com - bk.origin).cross(&f);
+        if let Some(next_origin) = next_origin {
+            moment += n_next + (next_origin - bk.origin).cross(&f_next);
         }
         f_next += f;
         n_next = moment;
-        loads[j] = JointLoad {
+        *load = JointLoad {
             force: f_next,
             moment: n_next,
             axis: bk.axis,
         };
+        next_origin = Some(&bk.origin);
     }
 }
 
-/// The bias moment `I_j α⁰_j + ω_j × I_j ω_j` of body j [N·m], with its gyroscopic part
 /// `dst.copy_from_slice(src)` for the few values of M or h of a small chain: element by
 /// element, without the call to `memcpy` a copy of unknown length makes.
 #[inline(always)]
@@ -1409,6 +1448,7 @@ fn copy_small(dst: &mut [f64], src: &[f64]) {
     }
 }
 
+/// The bias moment `I_j α⁰_j + ω_j × I_j ω_j` of body j [N·m], with its gyroscopic part
 /// `ω_j × I_j ω_j` written to `gyroscopic`. Products with a zero α or ω are left out: they add
 /// ±0 and change no sum.
 #[inline(always)]

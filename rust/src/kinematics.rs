@@ -96,6 +96,18 @@ pub struct Kinematics {
     static_base: bool,
 }
 
+/// Which velocities [`Kinematics::update_with`] computes (the others read NaN): q̈ needs none,
+/// the drive's power the velocity of body 0's joint point, the rest (output rows, sources) all.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Velocities {
+    /// No velocity of a joint point or a centre.
+    None,
+    /// Only that of body 0's joint point, o₀ (the base's wrench on body 0 works there).
+    FirstJoint,
+    /// Every body's joint point and centre.
+    All,
+}
+
 /// The joint's axis: a coordinate axis of the parent frame (as the crane's joints) or another.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Axis {
@@ -230,11 +242,11 @@ impl Kinematics {
     /// the drives are evaluated on their pieces containing `anchor` (see
     /// [`crate::drive::Profile::eval_at`]).
     pub fn update(&mut self, chain: &Chain, t: f64, anchor: f64, q: &[f64], qd: &[f64]) {
-        self.update_with(chain, t, anchor, q, qd, true);
+        self.update_with(chain, t, anchor, q, qd, Velocities::All);
     }
 
-    /// [`Kinematics::update`]; without `velocities` the velocities of the joint points and of
-    /// the centres are not computed (q̈ does not depend on them) and read NaN.
+    /// [`Kinematics::update`], with only the `velocities` asked for: the others, of the joint
+    /// points and of the centres, are not computed (q̈ does not depend on them) and read NaN.
     pub(crate) fn update_with(
         &mut self,
         chain: &Chain,
@@ -242,9 +254,11 @@ impl Kinematics {
         anchor: f64,
         q: &[f64],
         qd: &[f64],
-        velocities: bool,
+        velocities: Velocities,
     ) {
         let mut parent = self.begin(chain, t, anchor, q, qd);
+        // Body 0 as asked; the others all or none.
+        let mut velocities = velocities;
         for (((joint, body), (bk, plan)), ((&trig, &qd), &qdd)) in chain
             .joints
             .iter()
@@ -266,6 +280,9 @@ impl Kinematics {
                 &mut parent,
                 velocities,
             );
+            if velocities == Velocities::FirstJoint {
+                velocities = Velocities::None;
+            }
         }
     }
 
@@ -321,8 +338,8 @@ impl Kinematics {
 
 /// One step of the pass from the base (the recursion of the module docs): body j from its
 /// parent's frame, which becomes body j's, from the joint's ((sin q, cos q), rate, prescribed
-/// acceleration). Without `velocities` the velocities of the joint point and of the centre are
-/// not computed (q̈ does not depend on them) and read NaN.
+/// acceleration). The velocities of the joint point and of the centre not asked for by
+/// `velocities` are not computed (q̈ does not depend on them) and read NaN.
 #[inline(always)]
 fn body_step(
     joint: &crate::model::Joint,
@@ -331,7 +348,7 @@ fn body_step(
     ((sin, cos), qd, qdd): ((f64, f64), f64, f64),
     bk: &mut BodyKinematics,
     parent: &mut Parent,
-    velocities: bool,
+    velocities: Velocities,
 ) {
     let Parent {
         rotation: rot_p,
@@ -385,17 +402,21 @@ fn body_step(
         com_acceleration += omega.cross(&omega.cross(&rho));
     }
     // Written in place: the struct is large and this runs at every evaluation.
-    if velocities {
+    if velocities == Velocities::None {
+        bk.origin_velocity = Vector3::repeat(f64::NAN);
+        bk.com_velocity = Vector3::repeat(f64::NAN);
+    } else {
         let origin_velocity = if parent_turns {
             v_p + w_p.cross(&r)
         } else {
             v_p
         };
         bk.origin_velocity = origin_velocity;
-        bk.com_velocity = origin_velocity + omega.cross(&rho);
-    } else {
-        bk.origin_velocity = Vector3::repeat(f64::NAN);
-        bk.com_velocity = Vector3::repeat(f64::NAN);
+        bk.com_velocity = if velocities == Velocities::All {
+            origin_velocity + omega.cross(&rho)
+        } else {
+            Vector3::repeat(f64::NAN)
+        };
     }
     bk.rotation = rotation;
     bk.origin = origin;
@@ -568,8 +589,8 @@ mod plan_tests {
         }
     }
 
-    /// Without the velocities everything else is what the full update gives, bit for bit, and
-    /// the velocities read NaN.
+    /// Without the velocities (or with body 0's joint point's alone) everything else is what
+    /// the full update gives, bit for bit, and the velocities left out read NaN.
     #[test]
     fn leaving_out_the_velocities_changes_nothing_else() {
         let mut spec = CraneSpec::paper(false);
@@ -580,12 +601,14 @@ mod plan_tests {
             Chain::crane(CraneSpec::paper(true)).unwrap(),
         ] {
             let (mut full, mut part) = (Kinematics::new(&chain), Kinematics::new(&chain));
+            let mut first = Kinematics::new(&chain);
             for (t, q, qd) in [
                 (0.0, [0.0, 0.0], [0.0, 0.0]),
                 (5.3, [0.3, -0.2], [0.7, -1.1]),
             ] {
                 full.update(&chain, t, t, &q, &qd);
-                part.update_with(&chain, t, t, &q, &qd, false);
+                part.update_with(&chain, t, t, &q, &qd, Velocities::None);
+                first.update_with(&chain, t, t, &q, &qd, Velocities::FirstJoint);
                 for (x, y) in full.bodies.iter().zip(&part.bodies) {
                     assert!(y
                         .origin_velocity
@@ -594,6 +617,19 @@ mod plan_tests {
                         .all(|v| v.is_nan()));
                     let mut y = *y;
                     y.origin_velocity = x.origin_velocity;
+                    y.com_velocity = x.com_velocity;
+                    assert_eq!(*x, y);
+                }
+                // Body 0's joint point alone, the same number as the full update's.
+                for (j, (x, y)) in full.bodies.iter().zip(&first.bodies).enumerate() {
+                    let mut y = *y;
+                    if j == 0 {
+                        assert_eq!(x.origin_velocity, y.origin_velocity);
+                    } else {
+                        assert!(y.origin_velocity.iter().all(|v| v.is_nan()));
+                        y.origin_velocity = x.origin_velocity;
+                    }
+                    assert!(y.com_velocity.iter().all(|v| v.is_nan()));
                     y.com_velocity = x.com_velocity;
                     assert_eq!(*x, y);
                 }

@@ -141,7 +141,8 @@ pub struct Dynamics {
     pub kin: Kinematics,
     /// Joint index of each free joint (degree of freedom).
     pub free: Vec<usize>,
-    /// Jv[j·dof + k]: ∂v_Cj/∂q̇_k.
+    /// Jv[j·dof + k]: ∂v_Cj/∂q̇_k (one unused entry per body for a chain without free
+    /// joints, so that it has a slice per body).
     jv: Vec<Vector3<f64>>,
     /// reach[j]: how many free joints are at or before joint j (Jv[j·dof + k] = 0 for
     /// k ≥ reach[j]; ∂ω_j/∂q̇_k is the axis z of free joint k for k < reach[j], else 0).
@@ -360,7 +361,7 @@ impl Dynamics {
         Dynamics {
             kin: Kinematics::new(chain),
             free,
-            jv: vec![Vector3::zeros(); n * dof],
+            jv: vec![Vector3::zeros(); n * dof.max(1)],
             reach,
             inertia_axis: vec![Vector3::zeros(); dof],
             gyroscopic: vec![Vector3::zeros(); n],
@@ -1383,11 +1384,11 @@ fn reaction_pass(
     qdd: &[f64],
     loads: &mut [JointLoad],
 ) {
-    let dof = free.len();
+    let (dof, n) = (free.len(), kin.bodies.len());
     let g = chain.gravity;
     let mut f_next = Vector3::zeros();
     let mut n_next = Vector3::zeros();
-    // (Zipped from the end: every sequence has one entry, or `dof`, per body.)
+    // (Zipped from the end: every sequence has one entry, or `dof` (at least one), per body.)
     debug_assert!(
         [
             chain.bodies.len(),
@@ -1396,8 +1397,8 @@ fn reaction_pass(
             loads.len()
         ]
         .iter()
-        .all(|&l| l == kin.bodies.len())
-            && jv.len() == kin.bodies.len() * dof
+        .all(|&l| l == n)
+            && jv.len() == n * dof.max(1)
     );
     // The joint point of the body after j (none after the last).
     let mut next_origin: Option<&Vector3<f64>> = None;
@@ -1406,7 +1407,7 @@ fn reaction_pass(
         .bodies
         .iter()
         .zip(&chain.bodies)
-        .zip(jv.chunks_exact(dof).zip(reach))
+        .zip(jv.chunks_exact(dof.max(1)).zip(reach))
         .zip(gyroscopic.iter().zip(loads.iter_mut()))
         .enumerate()
         .rev()
@@ -1793,6 +1794,37 @@ mod tests {
     }
 
     /// Equal to 1e-13 of `scale`, or both NaN (what an evaluation for the RHS leaves out).
+    /// A chain without free joints (a body on a turning drive) has its reactions: the joint
+    /// carries the body's weight and the centripetal force of its centre.
+    #[test]
+    fn a_chain_without_free_joints_has_its_reactions() {
+        let (m, r, w) = (50.0, 0.4, 1.5);
+        let body = Body::from_mass(
+            "bodies[0]",
+            m,
+            Vector3::new(r, 0.0, 0.0),
+            Matrix3::identity(),
+            1.0,
+        )
+        .unwrap();
+        let drive = Input::Rate {
+            initial: 0.0,
+            rate: Profile::Constant(w),
+        };
+        let joint = Joint::driven("Q", "Phi", Vector3::z(), Vector3::zeros(), drive);
+        let chain = Chain::new(Base::fixed(), vec![joint], vec![body]).unwrap();
+        let mut d = Dynamics::new(&chain);
+        d.update(&chain, 0.0, 0.0, &[], &[]);
+        let sol = d.solve(&chain, &[], &LoopSettings::default()).unwrap();
+        // At φ = 0 the centre is at (r, 0, 0), pulled towards the axis at m r ω².
+        let expected = Vector3::new(-m * r * w * w, 0.0, m * 9.81);
+        let force = sol.loads[0].force;
+        assert!(
+            (force - expected).norm() < 1e-9 * expected.norm(),
+            "{force:?}"
+        );
+    }
+
     fn close(a: f64, b: f64, scale: f64) -> bool {
         (a.is_nan() && b.is_nan()) || (a - b).abs() <= 1e-13 * scale.max(a.abs()).max(b.abs())
     }

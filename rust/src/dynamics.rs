@@ -36,8 +36,14 @@
 //!   locked rotator makes the gripper and the load one body), equal to the full sums to
 //!   rounding (1e-13 relative in `locked_bodies_move_as_one`), not bit for bit;
 //! - every joint moving: the friction loop of `moving_loop` (L D Lᵀ factor, Newton on the
-//!   slipping joints' moments with the capacity constants of [`LevelConstants`]);
+//!   slipping joints' moments with the capacity constants of [`LevelConstants`]), with the
+//!   number of its unknowns known to the compiler where every free joint has friction
+//!   (`moving_loop_all`, the crane's);
 //! - some joint stuck, or more than 4 free joints: the general `friction_loop`.
+//!
+//! Of the bodies' velocities the kinematics computes what is read: none for q̈ alone, body 0's
+//! joint point's for the drive's power (friction or a moving drive, without an output row), all
+//! for an output row or a source.
 //!
 //! The kinematics leaves out products with a factor that is exactly zero (a parent at rest, a
 //! joint that does not turn, the zero components of a joint offset or a centre of mass):

@@ -38,7 +38,7 @@
 //! - every joint moving: the friction loop of `moving_loop` (L D Lᵀ factor, Newton on the
 //!   slipping joints' moments with the capacity constants of [`LevelConstants`]), with the
 //!   number of its unknowns known to the compiler where every free joint has friction
-//!   (`moving_loop_all`, the crane's);
+//!   (`moving_loop::<D, true>`, the crane's);
 //! - some joint stuck, or more than 4 free joints: the general `friction_loop`.
 //!
 //! Of the bodies' velocities the kinematics computes what is read: none for q̈ alone, body 0's
@@ -191,7 +191,7 @@ pub struct Dynamics {
     /// Whether any joint carries friction (else the force Jacobian is not needed).
     has_friction: bool,
     /// Whether every free joint carries friction (the friction loop's unknowns are then all
-    /// of them: [`Dynamics::moving_loop_all`]).
+    /// of them: [`Dynamics::moving_loop`] with `ALL`).
     all_friction: bool,
     /// Whether any joint carries a link brake (its power is integrated apart).
     pub has_brake: bool,
@@ -788,13 +788,19 @@ impl Dynamics {
         let all_moving = !modes.contains(&Mode::Stick);
         self.sol.axial.fill(f64::NAN);
         let iterations = match (self.free.len(), all_moving && !self.general_only) {
-            (1, true) => self.moving_loop::<1>(chain, modes, settings)?,
-            (2, true) if self.all_friction => self.moving_loop_all::<2>(chain, modes, settings)?,
-            (2, true) => self.moving_loop::<2>(chain, modes, settings)?,
-            (3, true) if self.all_friction => self.moving_loop_all::<3>(chain, modes, settings)?,
-            (3, true) => self.moving_loop::<3>(chain, modes, settings)?,
-            (4, true) if self.all_friction => self.moving_loop_all::<4>(chain, modes, settings)?,
-            (4, true) => self.moving_loop::<4>(chain, modes, settings)?,
+            (1, true) => self.moving_loop::<1, false>(chain, modes, settings)?,
+            (2, true) if self.all_friction => {
+                self.moving_loop::<2, true>(chain, modes, settings)?
+            }
+            (2, true) => self.moving_loop::<2, false>(chain, modes, settings)?,
+            (3, true) if self.all_friction => {
+                self.moving_loop::<3, true>(chain, modes, settings)?
+            }
+            (3, true) => self.moving_loop::<3, false>(chain, modes, settings)?,
+            (4, true) if self.all_friction => {
+                self.moving_loop::<4, true>(chain, modes, settings)?
+            }
+            (4, true) => self.moving_loop::<4, false>(chain, modes, settings)?,
             _ => self.friction_loop(chain, modes, settings)?,
         };
         self.finish(chain, modes, iterations);
@@ -959,37 +965,16 @@ impl Dynamics {
 
     /// [`Dynamics::friction_loop`] for `D` free joints none of which is stuck (the common case:
     /// a swinging chain), on the stack: the same steps, without the index lists of the general
-    /// loop. Tests hold the two against each other.
-    fn moving_loop<const D: usize>(
+    /// loop. Tests hold the two against each other. With `ALL` every free joint has friction
+    /// (the crane's): the number of the loop's unknowns is then `D`, known to the compiler, and
+    /// its loops are unrolled (the same operations in the same order).
+    fn moving_loop<const D: usize, const ALL: bool>(
         &mut self,
         chain: &Chain,
         modes: &[Mode],
         settings: &LoopSettings,
     ) -> Result<usize, SimError> {
-        self.moving_loop_of::<D, false>(chain, modes, settings)
-    }
-
-    /// [`Dynamics::moving_loop`] where every free joint has friction (the crane's): the number
-    /// of the loop's unknowns is then `D`, known to the compiler, and its loops are unrolled.
-    /// The same operations in the same order.
-    fn moving_loop_all<const D: usize>(
-        &mut self,
-        chain: &Chain,
-        modes: &[Mode],
-        settings: &LoopSettings,
-    ) -> Result<usize, SimError> {
-        debug_assert!(self.all_friction);
-        self.moving_loop_of::<D, true>(chain, modes, settings)
-    }
-
-    /// [`Dynamics::moving_loop`]; with `ALL`, every free joint has friction.
-    #[inline(always)]
-    fn moving_loop_of<const D: usize, const ALL: bool>(
-        &mut self,
-        chain: &Chain,
-        modes: &[Mode],
-        settings: &LoopSettings,
-    ) -> Result<usize, SimError> {
+        debug_assert!(!ALL || self.all_friction);
         let Dynamics {
             kin,
             free,

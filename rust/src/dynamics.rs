@@ -1784,7 +1784,6 @@ mod tests {
         assert!(Dynamics::new(&Chain::crane(spec).unwrap()).locked.is_none());
     }
 
-    /// Equal to 1e-13 of `scale`, or both NaN (what an evaluation for the RHS leaves out).
     /// A chain without free joints (a body on a turning drive) has its reactions: the joint
     /// carries the body's weight and the centripetal force of its centre.
     #[test]
@@ -1808,7 +1807,8 @@ mod tests {
         d.update(&chain, 0.0, 0.0, &[], &[]);
         let sol = d.solve(&chain, &[], &LoopSettings::default()).unwrap();
         // At φ = 0 the centre is at (r, 0, 0), pulled towards the axis at m r ω².
-        let expected = Vector3::new(-m * r * w * w, 0.0, m * 9.81);
+        let expected = Vector3::new(-m * r * w * w, 0.0, -m * chain.gravity.z);
+        assert!(chain.gravity.z < 0.0);
         let force = sol.loads[0].force;
         assert!(
             (force - expected).norm() < 1e-9 * expected.norm(),
@@ -1816,6 +1816,7 @@ mod tests {
         );
     }
 
+    /// Equal to 1e-13 of `scale`, or both NaN (what an evaluation for the RHS leaves out).
     fn close(a: f64, b: f64, scale: f64) -> bool {
         (a.is_nan() && b.is_nan()) || (a - b).abs() <= 1e-13 * scale.max(a.abs()).max(b.abs())
     }

@@ -44,25 +44,63 @@ def test_frictionless_has_no_modes_or_friction():
 
 
 def test_both_ways_of_building_the_table_agree():
-    # The table is built from polars' building blocks (`_assemble_direct`), with its public
-    # constructors as the fallback (`_assemble_public`): the same frame, column for column,
-    # for a run with mode columns (friction) and one with null modes (frictionless), and the
-    # shared null column keeps its own name.
+    # The table and the events are built from polars' building blocks (`_assemble_direct`,
+    # `_gather_direct`), with its public constructors as the fallback (`_assemble_public`,
+    # `_gather_public`): the same frames, column for column, for a run with mode columns and
+    # events (friction) and one with null modes and none (frictionless), and the shared null
+    # column keeps its own name.
     from cranepy import _engine, results
 
-    if results._ASSEMBLE is not results._assemble_direct:
+    if (results._ASSEMBLE, results._GATHER) != (results._assemble_direct, results._gather_direct):
         pytest.skip("this polars' internals differ: the public path is in use")
     for sc in (cranepy.Scenario.paper(t_end=6.0), cranepy.Scenario.paper(friction=False, t_end=6.0)):
         raw = _engine.simulate(sc.to_engine_json())
-        direct = results._to_result(sc, raw).table
-        results._ASSEMBLE = results._assemble_public
+        direct = results._to_result(sc, raw)
+        results._ASSEMBLE, results._GATHER = results._assemble_public, results._gather_public
         try:
-            public = results._to_result(sc, raw).table
+            public = results._to_result(sc, raw)
         finally:
-            results._ASSEMBLE = results._assemble_direct
-        assert direct.schema == public.schema and direct.equals(public)
-        assert direct.height == raw["rows"] and direct.width == len(raw["names"])
-    assert results._no_mode(direct.height).name == ""
+            results._ASSEMBLE, results._GATHER = results._assemble_direct, results._gather_direct
+        for d, p in ((direct.table, public.table), (direct.events, public.events)):
+            assert d.schema == p.schema and d.equals(p)
+        assert direct.table.height == raw["rows"] and direct.table.width == len(raw["names"])
+        assert direct.events.height == len(raw["events"]["t"])
+    assert results._no_mode(direct.table.height).name == ""
+
+
+def test_mode_columns_and_events_read_the_engine_codes():
+    # Every Enum column comes out of one gather: each joint's modes from its own codes, the
+    # events' `from` and `to` from theirs. Held against the codes and names themselves.
+    from cranepy import _engine, results
+
+    sc = cranepy.Scenario.paper(t_end=8.0)
+    raw = _engine.simulate(sc.to_engine_json())
+    r = results._to_result(sc, raw)
+    cap, rows = raw["capacity"], raw["rows"]
+    name_of = {-1: "slip-", 0: "stick", 1: "slip+"}
+    for i, (name, kind) in enumerate(zip(raw["names"], raw["kinds"])):
+        if kind == "mode":
+            assert r.table[name].to_list() == [name_of[int(c)] for c in raw["data"][i * cap:i * cap + rows]]
+    assert r.events.height > 10
+    for end in ("from", "to"):
+        assert r.events[end].to_list() == raw["events"][end]
+    assert {"stick", "slip+", "slip-"} <= set(r.table["mode1"].to_list()) | set(r.table["mode2"].to_list())
+
+
+def test_bad_engine_mode_codes_are_internal_errors():
+    from cranepy import _engine, results
+    from cranepy.exceptions import InternalError
+
+    sc = cranepy.Scenario.paper(t_end=4.0)
+    raw = _engine.simulate(sc.to_engine_json())
+    i = raw["kinds"].index("mode")
+    raw["data"][i * raw["capacity"]] = 2.0
+    with pytest.raises(InternalError, match=raw["names"][i]):
+        results._to_result(sc, raw)
+    raw = _engine.simulate(sc.to_engine_json())
+    raw["events"]["to"][0] = "sliding"
+    with pytest.raises(InternalError, match="sliding"):
+        results._to_result(sc, raw)
 
 
 def test_step_size_too_small_raises_with_partial_results():

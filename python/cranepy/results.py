@@ -53,7 +53,9 @@ MODES = ("stick", "slip+", "slip-")
 _MODE_DTYPE = pl.Enum(list(MODES))
 _MODE_CATEGORIES = pl.Series("mode", list(MODES), dtype=_MODE_DTYPE)
 # Position in MODES of the engine's mode codes −1 (slip−), 0 (stick), +1 (slip+), by code + 1.
-_MODE_POSITION = np.array([MODES.index("slip-"), MODES.index("stick"), MODES.index("slip+")])
+_MODE_POSITION = np.array([MODES.index("slip-"), MODES.index("stick"), MODES.index("slip+")], dtype=np.uint32)
+# Position in MODES of a mode's name (the events' `from` and `to`).
+_MODE_INDEX = {m: i for i, m in enumerate(MODES)}
 
 
 @dataclass(frozen=True)
@@ -225,7 +227,7 @@ def _no_mode(rows: int) -> pl.Series:
 
 try:
     _PyDataFrame: Any = type(pl.DataFrame()._df)   # polars' frame under `DataFrame`
-except AttributeError:  # pragma: no cover (`_choose_assemble` then takes the public path)
+except AttributeError:  # pragma: no cover (`_choose_builders` then takes the public path)
     _PyDataFrame = None
 
 
@@ -250,23 +252,41 @@ def _assemble_direct(data: pl.Series, raw: dict[str, Any], special: dict[int, pl
     return pl.DataFrame._from_pydf(_PyDataFrame(parts))
 
 
-def _choose_assemble() -> Callable[[pl.Series, dict[str, Any], dict[int, pl.Series]], pl.DataFrame]:
-    """`_assemble_direct` if it builds a small table (value, mode and null-mode columns) equal to
-    `_assemble_public`'s on this polars, else `_assemble_public`: checked once, at import."""
+def _gather_public(categories: pl.Series, positions: np.ndarray) -> pl.Series:
+    """``categories`` at ``positions`` (the Enum columns from positions in its categories)."""
+    return categories.gather(positions)
+
+
+def _gather_direct(categories: pl.Series, positions: np.ndarray) -> pl.Series:
+    # The same gather without the expression engine that `Series.gather` goes through, which
+    # costs about 0.1 ms however short the column, several times that with cold caches
+    # (docs/performance.md).
+    return pl.Series._from_pyseries(categories._s.gather_with_series(pl.Series(positions)._s))
+
+
+def _choose_builders() -> tuple[Callable[[pl.Series, dict[str, Any], dict[int, pl.Series]], pl.DataFrame],
+                                Callable[[pl.Series, np.ndarray], pl.Series]]:
+    """`_assemble_direct` and `_gather_direct` if they build a small table (value, mode and
+    null-mode columns) equal to `_assemble_public`'s and `_gather_public`'s on this polars,
+    else the public pair: checked once, at import."""
     try:
         raw = {"names": ["t", "mode1", "mode2"], "capacity": 3, "rows": 2}
         data = pl.Series("", np.arange(9.0))
-        special = {1: _MODE_CATEGORIES.gather([2, 0]), 2: _no_mode(2)}
+        positions = np.array([2, 0], dtype=np.uint32)
+        gathered = _gather_direct(_MODE_CATEGORIES, positions)
+        if not (gathered.dtype == _MODE_DTYPE and gathered.equals(_gather_public(_MODE_CATEGORIES, positions))):
+            raise ValueError("the direct gather differs")
+        special = {1: gathered, 2: _no_mode(2)}
         direct, public = _assemble_direct(data, raw, special), _assemble_public(data, raw, special)
         if direct.schema == public.schema and direct.equals(public) and special[2].name == "":
-            return _assemble_direct
+            return _assemble_direct, _gather_direct
     except Exception:  # noqa: BLE001 - any failure of the internals means: use the public path
         pass
-    return _assemble_public  # pragma: no cover (a polars whose internals differ)
+    return _assemble_public, _gather_public  # pragma: no cover (a polars whose internals differ)
 
 
-#: How `_to_result` assembles the table (`_choose_assemble`).
-_ASSEMBLE = _choose_assemble()
+#: How `_to_result` assembles the table and gathers the Enum columns (`_choose_builders`).
+_ASSEMBLE, _GATHER = _choose_builders()
 
 
 def _to_result(scenario: Scenario, raw: dict[str, Any]) -> Result:
@@ -274,29 +294,41 @@ def _to_result(scenario: Scenario, raw: dict[str, Any]) -> Result:
     # `rows` filled): one Series over it, and each column a zero-copy slice of it.
     data = pl.Series("", raw["data"])
     cap, rows = raw["capacity"], raw["rows"]
-    special: dict[int, pl.Series] = {}
-    for i, (name, kind) in enumerate(zip(raw["names"], raw["kinds"])):
-        if kind == "no_mode":
-            special[i] = _no_mode(rows)
-        elif kind == "mode":
-            # The engine's codes −1, 0, +1 → positions in the Enum, gathered from its
-            # categories (no Python strings, no per-value mapping in polars).
-            codes = raw["data"][i * cap:i * cap + rows].astype(np.int64)
-            if codes.size and (codes.min() < -1 or codes.max() > 1):
-                raise InternalError(f"engine returned mode codes outside -1, 0, +1 in {name}")
-            special[i] = _MODE_CATEGORIES.gather(_MODE_POSITION[codes + 1])
-    table = _ASSEMBLE(data, raw, special)
     ev = raw["events"]
-    if len(ev["t"]) == 0:
+    n_events = len(ev["t"])
+    kinds = raw["kinds"]
+    modes = [i for i, kind in enumerate(kinds) if kind == "mode"]
+    # Every Enum column, the joints' modes and the events' `from` and `to`, comes out of one
+    # gather of the categories: one polars call, not one a column. The engine's codes −1, 0,
+    # +1 become positions in the Enum (no Python strings, no per-value mapping in polars).
+    positions = []
+    if modes:
+        codes = np.concatenate([raw["data"][i * cap:i * cap + rows] for i in modes])
+        if codes.size and (codes.min() < -1 or codes.max() > 1):
+            names = [raw["names"][i] for i in modes]
+            raise InternalError(f"engine returned mode codes outside -1, 0, +1 in {', '.join(names)}")
+        positions.append(_MODE_POSITION[codes.astype(np.int64) + 1])
+    if n_events:
+        try:
+            positions += [np.fromiter((_MODE_INDEX[m] for m in ev[end]), np.uint32, n_events) for end in ("from", "to")]
+        except KeyError as e:
+            raise InternalError(f"engine returned an event mode {e} outside {', '.join(MODES)}") from None
+    gathered = _GATHER(_MODE_CATEGORIES, np.concatenate(positions)) if positions else _MODE_CATEGORIES
+    special: dict[int, pl.Series] = {i: _no_mode(rows) for i, kind in enumerate(kinds) if kind == "no_mode"}
+    for j, i in enumerate(modes):
+        special[i] = gathered.slice(j * rows, rows)
+    table = _ASSEMBLE(data, raw, special)
+    if n_events == 0:
         events = _EMPTY_EVENTS.clone()    # a copy of the schema, cheaper than building it
     else:
-        events = pl.DataFrame({
-            "t": pl.Series("t", ev["t"], dtype=pl.Float64),
-            "joint": pl.Series("joint", ev["joint"], dtype=pl.String),
-            "kind": pl.Series("kind", ev["kind"], dtype=pl.String),
-            "from": pl.Series("from", ev["from"], dtype=_MODE_DTYPE),
-            "to": pl.Series("to", ev["to"], dtype=_MODE_DTYPE),
-        })
+        start = len(modes) * rows
+        events = pl.DataFrame([
+            pl.Series("t", ev["t"], dtype=pl.Float64),
+            pl.Series("joint", ev["joint"], dtype=pl.String),
+            pl.Series("kind", ev["kind"], dtype=pl.String),
+            gathered.slice(start, n_events).alias("from"),
+            gathered.slice(start + n_events, n_events).alias("to"),
+        ])
     return Result(scenario=scenario, table=table, events=events, stats=dict(raw["stats"]),
                   summary_data=dict(raw.get("summary", {})))
 

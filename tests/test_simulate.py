@@ -94,9 +94,10 @@ def test_bad_engine_mode_codes_are_internal_errors():
     sc = cranepy.Scenario.paper(t_end=4.0)
     raw = _engine.simulate(sc.to_engine_json())
     i = raw["kinds"].index("mode")
-    raw["data"][i * raw["capacity"]] = 2.0
-    with pytest.raises(InternalError, match=raw["names"][i]):
-        results._to_result(sc, raw)
+    for bad in (2.0, 0.5, float("nan")):
+        raw["data"][i * raw["capacity"]] = bad
+        with pytest.raises(InternalError, match=raw["names"][i]):
+            results._to_result(sc, raw)
     raw = _engine.simulate(sc.to_engine_json())
     raw["events"]["to"][0] = "sliding"
     with pytest.raises(InternalError, match="sliding"):

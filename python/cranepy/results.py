@@ -304,9 +304,9 @@ def _to_result(scenario: Scenario, raw: dict[str, Any]) -> Result:
     positions = []
     if modes:
         codes = np.concatenate([raw["data"][i * cap:i * cap + rows] for i in modes])
-        if codes.size and (codes.min() < -1 or codes.max() > 1):
+        if not ((codes == 0) | (np.abs(codes) == 1)).all():   # also a NaN or a fraction
             names = [raw["names"][i] for i in modes]
-            raise InternalError(f"engine returned mode codes outside -1, 0, +1 in {', '.join(names)}")
+            raise InternalError(f"engine returned mode codes other than -1, 0, +1 in {', '.join(names)}")
         positions.append(_MODE_POSITION[codes.astype(np.int64) + 1])
     if n_events:
         try:

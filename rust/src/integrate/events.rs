@@ -22,7 +22,9 @@ use super::{StepRecord, System};
 use crate::error::SimError;
 
 /// Finds where an event function goes from ≥ 0 to < 0 inside a step, to a time tolerance, by
-/// the Illinois variant of regula falsi (bracketing, superlinear).
+/// the Illinois variant of regula falsi (bracketing, superlinear). An iterate that falls within
+/// half the tolerance of an end is put half the tolerance inside it, which closes the bracket
+/// when the root is that close; if it does not, the bracket is bisected.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EventLocator {
     /// Time tolerance [s] (default 1e-12 s; never below four ulps of the time).
@@ -54,14 +56,38 @@ impl EventLocator {
         let mut side = 0;
         // Not below a few ulps of the time itself (long runs): the bracket cannot shrink further.
         let tol = self.time_tol.max(4.0 * f64::EPSILON * a.abs().max(b.abs()));
+        let half = 0.5 * tol;
+        // Whether the last iterate was put half the tolerance inside an end (−1 left, 1 right).
+        let mut nudged = 0;
         for _ in 0..self.max_iterations {
             if b - a <= tol {
                 break;
             }
             let mut t = (a * gb - b * ga) / (gb - ga);
-            // Keep the iterate strictly inside; fall back to bisection when regula falsi stalls.
-            if !(t > a && t < b) {
+            // Next to a root the secant's iterate falls on or next to the end it approaches
+            // (one value tiny against the other). Twice its distance from that end, at least a
+            // few ulps and at most half the tolerance, closes the bracket at once if the secant
+            // has the root's distance to within a factor of two; where it does not, the secant
+            // has stalled and the bracket is bisected.
+            let near = if t < a + half {
+                -1
+            } else if t > b - half {
+                1
+            } else {
+                0
+            };
+            if t.is_nan() || (near != 0 && near == nudged) {
                 t = 0.5 * (a + b);
+                nudged = 0;
+            } else if near != 0 {
+                let end = if near < 0 { a } else { b };
+                let step = (2.0 * (t - end).abs())
+                    .max(4.0 * f64::EPSILON * end.abs().max(1.0))
+                    .min(half);
+                t = end - f64::from(near) * step;
+                nudged = near;
+            } else {
+                nudged = 0;
             }
             let gt = g(t)?;
             if gt >= 0.0 {
@@ -226,6 +252,65 @@ mod tests {
         };
         let r: Result<f64, ()> = loc.locate(0.0, 1.0, 2.0, 2f64.cos(), |t| Ok(t.cos()));
         assert!((r.unwrap() - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+    }
+
+    /// Locates with the default tolerance; returns the time and the number of evaluations.
+    fn located(a: f64, b: f64, g: impl Fn(f64) -> f64) -> (f64, usize) {
+        let mut n = 0;
+        let r: Result<f64, ()> = EventLocator::default().locate(a, g(a), b, g(b), |t| {
+            n += 1;
+            Ok(g(t))
+        });
+        (r.unwrap(), n)
+    }
+
+    /// Roots near either end of a step's bracket and inside it, the secant's iterates coming at
+    /// each from one side (as a breakaway or a kink just past the start of a step): each is
+    /// found within the tolerance past the root in at most 13 evaluations. The secant's
+    /// iterate rounds onto the end it approaches; bisecting from there, as the locator did
+    /// before, took up to 39.
+    #[test]
+    fn roots_are_found_in_a_few_evaluations() {
+        let tol = EventLocator::default().time_tol;
+        let (a, b) = (4.0, 4.05);
+        for offset in [1e-9, 3e-7, 1e-5, 0.01, 0.049_999] {
+            let root = a + offset;
+            let cases: [Box<dyn Fn(f64) -> f64>; 4] = [
+                Box::new(move |t| (root - t) * (1.0 + 400.0 * (t - a))),
+                Box::new(move |t| (root - t) / (1.0 + 400.0 * (t - a))),
+                Box::new(move |t| (1e3 * (root - t)).tanh()),
+                Box::new(move |t| (root - t) * (1.0 + 20.0 * (t - a))),
+            ];
+            for (k, g) in cases.iter().enumerate() {
+                let (t, n) = located(a, b, g);
+                assert!(g(t) < 0.0 && t - root <= tol, "case {k}, root {root}: {t}");
+                assert!(
+                    n <= 13,
+                    "case {k}, root {offset} past the start: {n} evaluations"
+                );
+            }
+        }
+    }
+
+    /// A function barely above zero up to its root, where it jumps: the secant's iterates stay
+    /// next to the left end. Each step of half the tolerance that fails to close the bracket is
+    /// followed by a bisection, so it is found in about twice bisection's evaluations. Before,
+    /// the iterates crept along the left end and the search gave up after 100 with the step's
+    /// end (0.7 s past the root).
+    #[test]
+    fn a_function_flat_up_to_its_root_is_found() {
+        let tol = EventLocator::default().time_tol;
+        let root = 0.3;
+        let g = |t: f64| {
+            if t < root {
+                1e-30 * (root - t)
+            } else {
+                -1.0 - (t - root)
+            }
+        };
+        let (t, n) = located(0.0, 1.0, g);
+        assert!(g(t) < 0.0 && t - root <= tol, "{t}");
+        assert!(n <= 82, "{n} evaluations");
     }
 
     /// y = t; events at y = 0.7, 0.4 and 0.2 (the last one disarmed) and one that stays positive.

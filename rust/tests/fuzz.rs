@@ -208,3 +208,57 @@ proptest! {
         }
     }
 }
+
+/// g(t) = (r − t)·p(t) with p > 0 on the bracket: its sign changes at r exactly, whatever the
+/// rounding of p. `shape` picks p: a polynomial, a reciprocal, a steep exponential.
+fn located_root(a: f64, width: f64, frac: f64, shape: u8, k: f64) -> (f64, f64, f64, usize) {
+    let b = a + width;
+    let r = a + frac * width;
+    let p = move |t: f64| {
+        let x = (t - a) / width;
+        match shape {
+            0 => 1.0 + k * x * x,
+            1 => 1.0 / (1.0 + k * x),
+            _ => (k * (x - 0.5)).exp(),
+        }
+    };
+    let g = move |t: f64| (r - t) * p(t);
+    let loc = cranepy::integrate::EventLocator::default();
+    let mut n = 0;
+    let t: Result<f64, ()> = loc.locate(a, g(a), b, g(b), |t| {
+        n += 1;
+        Ok(g(t))
+    });
+    let tol = loc.time_tol.max(4.0 * f64::EPSILON * a.abs().max(b.abs()));
+    (t.unwrap(), r, tol, n)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: cases() * 16, ..ProptestConfig::default() })]
+
+    /// The located time is past the zero, within the tolerance of it, for zeros anywhere in a
+    /// bracket of a nanosecond to a second (as close to either end as 1e-12 of it or a few
+    /// ulps), and the
+    /// search takes at most 9 evaluations more than bisection would: 8 of slack in the
+    /// projection, 1 for the rounding of the times.
+    #[test]
+    fn event_location_is_within_the_tolerance(
+        a in 0.0f64..1000.0,
+        log_width in -9.0f64..0.0,
+        log_offset in -12.0f64..-0.01,
+        from_right in any::<bool>(),
+        shape in 0u8..3,
+        k in 0.0f64..400.0,
+    ) {
+        let width = 10f64.powf(log_width);
+        // The root's distance from the end it is next to: at least a few ulps of the time.
+        let distance = (10f64.powf(log_offset) * width).max(8.0 * f64::EPSILON * (a + width).max(1.0));
+        let frac = if from_right { 1.0 - distance / width } else { distance / width };
+        let b = a + width;
+        prop_assume!(a + frac * width > a && a + frac * width < b, "the root rounds onto an end");
+        let (t, r, tol, n) = located_root(a, width, frac, shape, k);
+        prop_assert!(t > r && t - r <= tol, "t − r = {:e}, tol {:e}", t - r, tol);
+        let bisection = (width / tol).log2().ceil().max(0.0) as usize;
+        prop_assert!(n <= bisection + 9, "{} evaluations, bisection {}", n, bisection);
+    }
+}

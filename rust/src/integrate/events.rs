@@ -22,14 +22,22 @@ use super::{StepRecord, System};
 use crate::error::SimError;
 
 /// Finds where an event function goes from ≥ 0 to < 0 inside a step, to a time tolerance, by
-/// the Illinois variant of regula falsi (bracketing, superlinear). An iterate that falls within
-/// half the tolerance of an end is put half the tolerance inside it, which closes the bracket
-/// when the root is that close; if it does not, the bracket is bisected.
+/// the Illinois variant of regula falsi (bracketing, superlinear), with two safeguards:
+///
+/// - an iterate within half the tolerance of an end is moved to twice its distance from that
+///   end (at least a few ulps, at most half the tolerance), which closes the bracket at once
+///   when the secant has the root's distance to within a factor of two; where it does not, the
+///   secant has stalled there, and the bracket is bisected instead;
+/// - every iterate is projected into bisection's envelope (the ITP method's projection,
+///   Oliveira & Takahashi 2021), so that on any function the search takes at most
+///   [`PROJECTION_SLACK`] evaluations more than bisection, and one more for the rounding of
+///   the times.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EventLocator {
     /// Time tolerance [s] (default 1e-12 s; never below four ulps of the time).
     pub time_tol: f64,
-    /// Iteration limit (bisection would need log2(h/tol) ≈ 20 for h = 1 ms).
+    /// Iteration limit (bisection would need log2(h/tol) ≈ 30 for h = 1 ms; the search takes
+    /// at most 9 more).
     pub max_iterations: usize,
 }
 
@@ -41,6 +49,10 @@ impl Default for EventLocator {
         }
     }
 }
+
+/// Evaluations beyond bisection's count that the event location may take on any function
+/// ([`EventLocator::locate`]'s projection).
+const PROJECTION_SLACK: f64 = 8.0;
 
 impl EventLocator {
     /// Given g(a) ≥ 0 > g(b), the smallest time in (a, b] known to have g < 0, within
@@ -59,8 +71,15 @@ impl EventLocator {
         let half = 0.5 * tol;
         // Whether the last iterate was put half the tolerance inside an end (−1 left, 1 right).
         let mut nudged = 0;
+        // ITP's projection (Oliveira & Takahashi 2021): after the k-th evaluation the bracket is
+        // at most tol·2^(n_max − k) wide, bisection's bound with PROJECTION_SLACK evaluations to
+        // spare, whatever the function.
+        let n_max = ((b - a) / tol).log2().ceil().max(0.0) + PROJECTION_SLACK;
+        let mut k = 0.0;
+        let ulps = 4.0 * f64::EPSILON * a.abs().max(b.abs());
         for _ in 0..self.max_iterations {
-            if b - a <= tol {
+            let width = b - a;
+            if width <= tol {
                 break;
             }
             let mut t = (a * gb - b * ga) / (gb - ga);
@@ -78,7 +97,6 @@ impl EventLocator {
             };
             if t.is_nan() || (near != 0 && near == nudged) {
                 t = 0.5 * (a + b);
-                nudged = 0;
             } else if near != 0 {
                 let end = if near < 0 { a } else { b };
                 let step = (2.0 * (t - end).abs())
@@ -89,6 +107,14 @@ impl EventLocator {
             } else {
                 nudged = 0;
             }
+            // Within r of the midpoint: the next bracket is at most width/2 + r wide.
+            let mid = 0.5 * (a + b);
+            // (a few ulps less, so that rounding t cannot take the bracket past the bound).
+            let r = (half * (n_max - k).exp2() - 0.5 * width - ulps).max(0.0);
+            if (t - mid).abs() > r {
+                t = mid + (t - mid).signum() * r;
+            }
+            k += 1.0;
             let gt = g(t)?;
             if gt >= 0.0 {
                 a = t;
@@ -293,10 +319,10 @@ mod tests {
     }
 
     /// A function barely above zero up to its root, where it jumps: the secant's iterates stay
-    /// next to the left end. Each step of half the tolerance that fails to close the bracket is
-    /// followed by a bisection, so it is found in about twice bisection's evaluations. Before,
-    /// the iterates crept along the left end and the search gave up after 100 with the step's
-    /// end (0.7 s past the root).
+    /// next to the left end. The first move past the end fails to close the bracket, and from
+    /// then on such iterates are bisections: found in 41 evaluations, one more than bisection's
+    /// 40. Before, the iterates crept along the left end and the search gave up after 100 with
+    /// the step's end (0.7 s past the root).
     #[test]
     fn a_function_flat_up_to_its_root_is_found() {
         let tol = EventLocator::default().time_tol;
@@ -310,7 +336,7 @@ mod tests {
         };
         let (t, n) = located(0.0, 1.0, g);
         assert!(g(t) < 0.0 && t - root <= tol, "{t}");
-        assert!(n <= 82, "{n} evaluations");
+        assert!(n <= 41, "{n} evaluations");
     }
 
     /// y = t; events at y = 0.7, 0.4 and 0.2 (the last one disarmed) and one that stays positive.

@@ -339,6 +339,37 @@ mod tests {
         assert!(n <= 41, "{n} evaluations");
     }
 
+    /// Functions on which the secant alone is slow (their slope changes by up to e¹⁹⁵ across
+    /// the bracket; Illinois without the projection took 89 evaluations on the first): each is
+    /// found within the tolerance in at most 9 evaluations more than bisection's 40.
+    #[test]
+    fn hard_functions_take_at_most_nine_more_than_bisection() {
+        let tol = EventLocator::default().time_tol;
+        let cases: [(f64, f64, Box<dyn Fn(f64) -> f64>); 3] = [
+            (
+                0.0,
+                0.977_237_220_955_810_2,
+                Box::new(|x: f64| (391.128_584_13 * (x - 0.5)).exp()),
+            ),
+            (
+                4.824_834_487_990_367,
+                0.977_237_220_955_810_2,
+                Box::new(|x: f64| (82.465_715_39 * (x - 0.5)).exp()),
+            ),
+            (
+                0.0,
+                0.065_564_094_843_743,
+                Box::new(|x: f64| 1.0 + 263.061_739_76 * x * x),
+            ),
+        ];
+        for (k, (a, frac, p)) in cases.into_iter().enumerate() {
+            let root = a + frac;
+            let (t, n) = located(a, a + 1.0, |t| (root - t) * p(t - a));
+            assert!(t > root && t - root <= tol, "case {k}: {t} for {root}");
+            assert!(n <= 40 + 9, "case {k}: {n} evaluations");
+        }
+    }
+
     /// y = t; events at y = 0.7, 0.4 and 0.2 (the last one disarmed) and one that stays positive.
     struct Ramp;
     impl System for Ramp {

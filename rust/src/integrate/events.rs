@@ -345,7 +345,9 @@ mod tests {
     #[test]
     fn hard_functions_take_at_most_nine_more_than_bisection() {
         let tol = EventLocator::default().time_tol;
-        let cases: [(f64, f64, Box<dyn Fn(f64) -> f64>); 3] = [
+        // (start of the bracket, the root's place in it, the positive factor of x = t − start)
+        type Case = (f64, f64, Box<dyn Fn(f64) -> f64>);
+        let cases: [Case; 3] = [
             (
                 0.0,
                 0.977_237_220_955_810_2,

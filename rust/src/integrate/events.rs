@@ -69,7 +69,8 @@ impl EventLocator {
         // Not below a few ulps of the time itself (long runs): the bracket cannot shrink further.
         let tol = self.time_tol.max(4.0 * f64::EPSILON * a.abs().max(b.abs()));
         let half = 0.5 * tol;
-        // Whether the last iterate was put half the tolerance inside an end (−1 left, 1 right).
+        // The end an iterate was last moved past (−1 left, 1 right; 0 after an iterate inside):
+        // where the secant comes next to it again, it has stalled there, and bisects instead.
         let mut nudged = 0;
         // ITP's projection (Oliveira & Takahashi 2021): after the k-th evaluation the bracket is
         // at most tol·2^(n_max − k) wide, bisection's bound with PROJECTION_SLACK evaluations to
@@ -86,8 +87,7 @@ impl EventLocator {
             // Next to a root the secant's iterate falls on or next to the end it approaches
             // (one value tiny against the other). Twice its distance from that end, at least a
             // few ulps and at most half the tolerance, closes the bracket at once if the secant
-            // has the root's distance to within a factor of two; where it does not, the secant
-            // has stalled and the bracket is bisected.
+            // has the root's distance to within a factor of two.
             let near = if t < a + half {
                 -1
             } else if t > b - half {

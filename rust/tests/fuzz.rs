@@ -238,9 +238,8 @@ proptest! {
 
     /// The located time is past the zero, within the tolerance of it, for zeros anywhere in a
     /// bracket of a nanosecond to a second (as close to either end as 1e-12 of it or a few
-    /// ulps), and the
-    /// search takes at most 9 evaluations more than bisection would: 8 of slack in the
-    /// projection, 1 for the rounding of the times.
+    /// ulps), and the search takes at most 9 evaluations more than bisection would: 8 of slack
+    /// in the projection, 1 for the rounding of the times.
     #[test]
     fn event_location_is_within_the_tolerance(
         a in 0.0f64..1000.0,

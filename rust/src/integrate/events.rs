@@ -67,7 +67,8 @@ impl EventLocator {
     ) -> Result<f64, E> {
         let mut side = 0;
         // Not below a few ulps of the time itself (long runs): the bracket cannot shrink further.
-        let tol = self.time_tol.max(4.0 * f64::EPSILON * a.abs().max(b.abs()));
+        let ulps = 4.0 * f64::EPSILON * a.abs().max(b.abs());
+        let tol = self.time_tol.max(ulps);
         let half = 0.5 * tol;
         // The end an iterate was last moved past (−1 left, 1 right; 0 after an iterate inside):
         // where the secant comes next to it again, it has stalled there, and bisects instead.
@@ -77,7 +78,6 @@ impl EventLocator {
         // spare, whatever the function.
         let n_max = ((b - a) / tol).log2().ceil().max(0.0) + PROJECTION_SLACK;
         let mut k = 0.0;
-        let ulps = 4.0 * f64::EPSILON * a.abs().max(b.abs());
         for _ in 0..self.max_iterations {
             let width = b - a;
             if width <= tol {
@@ -100,7 +100,7 @@ impl EventLocator {
             } else if near != 0 {
                 let end = if near < 0 { a } else { b };
                 let step = (2.0 * (t - end).abs())
-                    .max(4.0 * f64::EPSILON * end.abs().max(1.0))
+                    .max(ulps.max(4.0 * f64::EPSILON))
                     .min(half);
                 t = end - f64::from(near) * step;
                 nudged = near;

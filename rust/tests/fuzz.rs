@@ -229,7 +229,7 @@ fn located_root(a: f64, width: f64, frac: f64, shape: u8, k: f64) -> (f64, f64, 
         n += 1;
         Ok(g(t))
     });
-    let tol = loc.time_tol.max(4.0 * f64::EPSILON * a.abs().max(b.abs()));
+    let tol = loc.tolerance(a, b);
     (t.unwrap(), r, tol, n)
 }
 

@@ -54,9 +54,20 @@ impl Default for EventLocator {
 /// ([`EventLocator::locate`]'s projection).
 const PROJECTION_SLACK: f64 = 8.0;
 
+/// A few ulps of the times of the bracket [a, b]: how finely it can be cut.
+fn ulps(a: f64, b: f64) -> f64 {
+    4.0 * f64::EPSILON * a.abs().max(b.abs())
+}
+
 impl EventLocator {
+    /// The time tolerance on the bracket [a, b]: `time_tol`, but not below a few ulps of the
+    /// times themselves (long runs: the bracket cannot shrink further).
+    pub fn tolerance(&self, a: f64, b: f64) -> f64 {
+        self.time_tol.max(ulps(a, b))
+    }
+
     /// Given g(a) ≥ 0 > g(b), the smallest time in (a, b] known to have g < 0, within
-    /// `time_tol` of the root. `g` may fail (it evaluates the model).
+    /// [`EventLocator::tolerance`] of the root. `g` may fail (it evaluates the model).
     pub fn locate<E>(
         &self,
         mut a: f64,
@@ -66,9 +77,8 @@ impl EventLocator {
         mut g: impl FnMut(f64) -> Result<f64, E>,
     ) -> Result<f64, E> {
         let mut side = 0;
-        // Not below a few ulps of the time itself (long runs): the bracket cannot shrink further.
-        let ulps = 4.0 * f64::EPSILON * a.abs().max(b.abs());
-        let tol = self.time_tol.max(ulps);
+        let ulps = ulps(a, b);
+        let tol = self.tolerance(a, b);
         let half = 0.5 * tol;
         // The end an iterate was last moved past (−1 left, 1 right; 0 after an iterate inside):
         // where the secant comes next to it again, it has stalled there, and bisects instead.
@@ -83,6 +93,7 @@ impl EventLocator {
             if width <= tol {
                 break;
             }
+            let mid = 0.5 * (a + b);
             let mut t = (a * gb - b * ga) / (gb - ga);
             // Next to a root the secant's iterate falls on or next to the end it approaches
             // (one value tiny against the other). Twice its distance from that end, at least a
@@ -96,7 +107,7 @@ impl EventLocator {
                 0
             };
             if t.is_nan() || (near != 0 && near == nudged) {
-                t = 0.5 * (a + b);
+                t = mid;
             } else if near != 0 {
                 let end = if near < 0 { a } else { b };
                 let step = (2.0 * (t - end).abs())
@@ -108,7 +119,6 @@ impl EventLocator {
                 nudged = 0;
             }
             // Within r of the midpoint: the next bracket is at most width/2 + r wide.
-            let mid = 0.5 * (a + b);
             // (a few ulps less, so that rounding t cannot take the bracket past the bound).
             let r = (half * (n_max - k).exp2() - 0.5 * width - ulps).max(0.0);
             if (t - mid).abs() > r {
@@ -156,7 +166,7 @@ impl EventLocator {
                 Some((rec.t0, step.g0[i], rec.t1, step.g1[i]))
             } else {
                 sys.event_in_state(i)
-                    .and_then(|affine| dip(rec, affine, step.g0[i], step.g1[i], self.time_tol))
+                    .and_then(|affine| dip(rec, affine, step.g0[i], step.g1[i], self))
             };
             if let Some((a, ga, b, gb)) = bracket {
                 let te = self.locate(a, ga, b, gb, |t| {
@@ -183,7 +193,7 @@ const DIP_SAMPLES: usize = 8;
 /// g = a₀ + b₀·y[c] (`affine` = (c, a₀, b₀)) dips below zero although it is ≥ 0 at both ends
 /// (`g0`, `g1`), on the step's interpolant; `None` if it does not. The interpolant's component
 /// is sampled at [`DIP_SAMPLES`] evenly spaced interior points; if none is below zero but one is
-/// a local minimum, that minimum is refined by golden section to `time_tol`. A dip narrower
+/// a local minimum, that minimum is refined by golden section to the locator's tolerance. A dip narrower
 /// than the samples' spacing and not near a sampled minimum would go unseen; the steps are
 /// those of an error control that resolves the motion, so the component's interpolant is a
 /// smooth low-degree polynomial over each.
@@ -192,7 +202,7 @@ fn dip(
     (c, a0, b0): (usize, f64, f64),
     g0: f64,
     g1: f64,
-    time_tol: f64,
+    locator: &EventLocator,
 ) -> Option<(f64, f64, f64, f64)> {
     let h = rec.t1 - rec.t0;
     if h <= 0.0 || rec.lower_bound(c, a0, b0).is_some_and(|low| low >= 0.0) {
@@ -230,7 +240,7 @@ fn dip(
     let (mut lo, mut hi) = (left.0, time(lowest + 1));
     let (mut x1, mut x2) = (hi - r * (hi - lo), lo + r * (hi - lo));
     let (mut f1, mut f2) = (g(x1), g(x2));
-    let tol = time_tol.max(4.0 * f64::EPSILON * rec.t1.abs());
+    let tol = locator.tolerance(rec.t0, rec.t1);
     for _ in 0..200 {
         for (x, f) in [(x1, f1), (x2, f2)] {
             if f < 0.0 {

@@ -438,3 +438,34 @@ def test_bad_method_names_the_field(fields: dict[str, Any], field: str, needle: 
         Scenario(**fields).validate()
     assert info.value.field == field, str(info.value)
     assert needle in str(info.value)
+
+
+def test_the_numeric_defaults_are_the_engines():
+    """A default is written once, in the engine: each dataclass field takes the value the
+    engine exports, and the engine applies that value where a scenario leaves the field out."""
+    import dataclasses
+    import json
+
+    from cranepy import Friction, Joint, Wind, _engine
+
+    fields = {
+        **{f.name: f.default for f in dataclasses.fields(cranepy.Scenario)},
+        **{f"wind.{f.name}": f.default for f in dataclasses.fields(Wind)},
+    }
+    defaults = _engine.defaults()
+    assert set(defaults) - {"stick_band"} <= set(fields)
+    for name, value in defaults.items():
+        if name == "stick_band":
+            for cls in (Friction, Joint):
+                assert {f.name: f.default for f in dataclasses.fields(cls)}["stick_band"] == value
+        else:
+            assert fields[name] == value, name
+
+    # The optional settings left out of the JSON: the engine's own defaults give the same run,
+    # step for step, as the exported values sent explicitly.
+    sc = cranepy.Scenario.paper().replace(t_end=4.0)
+    full = json.loads(sc.to_engine_json())
+    bare = {k: v for k, v in full.items() if k not in ("min_step", "event_tolerance", "max_rows", "max_steps")}
+    a, b = _engine.simulate(json.dumps(full)), _engine.simulate(json.dumps(bare))
+    assert a["stats"] == b["stats"]
+    assert a["rows"] == b["rows"] and (a["data"] == b["data"]).all()

@@ -16,7 +16,12 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any, ClassVar, TypeAlias, cast
 
+from . import _engine
 from .exceptions import ScenarioError
+
+#: The engine's defaults of the numeric fields (step control, output, limits, stick band, air
+#: drag): written once, in the engine; the dataclasses below take theirs from here.
+_DEFAULTS = _engine.defaults()
 
 
 @dataclass(frozen=True)
@@ -241,7 +246,7 @@ class Friction:
     kinetic: float
     journal_radius: float
     ring_outer_radius: float
-    stick_band: float = 1e-6
+    stick_band: float = _DEFAULTS["stick_band"]
     ring: bool = True
     friction_circle: bool = True
 
@@ -298,7 +303,7 @@ class Joint:
     kinetic: float | None = None
     journal_radius: float | None = None
     ring_outer_radius: float | None = None
-    stick_band: float = 1e-6
+    stick_band: float = _DEFAULTS["stick_band"]
     ring: bool = True
     friction_circle: bool = True
     damping: float = 0.0
@@ -384,8 +389,8 @@ class Wind:
     x: float | Profile = 0.0
     y: float | Profile = 0.0
     z: float | Profile = 0.0
-    air_density: float = 1.225
-    drag_coefficient: float = 1.0
+    air_density: float = _DEFAULTS["wind.air_density"]
+    drag_coefficient: float = _DEFAULTS["wind.drag_coefficient"]
 
     def to_engine(self, path: str) -> dict[str, Any]:
         out: dict[str, Any] = {}
@@ -547,16 +552,16 @@ class Scenario:
     initial: Mapping[str, float] = field(default_factory=lambda: MappingProxyType({}))
     friction: bool = True
     wind: Wind | None = None
-    t_end: float = 30.0
-    output_step: float = 0.01
+    t_end: float = _DEFAULTS["t_end"]
+    output_step: float = _DEFAULTS["output_step"]
     output_times: tuple[float, ...] | None = None
-    rtol: float = 1e-10
-    atol: float = 1e-12
-    max_step: float = 0.2
-    min_step: float = 1e-12
-    event_tolerance: float = 1e-12
-    max_rows: int = 10_000_000
-    max_steps: int = 100_000_000
+    rtol: float = _DEFAULTS["rtol"]
+    atol: float = _DEFAULTS["atol"]
+    max_step: float = _DEFAULTS["max_step"]
+    min_step: float = _DEFAULTS["min_step"]
+    event_tolerance: float = _DEFAULTS["event_tolerance"]
+    max_rows: int = int(_DEFAULTS["max_rows"])
+    max_steps: int = int(_DEFAULTS["max_steps"])
     error_estimate: str | None = None
     method: str = "rk4"
 

@@ -40,6 +40,9 @@ pub enum Level {
     Kinetic,
 }
 
+/// Karnopp's stick band ε [rad/s], the default (paper Table II, both joints).
+pub const DEFAULT_STICK_BAND: f64 = 1e-6;
+
 impl JointFriction {
     /// Table II, joint Ω.
     pub const PAPER_OMEGA: JointFriction = JointFriction {
@@ -47,7 +50,7 @@ impl JointFriction {
         kinetic_friction: 0.1,
         journal_radius: 0.05,
         ring_outer_radius: 0.06,
-        stick_band: 1e-6,
+        stick_band: DEFAULT_STICK_BAND,
         ring: true,
         friction_circle: true,
         brake_static: 0.0,
@@ -59,7 +62,7 @@ impl JointFriction {
         kinetic_friction: 0.2,
         journal_radius: 0.04,
         ring_outer_radius: 0.05,
-        stick_band: 1e-6,
+        stick_band: DEFAULT_STICK_BAND,
         ring: true,
         friction_circle: true,
         brake_static: 0.0,

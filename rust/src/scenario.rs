@@ -14,7 +14,7 @@ use serde::{Deserialize, Deserializer};
 
 use crate::drive::{Input, Profile, ProfileData};
 use crate::error::{finite, ModelError};
-use crate::friction::JointFriction;
+use crate::friction::{JointFriction, DEFAULT_STICK_BAND};
 use crate::integrate::{ErrorEstimate, EventLocator, Method, StepSettings};
 use crate::model::{Base, Body, Chain, Joint};
 use crate::passive::{AirDrag, ViscousDamping};
@@ -574,4 +574,35 @@ impl ScenarioData {
             settings,
         })
     }
+}
+
+/// One default of a scenario's field, as the engine applies it: the one place it is written.
+/// The Python package reads these (`cranepy._engine.defaults()`) instead of repeating them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FieldDefault {
+    /// The field's name, as a scenario names it (`rtol`, `wind.air_density`).
+    pub field: &'static str,
+    /// Its default value, in the field's SI unit.
+    pub value: f64,
+}
+
+/// The defaults of a scenario's numeric settings (step control, output, limits, friction's
+/// stick band, air drag): [`Settings::default`] and the constants of the layers that use them.
+pub fn defaults() -> Vec<FieldDefault> {
+    let s = Settings::default();
+    let d = |field, value| FieldDefault { field, value };
+    vec![
+        d("t_end", s.t_end),
+        d("output_step", s.output_step),
+        d("rtol", s.step.rtol),
+        d("atol", s.step.atol),
+        d("max_step", s.step.max_step),
+        d("min_step", s.step.min_step),
+        d("event_tolerance", s.step.locator.time_tol),
+        d("max_rows", s.max_rows as f64),
+        d("max_steps", s.max_steps as f64),
+        d("stick_band", DEFAULT_STICK_BAND),
+        d("wind.air_density", AirDrag::AIR_DENSITY),
+        d("wind.drag_coefficient", AirDrag::DRAG_COEFFICIENT),
+    ]
 }

@@ -606,6 +606,17 @@ fn frames<'py>(
 }
 
 /// The compiled engine of cranepy.
+/// The defaults of a scenario's numeric fields, by field name (the engine's, the one place
+/// they are written).
+#[pyfunction]
+fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let out = PyDict::new(py);
+    for d in crate::scenario::defaults() {
+        out.set_item(d.field, d.value)?;
+    }
+    Ok(out)
+}
+
 #[pymodule]
 fn _engine(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
@@ -617,6 +628,7 @@ fn _engine(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(info, m)?)?;
     m.add_function(wrap_pyfunction!(modes, m)?)?;
     m.add_function(wrap_pyfunction!(frames, m)?)?;
+    m.add_function(wrap_pyfunction!(defaults, m)?)?;
     m.add_class::<simulator::Simulator>()?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

@@ -27,6 +27,7 @@ use crate::dynamics::{Dynamics, LoopSettings, Solution};
 use crate::error::SimError;
 use crate::friction::{Direction, Mode};
 use crate::integrate::{Integrator, StopReason, System};
+use crate::layout::StateLayout;
 use crate::model::Chain;
 
 /// What happened at a mode change.
@@ -126,6 +127,8 @@ pub(crate) struct Hybrid<'a> {
     pub modes: Vec<Mode>,
     loop_settings: LoopSettings,
     pub dof: usize,
+    /// Where q, q̇ and the works sit in the state.
+    pub layout: StateLayout,
     /// Stick band ε per free joint; `None` for a frictionless joint (no events).
     bands: Vec<Option<f64>>,
     /// The drives are evaluated on their pieces containing this time (see [`System::begin_step`]).
@@ -271,6 +274,7 @@ impl<'a> Hybrid<'a> {
             })
             .collect();
         Hybrid {
+            layout: StateLayout::of(&chain),
             memo,
             rest: None,
             rest_wanted: Rest::wanted(&chain),
@@ -299,6 +303,7 @@ impl<'a> Hybrid<'a> {
             modes: self.modes.clone(),
             loop_settings: self.loop_settings,
             dof: self.dof,
+            layout: self.layout,
             bands: self.bands.clone(),
             anchor: self.anchor,
             memo: None,
@@ -368,27 +373,10 @@ impl<'a> Hybrid<'a> {
         self.kinks.fill([false; 2]);
     }
 
-    /// Dimension of the continuous state: q, q̇, W_drive, W_friction, W_brake (with link
-    /// brakes only) and one work per source.
-    pub fn state_len(chain: &Chain) -> usize {
-        Hybrid::source_work(chain, chain.sources.len())
-    }
-
-    /// Index of W_brake in the state (with link brakes only).
-    pub fn brake_work(chain: &Chain) -> usize {
-        2 * chain.dof() + 2
-    }
-
-    /// Index of source s's work in the state.
-    pub fn source_work(chain: &Chain, s: usize) -> usize {
-        2 * chain.dof() + 2 + usize::from(chain.has_brake()) + s
-    }
-
     /// The dynamics solved at (t, y) with the current modes. With every joint stuck, a repeat
     /// of the last solve (the same drive values and state; see [`Memo`]) returns its solution
     /// unchanged.
     pub fn solve_at(&mut self, t: f64, y: &[f64]) -> Result<&Solution, SimError> {
-        let d = self.dof;
         let outputs = self.dynamics.outputs_wanted;
         // Only a chain at rest repeats itself: the memo is kept while every joint sticks.
         let at_rest = self.modes.iter().all(|&m| m == Mode::Stick);
@@ -399,7 +387,7 @@ impl<'a> Hybrid<'a> {
                     let (a, r, acc) = input.eval_at(t, self.anchor);
                     m.next.extend([a, r, acc]);
                 }
-                m.next.extend_from_slice(&y[..2 * d]);
+                m.next.extend_from_slice(&y[self.layout.mechanical()]);
                 let same = m.valid
                     && (m.outputs || !outputs)
                     && m.key.len() == m.next.len()
@@ -413,8 +401,13 @@ impl<'a> Hybrid<'a> {
             }
             m.valid = false;
         }
-        self.dynamics
-            .update(&self.chain, t, self.anchor, &y[..d], &y[d..2 * d]);
+        self.dynamics.update(
+            &self.chain,
+            t,
+            self.anchor,
+            &y[self.layout.coordinates()],
+            &y[self.layout.rates()],
+        );
         self.dynamics
             .solve(&self.chain, &self.modes, &self.loop_settings)?;
         if let Some(m) = self.memo.as_mut().filter(|_| at_rest) {
@@ -429,13 +422,17 @@ impl<'a> Hybrid<'a> {
     /// ([`Rest`]; returns true), else by [`Hybrid::solve_at`] without the outputs (false).
     /// [`Hybrid::rhs_solution`] reads the solution.
     fn rhs_solve(&mut self, t: f64, y: &[f64]) -> Result<bool, SimError> {
-        let d = self.dof;
         let still =
             self.rest_wanted && self.modes.iter().any(|&m| m != Mode::Stick) && self.still_now();
         if let (true, Some(rest)) = (still, self.rest.as_mut()) {
             // The drives hold still on this step's pieces: the still chain ([`Rest`]).
-            rest.dynamics
-                .update(&rest.chain, t, self.anchor, &y[..d], &y[d..2 * d]);
+            rest.dynamics.update(
+                &rest.chain,
+                t,
+                self.anchor,
+                &y[self.layout.coordinates()],
+                &y[self.layout.rates()],
+            );
             rest.dynamics
                 .solve(&rest.chain, &self.modes, &self.loop_settings)?;
             return Ok(true);
@@ -476,12 +473,11 @@ impl<'a> Hybrid<'a> {
             self.keep_axial(false);
             return Ok(());
         }
-        let d = self.dof;
-        let same = self.rhs_key.len() == 2 + 2 * d
+        let same = self.rhs_key.len() == 2 + self.layout.mechanical().len()
             && self.rhs_modes == self.modes
             && [t, self.anchor]
                 .iter()
-                .chain(&y[..2 * d])
+                .chain(&y[self.layout.mechanical()])
                 .zip(&self.rhs_key)
                 .all(|(a, b)| a.to_bits() == b.to_bits());
         if !same {
@@ -519,7 +515,7 @@ impl<'a> Hybrid<'a> {
                 holds(sol.static_capacity[k]) - sol.tau[k].abs()
             }
             (Mode::Slip { dir, in_band }, _) => {
-                let s = dir.sign() * y[self.dof + k];
+                let s = dir.sign() * y[self.layout.rate(k)];
                 match (in_band, slot) {
                     (true, Slot::Threshold) => eps - s,
                     (true, _) => s,
@@ -546,7 +542,7 @@ impl<'a> Hybrid<'a> {
     pub fn start(&mut self, y: &mut [f64]) -> Result<Vec<Change>, SimError> {
         let d = self.dof;
         let rest: Vec<usize> = (0..d)
-            .filter(|&k| self.bands[k].is_some() && y[d + k] == 0.0)
+            .filter(|&k| self.bands[k].is_some() && y[self.layout.rate(k)] == 0.0)
             .collect();
         if rest.is_empty() {
             return Ok(vec![]);
@@ -577,9 +573,8 @@ impl<'a> Hybrid<'a> {
         rest: &[usize],
         must_slip: Option<usize>,
     ) -> Result<Vec<Mode>, SimError> {
-        let d = self.dof;
         for &k in rest {
-            y[d + k] = 0.0;
+            y[self.layout.rate(k)] = 0.0;
         }
         let options = |k: usize| -> Vec<Mode> {
             let slips = [
@@ -726,7 +721,7 @@ impl<'a> Hybrid<'a> {
             let (Some(eps), Mode::Slip { dir, in_band }) = (self.bands[k], self.modes[k]) else {
                 continue;
             };
-            let s = dir.sign() * y[d + k];
+            let s = dir.sign() * y[self.layout.rate(k)];
             let margin = match just {
                 Some((j, m)) if j == k => m,
                 _ => 0.0,
@@ -792,7 +787,7 @@ impl<'a> Hybrid<'a> {
                 // clearly on the old side (farther than the step's error: at loose tolerances,
                 // with a high-order method's interpolant) has not been crossed yet: no change,
                 // and the restart re-arms the edge, which the next step locates again from here.
-                let s = |dir: Direction| dir.sign() * yy[self.dof + k];
+                let s = |dir: Direction| dir.sign() * yy[self.layout.rate(k)];
                 match (self.modes[k], slot) {
                     (
                         Mode::Slip {
@@ -900,7 +895,7 @@ impl<'a> Hybrid<'a> {
 
 impl System for Hybrid<'_> {
     fn dim(&self) -> usize {
-        Hybrid::state_len(&self.chain)
+        self.layout.len()
     }
 
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), SimError> {
@@ -909,21 +904,20 @@ impl System for Hybrid<'_> {
         self.rhs_key.clear();
         if (0..d).any(|k| self.kink_slips(k)) {
             self.rhs_key.extend([t, self.anchor]);
-            self.rhs_key.extend_from_slice(&y[..2 * d]);
+            self.rhs_key.extend_from_slice(&y[self.layout.mechanical()]);
             self.rhs_modes.clone_from(&self.modes);
             self.keep_axial(on_rest);
         }
         let sol = self.rhs_solution(on_rest);
-        dy[..d].copy_from_slice(&y[d..2 * d]);
-        dy[d..2 * d].copy_from_slice(&sol.qdd);
-        dy[2 * d] = sol.p_drive;
-        dy[2 * d + 1] = sol.p_friction;
-        let mut rest = 2 * d + 2;
-        if self.dynamics.has_brake {
-            dy[rest] = sol.p_brake;
-            rest += 1;
+        let l = self.layout;
+        dy[l.coordinates()].copy_from_slice(&y[l.rates()]);
+        dy[l.rates()].copy_from_slice(&sol.qdd);
+        dy[l.drive_work()] = sol.p_drive;
+        dy[l.friction_work()] = sol.p_friction;
+        if let Some(b) = l.brake_work() {
+            dy[b] = sol.p_brake;
         }
-        dy[rest..].copy_from_slice(&sol.p_sources);
+        dy[l.source_works()].copy_from_slice(&sol.p_sources);
         for k in 0..d {
             if self.modes[k] == Mode::Stick {
                 dy[k] = 0.0;

@@ -50,6 +50,7 @@ pub mod hybrid;
 pub mod info;
 pub mod integrate;
 pub mod kinematics;
+pub mod layout;
 pub mod model;
 pub mod output;
 pub mod passive;

@@ -12,6 +12,7 @@
 
 use crate::dynamics::Dynamics;
 use crate::friction::Mode;
+use crate::layout::StateLayout;
 use crate::model::{Base, Chain};
 
 /// What a column holds. Indices: `k` counts the free joints (degrees of freedom) from 0, `i`
@@ -570,6 +571,8 @@ pub(crate) struct Sampler {
     /// Whether a column needs the slewing angle, the energies (computed for a row only then).
     needs_slew: bool,
     needs_energy: bool,
+    /// Where the row's coordinates, rates and works sit in the state.
+    layout: StateLayout,
 }
 
 impl Sampler {
@@ -603,6 +606,7 @@ impl Sampler {
             times,
             needs_slew,
             needs_energy,
+            layout: StateLayout::of(chain),
         }
     }
 
@@ -637,7 +641,7 @@ impl Sampler {
     /// The values of one row (in the order of the columns) into `row`, from `dynamics` solved
     /// at the row's state.
     pub fn fill(&self, chain: &Chain, dynamics: &Dynamics, s: &RowState<'_>, row: &mut Vec<f64>) {
-        let d = dynamics.free.len();
+        let l = &self.layout;
         let sol = dynamics.solution();
         let kin = &dynamics.kin;
         let slew = match &chain.base {
@@ -654,8 +658,8 @@ impl Sampler {
         for c in self.columns.iter() {
             row.push(match c.quantity {
                 Quantity::Time => s.t,
-                Quantity::Angle(k) => s.y[k],
-                Quantity::Rate(k) => s.y[d + k],
+                Quantity::Angle(k) => s.y[l.coordinate(k)],
+                Quantity::Rate(k) => s.y[l.rate(k)],
                 Quantity::Acceleration(k) => sol.qdd[k],
                 Quantity::Slew => slew.0,
                 Quantity::SlewRate => slew.1,
@@ -667,18 +671,19 @@ impl Sampler {
                 Quantity::PotentialEnergy => ep,
                 Quantity::Energy => ek + ep,
                 Quantity::DrivePower => sol.p_drive,
-                Quantity::DriveWork => s.y[2 * d],
+                Quantity::DriveWork => s.y[l.drive_work()],
                 Quantity::FrictionMoment(k) => sol.tau[k],
                 Quantity::RadialForce(k) => sol.loads[free[k]].radial(),
                 Quantity::AxialForce(k) => sol.loads[free[k]].axial(),
                 Quantity::Mode(k) => f64::from(s.modes[k].code()),
                 Quantity::FrictionPower => sol.p_friction,
-                Quantity::FrictionWork => s.y[2 * d + 1],
+                Quantity::FrictionWork => s.y[l.friction_work()],
                 Quantity::SourcePower(i) => sol.p_sources[i],
-                Quantity::SourceWork(i) => s.y[crate::hybrid::Hybrid::source_work(chain, i)],
+                Quantity::SourceWork(i) => s.y[l.source_work(i)],
                 Quantity::BrakeMoment(k) => sol.brake[k],
                 Quantity::BrakePower => sol.p_brake,
-                Quantity::BrakeWork => s.y[crate::hybrid::Hybrid::brake_work(chain)],
+                // The column exists only with link brakes, which the layout then carries.
+                Quantity::BrakeWork => l.brake_work().map_or(f64::NAN, |i| s.y[i]),
                 Quantity::SourceJointMoment(i, k) => sol.source_joint[i][k],
                 Quantity::SourceBodyForce(i, b, a) => sol.source_body[i][b][a],
             });

@@ -16,6 +16,7 @@ use crate::error::SimError;
 use crate::hybrid::{Change, Hybrid};
 use crate::integrate::System;
 use crate::integrate::{Integrator, Stats, StepSettings};
+use crate::layout::StateLayout;
 use crate::model::{Base, Chain, JointKind};
 use crate::output::{RowState, Sampler};
 
@@ -488,9 +489,9 @@ impl<'a> Stepper<'a> {
         check_settings(settings).map_err(SimError::from)?;
         chain.validate().map_err(SimError::from)?;
         check_initial(&chain, q0, qd0).map_err(SimError::from)?;
-        let dof = chain.dof();
+        let layout = StateLayout::of(&chain);
         let mut y: Vec<f64> = q0.iter().chain(qd0).copied().collect();
-        y.resize(Hybrid::state_len(&chain), 0.0);
+        y.resize(layout.len(), 0.0);
         let summary_only = settings.summary_only;
         let sampler = Sampler::new(
             &chain,
@@ -517,7 +518,7 @@ impl<'a> Stepper<'a> {
                 stats: Stats::default(),
                 breakpoints: 0,
             },
-            state: (0.0, y[..2 * dof].to_vec()),
+            state: (0.0, y[layout.mechanical()].to_vec()),
         };
         let initial = match sys.start(&mut y) {
             Ok(c) => c,
@@ -532,7 +533,7 @@ impl<'a> Stepper<'a> {
             q0: q0.to_vec(),
             qd0: qd0.to_vec(),
             buf: vec![0.0; y.len()],
-            last_y: y[..2 * dof].to_vec(),
+            last_y: y[layout.mechanical()].to_vec(),
             sys,
             it,
             sampler,
@@ -650,7 +651,7 @@ impl<'a> Stepper<'a> {
     ) -> Result<(), SimError> {
         self.settle()?;
         let settings = &self.settings;
-        let (t_end, dof) = (settings.t_end, self.sys.dof);
+        let t_end = settings.t_end;
         while self.it.t < target {
             if self.it.stats.steps >= self.settings.max_steps {
                 return Err(SimError::StepLimit {
@@ -670,7 +671,8 @@ impl<'a> Stepper<'a> {
             }
             let t_stop = if ahead { target } else { bp };
             self.last_t = self.it.t;
-            self.last_y.copy_from_slice(&self.it.y[..2 * dof]);
+            self.last_y
+                .copy_from_slice(&self.it.y[self.sys.layout.mechanical()]);
             let reason = self.it.step(&mut self.sys, t_stop)?;
             if self.it.stats.steps % 64 == 0
                 && self.last_report.elapsed().as_secs_f64() > REPORT_INTERVAL
@@ -760,9 +762,9 @@ impl<'a> Stepper<'a> {
                     // to add up to it, or an event fell on it): a run with this breakpoint
                     // lands on it with a step of length zero, which also tells the step-size
                     // control that the error was zero. Take that step.
-                    let dof = self.sys.dof;
                     self.last_t = self.it.t;
-                    self.last_y.copy_from_slice(&self.it.y[..2 * dof]);
+                    self.last_y
+                        .copy_from_slice(&self.it.y[self.sys.layout.mechanical()]);
                     let reason = self.it.step(&mut self.sys, self.now)?;
                     sample_step(
                         &mut self.sampler,

@@ -1,0 +1,153 @@
+//! The layout of the continuous state: where each quantity the integrator carries sits in the
+//! state vector y, computed once from the chain. Every module asks it for indices (as MuJoCo's
+//! `jnt_qposadr` and `actuator_actadr` are computed once at compile time), so none does index
+//! arithmetic of its own.
+//!
+//! ```text
+//! y = [ q (dof) | q̇ (dof) | W_drive | W_friction | W_brake (with link brakes) | W_s (per source) ]
+//! ```
+//!
+//! The coordinates and their rates come first (the hybrid logic reads and writes them), then
+//! the works, each the time integral of its power (docs/model.md §8): the energy balance
+//! `E(t) − E(0) = W_drive + W_friction + W_brake + Σ_s W_s` is read off the state.
+
+use std::ops::Range;
+
+use crate::model::Chain;
+
+/// Where each part of the continuous state sits (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StateLayout {
+    /// Free coordinates.
+    dof: usize,
+    /// Whether the state carries W_brake (some joint has a link brake).
+    brake: bool,
+    /// Number of sources of generalized force, each with its work.
+    sources: usize,
+}
+
+impl StateLayout {
+    /// The layout of a run of `chain`.
+    pub fn of(chain: &Chain) -> Self {
+        StateLayout {
+            dof: chain.dof(),
+            brake: chain.has_brake(),
+            sources: chain.sources.len(),
+        }
+    }
+
+    /// Number of free coordinates.
+    pub fn dof(&self) -> usize {
+        self.dof
+    }
+
+    /// Length of the state vector.
+    pub fn len(&self) -> usize {
+        self.source_work(self.sources)
+    }
+
+    /// Whether the state is empty (never: it always carries the drive's and friction's works).
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    /// Index of the free coordinate q_k.
+    pub fn coordinate(&self, k: usize) -> usize {
+        k
+    }
+
+    /// Index of its rate q̇_k.
+    pub fn rate(&self, k: usize) -> usize {
+        self.dof + k
+    }
+
+    /// The coordinates q.
+    pub fn coordinates(&self) -> Range<usize> {
+        0..self.dof
+    }
+
+    /// Their rates q̇.
+    pub fn rates(&self) -> Range<usize> {
+        self.dof..2 * self.dof
+    }
+
+    /// The mechanical state (q, q̇): what the dynamics depend on.
+    pub fn mechanical(&self) -> Range<usize> {
+        0..2 * self.dof
+    }
+
+    /// Index of W_drive, the work of the prescribed drives.
+    pub fn drive_work(&self) -> usize {
+        2 * self.dof
+    }
+
+    /// Index of W_friction, the work of joint friction (link brakes included).
+    pub fn friction_work(&self) -> usize {
+        2 * self.dof + 1
+    }
+
+    /// Index of W_brake, the link brakes' part of W_friction (with link brakes only).
+    pub fn brake_work(&self) -> Option<usize> {
+        self.brake.then_some(2 * self.dof + 2)
+    }
+
+    /// Index of source s's work W_s.
+    pub fn source_work(&self, s: usize) -> usize {
+        2 * self.dof + 2 + usize::from(self.brake) + s
+    }
+
+    /// The sources' works, in source order.
+    pub fn source_works(&self) -> Range<usize> {
+        self.source_work(0)..self.source_work(self.sources)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::friction::JointFriction;
+    use crate::model::CraneSpec;
+    use crate::passive::ViscousDamping;
+    use crate::sources::Sources;
+
+    /// Every index is used once, and together they cover the state without a gap, with and
+    /// without link brakes and sources.
+    #[test]
+    fn the_parts_tile_the_state() {
+        for brake in [false, true] {
+            for sources in 0..3 {
+                let mut chain = Chain::crane(CraneSpec::paper(true)).unwrap();
+                if brake {
+                    let p = chain.free_joints()[1];
+                    chain.joints[p].friction = Some(JointFriction {
+                        brake_static: 50.0,
+                        brake_kinetic: 40.0,
+                        ..JointFriction::PAPER_P
+                    });
+                }
+                chain.sources = Sources::none();
+                for _ in 0..sources {
+                    chain.sources.push(ViscousDamping {
+                        coefficients: vec![1.0; chain.dof()],
+                    });
+                }
+                let l = StateLayout::of(&chain);
+                let mut seen = vec![0; l.len()];
+                let mut mark = |i: usize| seen[i] += 1;
+                l.coordinates().for_each(&mut mark);
+                l.rates().for_each(&mut mark);
+                mark(l.drive_work());
+                mark(l.friction_work());
+                if let Some(b) = l.brake_work() {
+                    mark(b);
+                }
+                l.source_works().for_each(&mut mark);
+                assert!(seen.iter().all(|&n| n == 1), "{seen:?} for {l:?}");
+                assert_eq!(l.brake_work().is_some(), brake);
+                assert_eq!(l.source_works().len(), sources);
+                assert_eq!(l.mechanical(), 0..2 * l.dof());
+                assert_eq!((l.coordinate(1), l.rate(1)), (1, l.dof() + 1));
+            }
+        }
+    }
+}

@@ -8,10 +8,10 @@ Run from the repository root::
 
 Needs the optional bench dependencies: ``pip install -e '.[bench]'`` (mujoco, scipy).
 
-**The benchmark problem**: a 30 s free oscillation of the crane's chain (MODEL.md §1–3): boom
+**The benchmark problem**: a 30 s free oscillation of the crane's chain (docs/model.md §1–4): boom
 tip fixed at (2.898, 0, 5.298) m, slewing and rotator at rest (Φ = 0: body III is rigidly
 attached to body II), no friction, from θ₁ = 0.1, θ₂ = 0.2 rad at rest. The same chain is
-built three times, independently, from the MODEL.md table (homogeneous cuboids, inertia about
+built three times, independently, from docs/model.md §1's table (homogeneous cuboids, inertia about
 the centre, joints Ω about y at the boom tip, P about x of body I at (0, 0, −1.0), Q at
 (0, 0, −0.9) of body II, centres at (0, 0, −L/2)):
 
@@ -67,7 +67,7 @@ GRAVITY = 9.81
 TARGET = 1e-8          # free oscillation: error at 30 s [rad]
 PAPER_TARGET = 1e-7    # paper scenario with friction: error over the output grid [rad]
 
-# MODEL.md §1: dims x × y × z [m], density [kg/m³].
+# docs/model.md §1: dims x × y × z [m], density [kg/m³].
 BODY_TABLE = (
     ("I (link)", (0.1, 0.15, 1.0), 7700.0),
     ("II (gripper)", (0.15, 0.1, 0.9), 7700.0),
@@ -76,7 +76,7 @@ BODY_TABLE = (
 
 
 # ---------------------------------------------------------------------------------------------
-# The chain, from the MODEL.md table (independent of cranepy)
+# The chain, from the table of docs/model.md §1 (independent of cranepy)
 # ---------------------------------------------------------------------------------------------
 
 @dataclasses.dataclass(frozen=True)
@@ -132,7 +132,7 @@ class NumpyChain:
 
         M = Σ m Jvᵀ Jv + Jωᵀ I Jω,   h = Σ Jvᵀ m (a⁰ − g) + Jωᵀ (I α⁰ + ω × I ω),
 
-    with a⁰, α⁰ the accelerations at q̈ = 0. R₁ = Ry(θ₁), R₂ = R₁·Rx(θ₂) (MODEL.md §2); body
+    with a⁰, α⁰ the accelerations at q̈ = 0. R₁ = Ry(θ₁), R₂ = R₁·Rx(θ₂) (docs/model.md §2); body
     III rigidly on body II (Φ = 0)."""
 
     def __init__(self) -> None:
@@ -561,7 +561,7 @@ def main() -> int:
         body_dev = max(body_dev, abs(cb.mass - eb["mass"]) / cb.mass,
                        max(abs(cb.inertia[i] - eb["inertia"][i][i]) / cb.inertia[i] for i in range(3)),
                        abs(-cb.length / 2 - eb["centre"][2]))
-    log(f"body table (MODEL.md §1) vs cranepy's bodies: max relative deviation {body_dev:.1e}")
+    log(f"body table (docs/model.md §1) vs cranepy's bodies: max relative deviation {body_dev:.1e}")
 
     variants = scenario_variants(cranepy)
     log("cranepy solver options found: " + "; ".join(v[0] for v in variants))

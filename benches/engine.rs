@@ -65,7 +65,7 @@ fn rhs(c: &mut Criterion) {
 }
 
 /// The paper's cycle with friction (as `rhs/crane_friction`), with or without each passive
-/// element of MODEL.md §9: viscous damping c = 50 N·m·s/rad on both free joints, a link brake
+/// element of docs/model.md §11: viscous damping c = 50 N·m·s/rad on both free joints, a link brake
 /// on P (M_bS = 30, M_bK = 20 N·m), air drag in a wind (3, 5, 0) m/s (default ρ_a and C_d, the
 /// cuboids' face areas).
 fn crane_passive(damping: bool, brake: bool, drag: bool) -> Chain {

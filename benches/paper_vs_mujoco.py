@@ -3,7 +3,7 @@ free chain (the first goal of issue #15), the two measured alternately in one ru
 
     python benches/paper_vs_mujoco.py [--rounds 15]
 
-MuJoCo's model is `benches/compare.py`'s (the same chain, built from MODEL.md's table): 30 000
+MuJoCo's model is `benches/compare.py`'s (the same chain, from docs/model.md §1's table): 30 000
 steps of `mujoco.rollout` (the C loop) and of a Python loop of `mj_step`; the faster counts.
 cranepy: `cranepy.simulate(Scenario.paper())` with its table. Each round times MuJoCo's rollout,
 cranepy, MuJoCo's loop and cranepy again; the medians over the rounds are reported, and their

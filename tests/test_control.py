@@ -249,7 +249,7 @@ def test_trapezoid_and_servo_profiles_listed():
     assert isinstance(Trapezoid(start=0.0, end=1.0, peak=1.0, ramp=0.5), cranepy.scenario.PROFILE_TYPES)
 
 
-# --- The boom tip's radius and height commanded (ρ̇, ḣ as servos, MODEL.md §10) -------------
+# --- The boom tip's radius and height commanded (ρ̇, ḣ as servos, docs/model.md §11) -------------
 
 
 def test_boom_tip_servos_move_the_tip_by_the_integral_of_the_trapezoid(tmp_path):

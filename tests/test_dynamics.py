@@ -1,7 +1,7 @@
-"""The engine's equations of motion against an independent derivation (MODEL.md §2–3).
+"""The engine's equations of motion against an independent derivation (docs/model.md §2–4).
 
 ``cranepy._engine.crane_dynamics`` returns M(q, t) and h(q, q̇, t) of ``M q̈ + h = τ``. Here the
-same equations are derived from scratch with sympy: the kinematics of MODEL.md §2 (boom tip
+same equations are derived from scratch with sympy: the kinematics of docs/model.md §2 (boom tip
 r_Ω = (ρ cos φ, ρ sin φ, h), R₁ = Rz(φ)Ry(θ₁), R₂ = R₁Rx(θ₂), R₃ = R₂Rz(Φ), points P, Q, C₁..C₃),
 homogeneous cuboids, L = E_K − E_P and Lagrange's equations of the second kind
 
@@ -321,7 +321,7 @@ def test_constant_rates(lagrange, state, t, slew, rot, phi0, big_phi0):
 @pytest.mark.parametrize("state", [((0.0, 0.0), (0.0, 0.0)), ((0.3, -0.2), (0.5, -1.0)),
                                    ((-2.5, 1.9), (-2.0, 2.5))])
 def test_paper_working_cycle(lagrange, t, state):
-    """The paper preset at instants on every segment of its working cycle (MODEL.md §8)."""
+    """The paper preset at instants on every segment of its working cycle (docs/model.md §10)."""
     q, qd = state
     assert_matches(Scenario.paper(), t, q, qd, lagrange)
 

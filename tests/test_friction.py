@@ -1,4 +1,4 @@
-"""Friction facts (MODEL.md §5–6): the paper scenario's stick–slip history, the events table,
+"""Friction facts (docs/model.md §6–7): the paper scenario's stick–slip history, the events table,
 the friction-moment columns against the capacity formulas, the ``ring`` and
 ``friction_circle`` switches, and the frictionless case.
 
@@ -44,7 +44,7 @@ BAND_MARGIN = 0.01
 
 
 def capacity(f: Friction, mu: float, radial: np.ndarray, axial: np.ndarray) -> np.ndarray:
-    """M_T = M_T1 + M_T2 of MODEL.md §5, from |R⊥| and F_ax (computed independently here)."""
+    """M_T = M_T1 + M_T2 of docs/model.md §6, from |R⊥| and F_ax (computed independently here)."""
     normal = radial / math.sqrt(1.0 + mu * mu) if f.friction_circle else radial
     m_t1 = f.journal_radius * mu * normal
     if not f.ring:

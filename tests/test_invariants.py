@@ -1,4 +1,4 @@
-"""The project's named invariants (MODEL.md §3, §6), checked on the paper scenario and on
+"""The project's named invariants (docs/model.md §7, §8), checked on the paper scenario and on
 random scenarios drawn by hypothesis (profiles ``ci``/``thorough`` from conftest.py).
 
 1. Power balance: E(t) − E(0) = W_drive + W_friction, row by row.

@@ -1,4 +1,4 @@
-"""Passive elements (MODEL.md §9): viscous joint damping, link brakes, wind and air drag.
+"""Passive elements (docs/model.md §11): viscous joint damping, link brakes, wind and air drag.
 
 Each test checks the engine against an answer computed here, independently of it:
 
@@ -230,7 +230,7 @@ def test_kinetic_brake_stops_the_swing_where_energy_says(sign: float) -> None:
 
 def test_static_brake_level_holds_in_the_stick_band() -> None:
     """M_bS only 1e-6 below m·g·l·sin θ₀: the joint breaks away, but within Karnopp's band the
-    static level M_bS still applies (MODEL.md §6, §9), and the tiny swing stops before the
+    static level M_bS still applies (docs/model.md §7, §11), and the tiny swing stops before the
     velocity ever leaves the band: at the turning point of the energy equation with M_bS."""
     theta0 = 0.1
     m_bs = MGL * math.sin(theta0) * (1.0 - 1e-6)

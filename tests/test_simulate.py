@@ -26,7 +26,7 @@ def test_table_has_every_documented_column():
 
 
 def test_points_follow_model_md_geometry():
-    # At rest at θ = 0 the chain hangs straight down from Ω (MODEL.md §2).
+    # At rest at θ = 0 the chain hangs straight down from Ω (docs/model.md §2).
     r = cranepy.simulate(cranepy.Scenario(t_end=0.1))
     row = r.table.row(0, named=True)
     assert (row["Omega_x"], row["Omega_y"], row["Omega_z"]) == pytest.approx((2.898, 0.0, 5.298))

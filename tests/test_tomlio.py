@@ -96,7 +96,7 @@ def test_cli_validate_and_info(tmp_path, capsys):
 
 
 def test_info_periods_match_compound_pendulums():
-    # At rest the modes decouple into compound pendulums about Ω (y) and P (x) (MODEL.md §2).
+    # At rest the modes decouple into compound pendulums about Ω (y) and P (x) (docs/model.md §10).
     sc = cranepy.Scenario()
     info = chain_info(sc)
     b = info["bodies"]

@@ -3,7 +3,7 @@
 //! A [`Profile`] is a scalar function of time `f(t)` that knows its first two derivatives, its
 //! integral from 0 and the instants where it is not smooth (its breakpoints). An [`Input`] turns
 //! a profile into a prescribed coordinate with value, rate and acceleration: either the profile
-//! is the coordinate's *rate* (φ̇ and Φ̇ in MODEL.md §8: the angle is its integral) or the
+//! is the coordinate's *rate* (φ̇ and Φ̇ in docs/model.md §10: the angle is its integral) or the
 //! coordinate's *value* itself (the boom-tip radius ρ(t) and height h(t)).
 //!
 //! A new kind of profile lives in this file alone on the engine's side: a variant of
@@ -20,8 +20,8 @@ use crate::scenario::Num;
 pub enum Profile {
     /// `f(t) = value` for all t.
     Constant(f64),
-    /// Velocity trapezoid with linear ramps (MODEL.md §8): 0 before `start`, rising linearly to
-    /// `peak` over `ramp` seconds, held, falling linearly to 0 at `end`, 0 after.
+    /// Velocity trapezoid with linear ramps (docs/model.md §10): 0 before `start`, rising
+    /// linearly to `peak` over `ramp` seconds, held, falling linearly to 0 at `end`, 0 after.
     Trapezoid {
         /// Time the first ramp begins [s].
         start: f64,
@@ -36,10 +36,10 @@ pub enum Profile {
     /// with zero end slopes, held constant outside the table: C¹, no overshoot between points.
     Tabulated(Pchip),
     /// Piecewise linear through the points, held constant outside the table: a shaped
-    /// command (a trapezoid convolved with a shaper's impulses, MODEL.md §12) is one exactly.
+    /// command (a trapezoid convolved with a shaper's impulses, `cranepy.shaping`) is one exactly.
     /// Every point is a breakpoint.
     Linear(Linear),
-    /// A commanded drive (MODEL.md §10): a servo that follows velocity commands held between
+    /// A commanded drive (docs/model.md §11): a servo that follows velocity commands held between
     /// command instants, with an acceleration limit and a first-order lag, in closed form.
     Servo(Servo),
 }
@@ -375,7 +375,7 @@ impl Pchip {
     }
 }
 
-/// A commanded drive velocity (MODEL.md §10): commands u held from each command instant to
+/// A commanded drive velocity (docs/model.md §11): commands u held from each command instant to
 /// the next, followed by the servo law `v̇ = clamp((u − v)/T, −a_max, a_max)` (T = 0: a ramp
 /// at ±a_max to u, then held), u clipped to |u| ≤ v_max where a limit is given.
 ///
@@ -943,7 +943,7 @@ mod tests {
         assert_eq!(p.value(2.0), 0.0);
         assert!((p.value(3.5) - 0.125).abs() < 1e-15);
         assert_eq!(p.value(5.0), 0.25);
-        // φ ends at 0.25·(4 − 1) = 0.75 rad (MODEL.md §8).
+        // φ ends at 0.25·(4 − 1) = 0.75 rad (docs/model.md §10).
         assert!((p.eval(30.0).3 - 0.75).abs() < 1e-14);
         assert_eq!(p.breakpoints(), vec![3.0, 4.0, 6.0, 7.0]);
         numeric_check(&p, &[3.3, 3.9, 5.0, 6.5, 6.9, 10.0]);

@@ -1,5 +1,5 @@
-//! Equations of motion `M(q,t)·q̈ + h(q,q̇,t) = τ` (MODEL.md §3), reactions (§4), energy and
-//! power, and the algebraic loop with friction (§4–6).
+//! Equations of motion `M(q,t)·q̈ + h(q,q̇,t) = τ` (docs/model.md §4), reactions (§5), energy
+//! and power (§8), and the algebraic loop with friction (§5–7).
 //!
 //! **Method: the Jacobian (projected Newton–Euler) form of the Lagrange equations.** With
 //! `v_Cj = Σ_k Jv_jk q̇_k + (terms of the base and the drives)` and `ω_j = Σ_k Jω_jk q̇_k + …`,
@@ -21,7 +21,7 @@
 //!
 //! The named sources of generalized force ([`crate::sources`]) enter in two places only: their
 //! generalized forces `Q = Σ_s Q_s` on the right-hand side, `M q̈ = τ_f + Q − h`, and their body
-//! forces in the reaction pass (`F_j = Σ_{i≥j} (m_i(a_i − g) − F_i)`, MODEL.md §9).
+//! forces in the reaction pass (`F_j = Σ_{i≥j} (m_i(a_i − g) − F_i)`, docs/model.md §11).
 //!
 //! **Paths.** The sums above exist once, in two shapes that tests hold against each other
 //! (`fixed_size_path_matches_general_path`): the general one for any chain, and for chains of
@@ -501,7 +501,7 @@ impl Dynamics {
                 };
                 self.force_jac[j * dof + k] = below + self.jv[j * dof + k] * chain.bodies[j].mass;
             }
-            // F⁰_j: the force of joint j at q̈ = 0 (MODEL.md §4, §9).
+            // F⁰_j: the force of joint j at q̈ = 0 (docs/model.md §5, §11).
             let bk = &self.kin.bodies[j];
             let mut f = (bk.com_acceleration - g) * chain.bodies[j].mass;
             if let Some(external) = self.applied.body.get(j) {
@@ -545,7 +545,7 @@ impl Dynamics {
                 below[k] += jv[k] * m;
             }
             force_jac.copy_from_slice(&below);
-            // F⁰_j: the force of joint j at q̈ = 0 (MODEL.md §4, §9).
+            // F⁰_j: the force of joint j at q̈ = 0 (docs/model.md §5, §11).
             let mut f = (bk.com_acceleration - g) * m;
             if let Some(external) = external.get(j) {
                 f -= external;
@@ -711,8 +711,8 @@ impl Dynamics {
     }
 
     /// Joint loads for free-joint accelerations `qdd`: the backward Newton–Euler pass of
-    /// MODEL.md §4 (paper eq. 4–5), F_j = Σ_{i≥j} m_i (a_i − g) and the moments about o_j, with
-    /// a_i, α_i the bias accelerations of the last update plus the Jacobians times `qdd`.
+    /// docs/model.md §5 (paper eq. 4–5), F_j = Σ_{i≥j} m_i (a_i − g) and the moments about o_j,
+    /// with a_i, α_i the bias accelerations of the last update plus the Jacobians times `qdd`.
     pub fn loads_into(&self, chain: &Chain, qdd: &[f64], loads: &mut [JointLoad]) {
         debug_assert!(
             !self.merged_update,
@@ -748,10 +748,10 @@ impl Dynamics {
     }
 
     /// Solve for the accelerations and joint moments with the free joints in `modes`, resolving
-    /// the loop reactions → friction → accelerations to [`LoopSettings::tol`] (MODEL.md §4).
+    /// the loop reactions → friction → accelerations to [`LoopSettings::tol`] (docs/model.md §5).
     ///
     /// Stuck joints have θ̈ = 0 and carry τ* = (M q̈ + h − Q)_k; slipping joints with friction carry
-    /// −sgn·M_T(μ) with μ = μ_S inside the stick band and μ_K outside (§6).
+    /// −sgn·M_T(μ) with μ = μ_S inside the stick band and μ_K outside (docs/model.md §7).
     ///
     /// The loop is solved by Newton's method on the slipping joints' friction moments τ:
     /// `g(τ) = τ − φ(τ) = 0` with φ the friction moments that the reactions of q̈(τ) produce.
@@ -871,7 +871,7 @@ impl Dynamics {
         }
         // q̈ of the moving joints is affine in the slipping joints' moments:
         // q̈ = q̈⁰ + Σ_c (M_FF⁻¹)_c τ_c with q̈⁰ = M_FF⁻¹(Q − h), and so is each joint's force,
-        // F_i = F⁰_i + Σ_m A_im q̈_m (MODEL.md §4). So the force of slipping joint r is
+        // F_i = F⁰_i + Σ_m A_im q̈_m (docs/model.md §5). So the force of slipping joint r is
         // `F_r = F_r(0) + Σ_c (∂F_r/∂τ_c) τ_c`, set up once: the iterations need neither a
         // solve nor a reaction pass, and the full pass runs once, on the converged q̈.
         for (a, &k) in moving.iter().enumerate() {
@@ -1180,7 +1180,7 @@ impl Dynamics {
             }
         }
         sol.iterations = iterations;
-        // Power: the base's wrench on body 0 plus the driven joints (MODEL.md §3).
+        // Power: the base's wrench on body 0 plus the driven joints (docs/model.md §8).
         let l0 = &sol.loads[0];
         let mut p_drive =
             l0.force.dot(&kin.bodies[0].origin_velocity) + l0.moment.dot(&kin.base.omega);
@@ -1192,7 +1192,8 @@ impl Dynamics {
         sol.p_drive = p_drive;
         sol.p_friction = (0..dof).map(|k| sol.tau[k] * kin.rate[free[k]]).sum();
         if *has_brake {
-            // The brakes' share of P_friction: −M_b·|θ̇| on each slipping joint (MODEL.md §9).
+            // The brakes' share of P_friction: −M_b·|θ̇| on each slipping joint
+            // (docs/model.md §11).
             sol.p_brake = 0.0;
             for k in 0..dof {
                 if let Some(brake) = slipping_brake(chain, free[k], modes[k]) {
@@ -1346,7 +1347,7 @@ impl Dynamics {
 }
 
 /// The brake moment M_b of free joint `joint` slipping in `mode` (the static level inside the
-/// stick band, the kinetic one outside; MODEL.md §9); `None` for a stuck joint or one without
+/// stick band, the kinetic one outside; docs/model.md §11); `None` for a stuck joint or one without
 /// friction.
 fn slipping_brake(chain: &Chain, joint: usize, mode: Mode) -> Option<f64> {
     match (&chain.joints[joint].friction, mode) {

@@ -1,4 +1,4 @@
-//! Coulomb friction in a revolute joint (MODEL.md §5–6, paper eq. 3, 7–12): the journal and
+//! Coulomb friction in a revolute joint (docs/model.md §6–7, paper eq. 3, 7–12): the journal and
 //! retaining-ring moments that the joint's reaction force produces, and the joint's
 //! stick/slip mode.
 
@@ -22,7 +22,7 @@ pub struct JointFriction {
     /// Split the radial reaction by the friction circle, |N| = |R⊥|/√(1+μ²) (eq. 8). When
     /// false, |N| = |R⊥| as some commercial codes do. Default true.
     pub friction_circle: bool,
-    /// Static moment of a link brake M_bS [N·m] (MODEL.md §9): a preloaded friction brake
+    /// Static moment of a link brake M_bS [N·m] (docs/model.md §11): a preloaded friction brake
     /// whose moment does not depend on the load, added to the capacity wherever μ_S applies.
     /// Default 0 (no brake).
     pub brake_static: f64,
@@ -149,7 +149,7 @@ impl JointFriction {
     }
 
     /// The capacity at a friction level: `M_T(μ) + M_b` with μ, M_b both static or both
-    /// kinetic (MODEL.md §5, §9) [N·m].
+    /// kinetic (docs/model.md §6, §11) [N·m].
     pub fn capacity_at(&self, level: Level, radial: f64, axial: f64) -> f64 {
         self.level(level).capacity(radial, axial)
     }
@@ -213,7 +213,7 @@ impl JointFriction {
         if !self.ring {
             return journal;
         }
-        // Eq. 10 (corrected, MODEL.md §5): uniform-pressure annulus, one side loaded.
+        // Eq. 10 (corrected, docs/model.md §6): uniform-pressure annulus, one side loaded.
         let (r1, r2) = (self.journal_radius, self.ring_outer_radius);
         let ring = 2.0 / 3.0 * mu * axial.abs() * (r1 * r1 + r1 * r2 + r2 * r2) / (r1 + r2);
         journal + ring
@@ -306,7 +306,7 @@ impl LevelConstants {
         if !self.ring {
             return journal + self.brake;
         }
-        // Eq. 10 (corrected, MODEL.md §5): uniform-pressure annulus, one side loaded.
+        // Eq. 10 (corrected, docs/model.md §6): uniform-pressure annulus, one side loaded.
         let ring = self.two_thirds_mu * axial.abs() * self.ring_sum / self.ring_radii;
         journal + ring + self.brake
     }
@@ -334,7 +334,7 @@ impl LevelConstants {
             nalgebra::Vector3::zeros()
         };
         if self.ring {
-            // Eq. 10 (corrected, MODEL.md §5).
+            // Eq. 10 (corrected, docs/model.md §6).
             let c = self.ring_factor;
             capacity += c * axial.abs();
             gradient += axis * (c * axial.signum());
@@ -371,7 +371,7 @@ impl Direction {
     }
 }
 
-/// Stick/slip mode of one free joint (MODEL.md §6). A frictionless joint is always slipping.
+/// Stick/slip mode of one free joint (docs/model.md §7). A frictionless joint is always slipping.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Mode {
     /// θ̇ = 0 exactly; the joint carries the moment τ* that keeps θ̈ = 0.
@@ -422,8 +422,8 @@ impl Mode {
 mod tests {
     use super::*;
 
-    /// The constants found once give the numbers of the formulas of §5 to the last bit, with
-    /// and without the friction circle, the ring and a brake, at both levels.
+    /// The constants found once give the numbers of the formulas of docs/model.md §6 to the last
+    /// bit, with and without the friction circle, the ring and a brake, at both levels.
     #[test]
     fn level_constants_give_the_formulas_bit_for_bit() {
         let mut seed = 9_u64;

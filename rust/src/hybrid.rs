@@ -1,9 +1,9 @@
-//! Stick and slip as explicit discrete state (MODEL.md §6): the joints' modes, their event
+//! Stick and slip as explicit discrete state (docs/model.md §7): the joints' modes, their event
 //! functions, the choice of consistent modes at rest, and what happens at the end of each step.
 //!
 //! State vector of the continuous part: `y = (q, q̇, W_drive, W_friction, W_s…)`, the works
 //! integrated with the motion so that `E(t) − E(0) = W_drive + W_friction + Σ W_s` holds to the
-//! integration tolerance (MODEL.md §3, §9).
+//! integration tolerance (docs/model.md §8).
 //!
 //! Each free joint with friction has three event functions ([`Slot`]); an event fires where its
 //! function goes from ≥ 0 to < 0:

@@ -2,12 +2,12 @@
 //! the hanging position, the small-oscillation modes there, and the static friction capacity of
 //! each joint under the chain's own weight.
 //!
-//! Modes (MODEL.md §11, frictionless, inputs frozen at time t, velocities zero):
+//! Modes (docs/model.md §11, frictionless, inputs frozen at time t, velocities zero):
 //! `M(q₀)·δq̈ + K·δq = 0` with `K = ∂h/∂q` at q₀ (central differences of the engine's own h,
 //! step 1e-6 rad, symmetrised). The generalized eigenproblem is solved through the Cholesky
 //! factor of M: `L⁻¹ K L⁻ᵀ w = ω² w`, `δq = L⁻ᵀ w`.
 //!
-//! [`small_oscillations`] is the full MODEL.md §11: the equilibrium with the inputs frozen at
+//! [`small_oscillations`] is the full docs/model.md §11: the equilibrium with the inputs frozen at
 //! time t (Newton's method on q̈(q, 0) = 0, from q = 0), `M·δq̈ + C·δq̇ + K·δq = 0` there with
 //! `K = −M·∂q̈/∂q` and `C = −M·∂q̈/∂q̇` (central differences of the engine's own frictionless
 //! q̈, so every source enters: viscous damping, the aerodynamic forces of a steady wind and their
@@ -164,7 +164,7 @@ fn modes(mass: &DMatrix<f64>, stiffness: &DMatrix<f64>) -> Option<Vec<DampedMode
     )
 }
 
-/// One damped small-oscillation mode (MODEL.md §11).
+/// One damped small-oscillation mode (docs/model.md §11).
 #[derive(Debug, Clone, PartialEq)]
 pub struct DampedMode {
     /// Natural (undamped) angular frequency ω_n = |λ| [rad/s] (0: no restoring force).
@@ -226,7 +226,7 @@ fn frozen(chain: &Chain, t: f64) -> Chain {
 }
 
 /// The small oscillations of `chain` about its equilibrium with the inputs frozen at time `t`
-/// [s] (MODEL.md §11); `locked` are indices into the free joints (as in `coordinates`) held
+/// [s] (docs/model.md §11); `locked` are indices into the free joints (as in `coordinates`) held
 /// stuck.
 pub fn small_oscillations(
     chain: &Chain,
@@ -483,7 +483,7 @@ mod tests {
     use super::*;
     use crate::model::CraneSpec;
 
-    /// The paper's crane at rest: the two periods of MODEL.md §11 and the journal capacity
+    /// The paper's crane at rest: the two periods of docs/model.md §10 and the journal capacity
     /// under the weight below each joint, r₁·μ_S·W/√(1+μ_S²) (no axial load at rest).
     #[test]
     fn paper_crane_periods_and_capacities() {

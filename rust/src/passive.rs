@@ -1,4 +1,4 @@
-//! The passive elements crane builders tune (MODEL.md §9), as named sources of generalized
+//! The passive elements crane builders tune (docs/model.md §11), as named sources of generalized
 //! force ([`crate::sources`]): viscous damping in the joints and the air's drag on the bodies
 //! (still air damps the swing; a wind deflects the chain). The third, the link brake, is dry
 //! friction and lives with the joint's friction ([`crate::friction::JointFriction`]).
@@ -11,7 +11,7 @@ use crate::kinematics::Kinematics;
 use crate::model::Chain;
 use crate::sources::{Contribution, Source, SourceColumns};
 
-/// Viscous damping of the free joints: `τ_d,k = −c_k·θ̇_k` (MODEL.md §9). Zero while a joint
+/// Viscous damping of the free joints: `τ_d,k = −c_k·θ̇_k` (docs/model.md §11). Zero while a joint
 /// is stuck (θ̇ = 0), so it enters τ* of the stick test as any other generalized force.
 /// Columns `M_d<k>` [N·m], `P_damping` [W], `W_damping` [J].
 #[derive(Debug, Clone, PartialEq)]
@@ -82,7 +82,7 @@ impl Source for ViscousDamping {
     }
 }
 
-/// Air drag at each body's centre of mass in a wind `w(t)` (MODEL.md §9):
+/// Air drag at each body's centre of mass in a wind `w(t)` (docs/model.md §11):
 /// `F_i = ½·ρ_a·C_d·A_i(u)·|v_rel|·v_rel`, `v_rel = w − v_Ci`, with the projected area of the
 /// box `A_i(u) = Σ_j A_ij·|e_ij·u|` (e_ij the body's axes in the global frame, A_ij the areas
 /// of the faces normal to them). Since `|v_rel|·|e·u| = |e·v_rel|` this is evaluated as

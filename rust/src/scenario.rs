@@ -187,7 +187,7 @@ impl WindData {
     }
 }
 
-/// Wind and air drag (MODEL.md §9).
+/// Wind and air drag (docs/model.md §11, passive elements).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WindData {
@@ -362,7 +362,7 @@ impl ScenarioData {
                 PositionData::Profile(p) => p,
             };
             if let ProfileData::Servo { start, .. } = p {
-                // A commanded rate of the position: ρ = start + ∫ρ̇ (MODEL.md §10).
+                // A commanded rate of the position: ρ = start + ∫ρ̇ (docs/model.md §11).
                 let Some(start) = start else {
                     return Err(ModelError::structure(
                         format!("{field}.start"),

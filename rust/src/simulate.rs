@@ -4,8 +4,8 @@
 //! ([`crate::output`]).
 //!
 //! The loop is a stepping machine, [`Stepper`]: [`simulate`] advances it to the end at once;
-//! a caller in the loop (a controller, MODEL.md §10) advances it to a time, reads the state and
-//! commands the servos ([`crate::drive::Servo`]) from there on, with the same steps as a run
+//! a caller in the loop (a controller, docs/model.md §11) advances it to a time, reads the state
+//! and commands the servos ([`crate::drive::Servo`]) from there on, with the same steps as a run
 //! that knew the commands in advance.
 
 use std::borrow::Cow;
@@ -79,7 +79,7 @@ impl Default for Settings {
 
 impl Settings {
     /// The paper's own step control, as the engine ran it before its defaults were measured
-    /// (MODEL.md §7): RK4 with step doubling, rtol 1e-9, atol 1e-12, steps of at most 0.001 s.
+    /// (docs/model.md §9): RK4 with step doubling, rtol 1e-9, atol 1e-12, steps of at most 0.001 s.
     pub fn paper() -> Self {
         let mut s = Settings::default();
         s.step.rtol = 1e-9;

@@ -2,7 +2,8 @@
 //! gravity, inertia, the drive and joint friction enters the equations of motion.
 //!
 //! Like MuJoCo's `qfrc_passive + qfrc_applied + qfrc_actuator`, the right-hand side is a sum of
-//! named terms. The equations of motion of MODEL.md §3 become
+//! named terms. The equations of motion of docs/model.md §4 become (§11, generalized-force
+//! sources)
 //!
 //! ```text
 //! M(q, t)·q̈ + h(q, q̇, t) = τ_f + Σ_s Q_s,     Q_s,k = τ_s,k + Σ_i F_s,i · ∂C_i/∂q_k
@@ -13,8 +14,8 @@
 //! - a moment `τ_s,k` on free joint k (a damper, a spring, a brake that does not depend on the
 //!   load) [N·m],
 //! - a force `F_s,i` on body i, acting at its centre of mass C_i (wind, a push) [N]. The
-//!   reaction pass sees it (MODEL.md §9: `F_Ω = Σ_i (m_i·(a_i − g) − F_i)`), so joint friction
-//!   feels the load it puts on the joints,
+//!   reaction pass sees it (docs/model.md §11: `F_Ω = Σ_i (m_i·(a_i − g) − F_i)`), so joint
+//!   friction feels the load it puts on the joints,
 //! - and so its power `P_s = Σ_k τ_s,k·θ̇_k + Σ_i F_s,i · v_Ci` [W], integrated with the state
 //!   into its own work `W_s` [J]: `E(t) − E(0) = W_drive + W_friction + Σ_s W_s` holds by
 //!   construction (each source has the columns `P_<name>` and `W_<name>`).

@@ -1,4 +1,4 @@
-//! Friction and stick–slip tests against known answers (MODEL.md §4–6).
+//! Friction and stick–slip tests against known answers (docs/model.md §5–7).
 //!
 //! Every expectation here is computed independently of the engine's code paths: closed forms,
 //! a scalar bisection written in this file, or (test 1) a small reference integrator for the
@@ -71,7 +71,7 @@ impl Coulomb {
     fn j(&self) -> f64 {
         self.ic + self.m * self.l * self.l
     }
-    /// Journal factor c(μ) = r₁ μ / √(1+μ²): capacity M = c·|R⊥| (MODEL.md §5, eq. 8–9).
+    /// Journal factor c(μ) = r₁ μ / √(1+μ²): capacity M = c·|R⊥| (docs/model.md §6, eq. 8–9).
     fn c(&self, mu: f64) -> f64 {
         self.friction.journal_radius * mu / (1.0 + mu * mu).sqrt()
     }
@@ -102,7 +102,7 @@ impl Coulomb {
     }
 }
 
-/// A reference mode of the pendulum: the same hybrid states as MODEL.md §6 prescribes.
+/// A reference mode of the pendulum: the same hybrid states as docs/model.md §7 prescribes.
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum RefMode {
     Stick,
@@ -385,7 +385,7 @@ fn coulomb_pendulum() {
     // (|θ_a| + |θ_b|)/2 the amplitude about θ_e. The remaining l θ̇² part of |R⊥| is even
     // about mid-swing and does not move the velocity zero at first order; the next terms
     // (11A'⁴/3072, θ_e² A'², the tangential reaction) are below 1e-8 relative.
-    // On top of that comes the stick band (MODEL.md §6):
+    // On top of that comes the stick band (docs/model.md §7):
     // within |θ̇| < ε the static moment M_S acts instead of M_K, so crossing the band near a
     // zero at θ_z (where the gravity moment is G = m g l |sin θ_z|, the acceleration nearly
     // constant) takes ε J/(G ± M_S) instead of ε J/(G ± M_K): the approach (+, decelerating)
@@ -887,7 +887,7 @@ fn paper_scenario_with_friction() {
     assert_eq!(t[n], 30.0);
     assert_eq!((mode1[n], mode2[n], dth1[n], dth2[n]), (0.0, 0.0, 0.0, 0.0));
 
-    // Power balance on every row: E − E(0) = W_drive + W_friction (MODEL.md §3), both works
+    // Power balance on every row: E − E(0) = W_drive + W_friction (docs/model.md §8), both works
     // integrated with the motion; 1e-8 of the largest energy change.
     let e = col(&out, "E");
     let (wd, wf) = (col(&out, "W_drive"), col(&out, "W_friction"));
@@ -927,7 +927,7 @@ fn paper_scenario_with_friction() {
 
 #[test]
 fn stuck_rows_are_bitwise_constant_in_paper_scenario() {
-    // MODEL.md §6: while stuck, θ̇ = 0 exactly and θ is constant. The integrator keeps the
+    // docs/model.md §7: while stuck, θ̇ = 0 exactly and θ is constant. The integrator keeps the
     // state exact (the stuck derivative is 0.0), but output rows falling inside a step are
     // interpolated, and the cubic Hermite weights h00 + h01 = 1 only up to rounding: after Ω
     // sticks at 19.47 s, theta1 alternates by ±4.3e-19 rad (1 ulp) from row to row, and

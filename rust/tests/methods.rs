@@ -34,7 +34,7 @@ fn settings(method: Method, rtol: f64, atol: f64, max_step: f64) -> Settings {
     }
 }
 
-/// The paper run with friction (MODEL.md §8) at tight tolerances: DOP853 and RK4 agree on the
+/// The paper run with friction (docs/model.md §10) at tight tolerances: DOP853 and RK4 agree on the
 /// 0.01 s grid and find the same 88 events (joint, kind, time within 1e-7 s), and the power
 /// balance E − E(0) = W_drive + W_friction holds on every row of DOP853's run as on RK4's.
 #[test]

@@ -179,7 +179,7 @@ fn drive_work_equals_energy_change() {
             w[i]
         );
     }
-    // The inputs end where MODEL.md §8 says.
+    // The inputs end where docs/model.md §10 says.
     let phi = out.table.column("phi").unwrap();
     let big_phi = out.table.column("Phi").unwrap();
     assert!((phi[phi.len() - 1] - 0.75).abs() < 1e-14);

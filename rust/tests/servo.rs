@@ -1,4 +1,4 @@
-//! Commanded drives (MODEL.md §10) and the stepping simulator: a servo that steps its command
+//! Commanded drives (docs/model.md §11) and the stepping simulator: a servo that steps its command
 //! at a trapezoid's corners is that trapezoid, bit for bit; a run advanced in many small calls
 //! is the run advanced at once; commands given while stepping are the commands of a table.
 

@@ -1,6 +1,6 @@
-//! Tests of the named sources of generalized force (`cranepy::sources`, MODEL.md §9) against
-//! known answers. The sources are defined here: a viscous damper (joint moments) and a push (a
-//! force at a body's centre of mass), each implementing [`Source`].
+//! Tests of the named sources of generalized force (`cranepy::sources`, docs/model.md §11)
+//! against known answers. The sources are defined here: a viscous damper (joint moments) and a
+//! push (a force at a body's centre of mass), each implementing [`Source`].
 
 use cranepy::integrate::StepSettings;
 use cranepy::kinematics::Kinematics;
@@ -254,9 +254,9 @@ fn crane_with_sources() -> Chain {
     chain
 }
 
-/// 3. Energy balance with sources on (MODEL.md §9): `E − E(0) = W_drive + W_friction + Σ W_s` on
-///    every row, on the paper's crane with friction, a damper and a force on the log. The
-///    reaction pass sees the body force: at t = 0 the chain hangs at rest with both joints
+/// 3. Energy balance with sources on (docs/model.md §8): `E − E(0) = W_drive + W_friction +
+///    Σ W_s` on every row, on the paper's crane with friction, a damper and a force on the log.
+///    The reaction pass sees the body force: at t = 0 the chain hangs at rest with both joints
 ///    stuck (all accelerations zero), so `F_Ω = Σ m_i (a_i − g) − F = (−F_x, −F_y, M g)`: at Ω
 ///    (axis +Y at φ = 0) `|R⊥| = √(F_x² + (M g)²)` and `F·e = −F_y`; at P (axis +X of body I)
 ///    `F_P = (−F_x, −F_y, (m₂ + m₃) g)`, `|R⊥| = √(F_y² + ((m₂ + m₃) g)²)`, `F·e = −F_x`.

@@ -170,7 +170,7 @@ pub enum ErrorEstimate {
 /// Default relative tolerance, with [`DEFAULT_ATOL`] and [`DEFAULT_MAX_STEP`] the cheapest
 /// settings measured to keep the paper's run within 1e-9 rad of the converged solution on its
 /// whole output grid with every event found, with a margin that holds them on other chains,
-/// boom motion, overlapping drives, high friction and a 120 s free swing (MODEL.md §7;
+/// boom motion, overlapping drives, high friction and a 120 s free swing (docs/model.md §9;
 /// docs/performance.md has the table).
 pub const DEFAULT_RTOL: f64 = 1e-10;
 /// Default absolute tolerance (state units: rad, rad/s, J).

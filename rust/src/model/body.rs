@@ -4,7 +4,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use crate::error::{finite, positive, ModelError};
 
-/// A rigid body. Its frame has its origin in the joint that carries it (MODEL.md §2).
+/// A rigid body. Its frame has its origin in the joint that carries it (docs/model.md §3).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Body {
     /// Mass [kg].
@@ -15,7 +15,7 @@ pub struct Body {
     pub inertia: Matrix3<f64>,
     /// The body's length along −z: where the next joint sits by default [m].
     pub length: f64,
-    /// Areas of the faces normal to the body's x, y, z axes [m²], for air drag (MODEL.md §9):
+    /// Areas of the faces normal to the body's x, y, z axes [m²], for air drag (docs/model.md §11):
     /// a cuboid's `(b·c, a·c, a·b)`; `None` for a body given by mass properties without them
     /// (it feels no drag).
     pub face_areas: Option<Vector3<f64>>,
@@ -23,7 +23,7 @@ pub struct Body {
 
 impl Body {
     /// A homogeneous cuboid `a × b × c` (x × y × z) hanging along −z from its joint: centre at
-    /// (0, 0, −c/2), inertia `m/12 · diag(b²+c², a²+c², a²+b²)` (MODEL.md §1).
+    /// (0, 0, −c/2), inertia `m/12 · diag(b²+c², a²+c², a²+b²)` (docs/model.md §1).
     pub fn cuboid(field: &str, dims: [f64; 3], density: f64) -> Result<Self, ModelError> {
         for (i, d) in dims.iter().enumerate() {
             positive(format!("{field}.dims[{i}]"), *d)?;

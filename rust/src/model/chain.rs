@@ -10,7 +10,7 @@ use crate::error::ModelError;
 use crate::friction::JointFriction;
 use crate::sources::Sources;
 
-/// Standard gravity [m/s²], along −Z (MODEL.md §2).
+/// Standard gravity [m/s²], along −Z (docs/model.md §2).
 pub const GRAVITY: f64 = 9.81;
 
 /// How a joint's angle is determined.
@@ -105,7 +105,7 @@ pub enum Base {
         rotation: Rotation3<f64>,
     },
     /// The boom tip of a slewing crane: `r_Ω = (ρ cos φ, ρ sin φ, h)`, frame `R_Ω = Rz(φ)`
-    /// (the lifting-plane frame, MODEL.md §2).
+    /// (the lifting-plane frame, docs/model.md §2).
     BoomTip {
         /// Slewing angle φ(t) [rad].
         slew: Input,
@@ -233,7 +233,7 @@ pub struct Chain {
     pub sources: Sources,
 }
 
-/// Everything that defines the crane's load carrying system (MODEL.md §1–2).
+/// Everything that defines the crane's load carrying system (docs/model.md §1–2).
 #[derive(Debug, Clone, PartialEq)]
 pub struct CraneSpec {
     /// Link, gripper, load.
@@ -255,7 +255,7 @@ pub struct CraneSpec {
 }
 
 impl CraneSpec {
-    /// The paper's exemplary computation (MODEL.md §8, Tables I–III): the three cuboids, boom
+    /// The paper's exemplary computation (docs/model.md §10, Tables I–III): the three cuboids, boom
     /// tip at ρ = 2.898 m, h = 5.298 m, slewing 0.25 rad/s from 3 to 7 s (1 s ramps), rotator
     /// 0.5 rad/s from 7 to 10 s (0.5 s ramps), Table II friction when `friction` is set.
     pub fn paper(friction: bool) -> Self {
@@ -460,7 +460,7 @@ impl Chain {
         Chain::new(Base::fixed(), joints, vec![rod; n])
     }
 
-    /// Whether any joint carries friction (MODEL.md §5–7).
+    /// Whether any joint carries friction (docs/model.md §6–7).
     pub fn has_friction(&self) -> bool {
         self.joints.iter().any(|j| j.friction.is_some())
     }
@@ -470,7 +470,7 @@ impl Chain {
         self.drive_inputs().all(|i| i.constant_value().is_some())
     }
 
-    /// Whether any joint carries a link brake (MODEL.md §9).
+    /// Whether any joint carries a link brake (docs/model.md §11, passive elements).
     pub fn has_brake(&self) -> bool {
         self.joints
             .iter()

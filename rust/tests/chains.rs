@@ -5,31 +5,13 @@
 
 use cranepy::drive::{Input, Profile};
 use cranepy::info::chain_info;
-use cranepy::integrate::StepSettings;
 use cranepy::model::{Base, Body, Chain, Joint, GRAVITY};
-use cranepy::simulate::{simulate, Output, Settings};
+use cranepy::simulate::{simulate, Output};
 use nalgebra::{DMatrix, Vector3};
 use std::f64::consts::PI;
 
-fn col<'a>(out: &'a Output, name: &str) -> &'a [f64] {
-    out.table
-        .column(name)
-        .unwrap_or_else(|| panic!("no column {name}"))
-}
-
-fn settings(t_end: f64, output_step: f64, rtol: f64, atol: f64) -> Settings {
-    Settings {
-        t_end,
-        output_step,
-        step: StepSettings {
-            rtol,
-            atol,
-            max_step: 1e-2,
-            ..StepSettings::default()
-        },
-        ..Settings::default()
-    }
-}
+mod common;
+use common::{col, settings};
 
 /// A velocity trapezoid (checked).
 fn trapezoid(start: f64, end: f64, peak: f64, ramp: f64) -> Profile {

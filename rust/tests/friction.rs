@@ -11,16 +11,14 @@ use cranepy::model::{Base, Body, Chain, CraneSpec, Joint, GRAVITY};
 use cranepy::simulate::{simulate, EventKind, Output, Settings};
 use nalgebra::Vector3;
 
+mod common;
+use common::{col, paper_crane};
+
 const G: f64 = GRAVITY;
 
-fn col<'a>(out: &'a Output, name: &str) -> &'a [f64] {
-    out.table
-        .column(name)
-        .unwrap_or_else(|| panic!("no column {name}"))
-}
-
-/// Tight settings for comparisons with references at the 1e-9 level.
-fn tight(t_end: f64, output_step: f64) -> Settings {
+/// Tight settings for comparisons with references at the 1e-9 level: as [`common::tight`], but
+/// with the default largest step.
+fn tight_long_steps(t_end: f64, output_step: f64) -> Settings {
     Settings {
         t_end,
         output_step,
@@ -262,7 +260,7 @@ fn coulomb_pendulum() {
     // before well outside (≈ 3.58e-3): no threshold is marginal.
     let theta0 = 0.0195;
     let (t_end, dt) = (14.0, 1e-3);
-    let out = simulate(&p.chain(), &[theta0], &[0.0], &tight(t_end, dt)).unwrap();
+    let out = simulate(&p.chain(), &[theta0], &[0.0], &tight_long_steps(t_end, dt)).unwrap();
     let t = col(&out, "t");
     let th = col(&out, "theta1");
     let dth = col(&out, "dtheta1");
@@ -735,7 +733,7 @@ fn breakaway_at_the_right_instant() {
 
 /// The paper's run at the paper's own step control (`Settings::paper()`: max step 1 ms).
 fn paper_run() -> Output {
-    let chain = Chain::crane(CraneSpec::paper(true)).unwrap();
+    let chain = paper_crane(true);
     simulate(&chain, &[0.0, 0.0], &[0.0, 0.0], &Settings::paper()).unwrap()
 }
 
@@ -745,7 +743,7 @@ fn paper_run() -> Output {
 /// fraction of the steps. The step count is pinned, so that a change shows up and is looked at.
 #[test]
 fn defaults_reproduce_the_paper_setting() {
-    let chain = Chain::crane(CraneSpec::paper(true)).unwrap();
+    let chain = paper_crane(true);
     let fine = paper_run();
     let out = simulate(&chain, &[0.0, 0.0], &[0.0, 0.0], &Settings::default()).unwrap();
     assert_eq!(out.events.len(), fine.events.len());
@@ -1006,7 +1004,7 @@ fn apart(a: &Output, b: &Output) -> (f64, f64) {
 /// and a short retake instead of a full step and a full retake.
 #[test]
 fn short_steps_keep_the_paper_run_for_fewer_evaluations() {
-    let chain = Chain::crane(CraneSpec::paper(true)).unwrap();
+    let chain = paper_crane(true);
     for (rtol, atol, max_step, dt, dtheta, saved) in [
         (1e-10, 1e-12, 0.2, 8e-10, 1e-10, 600),
         (1e-6, 1e-9, 1.0, 3e-6, 3.5e-7, 700),
@@ -1052,7 +1050,7 @@ fn short_steps_keep_the_paper_run_for_fewer_evaluations() {
 /// (observed 2 116 and 2 116; at rtol 3e-11 before the kinks' retry, 2 442 and 2 443).
 #[test]
 fn still_chain_moves_as_the_whole_chain() {
-    let chain = Chain::crane(CraneSpec::paper(true)).unwrap();
+    let chain = paper_crane(true);
     let run = |still_chain: bool| {
         let s = Settings {
             still_chain,
@@ -1100,7 +1098,7 @@ fn still_chain_moves_as_the_whole_chain() {
 #[test]
 fn located_kinks_keep_the_runs_to_their_tolerance() {
     use cranepy::integrate::Method;
-    let chain = Chain::crane(CraneSpec::paper(true)).unwrap();
+    let chain = paper_crane(true);
     let mut tight = Settings::default();
     (tight.step.rtol, tight.step.atol, tight.step.max_step) = (1e-13, 1e-15, 0.01);
     let reference = simulate(&chain, &[0.0, 0.0], &[0.0, 0.0], &tight).unwrap();

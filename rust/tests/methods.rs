@@ -2,16 +2,11 @@
 //! free oscillation: the same motion, the same events, the same energy balance, with the
 //! breakpoints, event location and stick/slip handling shared by every method.
 
-use cranepy::drive::Input;
 use cranepy::integrate::{Method, StepSettings};
-use cranepy::model::{Chain, CraneSpec};
-use cranepy::simulate::{simulate, Output, Settings};
+use cranepy::simulate::{simulate, Settings};
 
-fn col<'a>(out: &'a Output, name: &str) -> &'a [f64] {
-    out.table
-        .column(name)
-        .unwrap_or_else(|| panic!("no column {name}"))
-}
+mod common;
+use common::{col, free_swing_crane, paper_crane};
 
 fn max_diff(a: &[f64], b: &[f64]) -> f64 {
     assert_eq!(a.len(), b.len());
@@ -21,7 +16,7 @@ fn max_diff(a: &[f64], b: &[f64]) -> f64 {
         .fold(0.0, f64::max)
 }
 
-fn settings(method: Method, rtol: f64, atol: f64, max_step: f64) -> Settings {
+fn method_settings(method: Method, rtol: f64, atol: f64, max_step: f64) -> Settings {
     Settings {
         step: StepSettings {
             rtol,
@@ -39,10 +34,10 @@ fn settings(method: Method, rtol: f64, atol: f64, max_step: f64) -> Settings {
 /// balance E − E(0) = W_drive + W_friction holds on every row of DOP853's run as on RK4's.
 #[test]
 fn paper_run_dop853_agrees_with_rk4() {
-    let chain = Chain::crane(CraneSpec::paper(true)).unwrap();
+    let chain = paper_crane(true);
     let run = |s: &Settings| simulate(&chain, &[0.0, 0.0], &[0.0, 0.0], s).unwrap();
-    let rk4 = run(&settings(Method::Rk4, 1e-11, 1e-13, 1e-3));
-    let dop = run(&settings(Method::Dop853, 1e-12, 1e-15, 0.05));
+    let rk4 = run(&method_settings(Method::Rk4, 1e-11, 1e-13, 1e-3));
+    let dop = run(&method_settings(Method::Dop853, 1e-12, 1e-15, 0.05));
     assert_eq!(rk4.events.len(), 88);
     assert_eq!(dop.events.len(), rk4.events.len());
     let mut worst_dt: f64 = 0.0;
@@ -105,10 +100,7 @@ fn paper_run_dop853_agrees_with_rk4() {
 /// step doubling needs ~1300 at the same tolerance). Pinned statistics, observed when written.
 #[test]
 fn free_oscillation_dop853_takes_few_steps() {
-    let mut spec = CraneSpec::paper(false);
-    spec.slew = Input::fixed(0.0);
-    spec.rotation = Input::fixed(0.0);
-    let chain = Chain::crane(spec).unwrap();
+    let chain = free_swing_crane();
     let run = |s: Settings| {
         let s = Settings {
             output_step: 30.0,
@@ -116,8 +108,8 @@ fn free_oscillation_dop853_takes_few_steps() {
         };
         simulate(&chain, &[0.1, 0.2], &[0.0, 0.0], &s).unwrap()
     };
-    let reference = run(settings(Method::Rk4, 1e-13, 1e-16, 5e-4));
-    let dop = run(settings(Method::Dop853, 1e-8, 1e-11, 1.0));
+    let reference = run(method_settings(Method::Rk4, 1e-13, 1e-16, 5e-4));
+    let dop = run(method_settings(Method::Dop853, 1e-8, 1e-11, 1.0));
     let err = ["theta1", "theta2"]
         .iter()
         .map(|n| (col(&dop, n)[1] - col(&reference, n)[1]).abs())
@@ -143,7 +135,7 @@ fn free_oscillation_dop853_takes_few_steps() {
         &chain,
         &[0.1, 0.2],
         &[0.0, 0.0],
-        &settings(Method::Dop853, 1e-8, 1e-11, 1.0),
+        &method_settings(Method::Dop853, 1e-8, 1e-11, 1.0),
     )
     .unwrap();
     assert_eq!(gridded.stats.steps, dop.stats.steps);
@@ -170,13 +162,13 @@ fn free_oscillation_dop853_takes_few_steps() {
 /// at the same instant (90 events with DOP853 and 106 with Dormand–Prince before).
 #[test]
 fn loose_tolerances_find_every_event_once() {
-    let chain = Chain::crane(CraneSpec::paper(true)).unwrap();
+    let chain = paper_crane(true);
     let run = |s: &Settings| simulate(&chain, &[0.0, 0.0], &[0.0, 0.0], s).unwrap();
-    let reference = run(&settings(Method::Rk4, 1e-11, 1e-13, 1e-3));
+    let reference = run(&method_settings(Method::Rk4, 1e-11, 1e-13, 1e-3));
     assert_eq!(reference.events.len(), 88);
     for method in Method::ALL {
         for rtol in [1e-4, 1e-6, 1e-7] {
-            let out = run(&settings(method, rtol, rtol * 1e-3, 0.2));
+            let out = run(&method_settings(method, rtol, rtol * 1e-3, 0.2));
             let label = format!("{} rtol {rtol:e}", method.name());
             assert_eq!(out.events.len(), 88, "{label}");
             for (a, b) in out.events.iter().zip(&reference.events) {

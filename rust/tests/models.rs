@@ -4,8 +4,11 @@ use cranepy::dynamics::{Dynamics, LoopSettings};
 use cranepy::error::SimError;
 use cranepy::friction::Mode;
 use cranepy::integrate::{fixed_step, StepSettings, System, RK4};
-use cranepy::model::{Chain, CraneSpec, GRAVITY};
+use cranepy::model::{Chain, GRAVITY};
 use cranepy::simulate::{simulate, Output, Settings};
+
+mod common;
+use common::{col, free_swing_crane, free_swing_spec, paper_crane, tight};
 
 /// Complete elliptic integral of the first kind K(k) by the arithmetic–geometric mean.
 fn ellip_k(k: f64) -> f64 {
@@ -20,26 +23,12 @@ fn ellip_k(k: f64) -> f64 {
 
 /// Times where column `name` crosses zero downwards, linearly interpolated between rows.
 fn down_crossings(out: &Output, name: &str) -> Vec<f64> {
-    let t = out.table.column("t").unwrap();
-    let x = out.table.column(name).unwrap();
+    let t = col(out, "t");
+    let x = col(out, name);
     (1..t.len())
         .filter(|&i| x[i - 1] > 0.0 && x[i] <= 0.0)
         .map(|i| t[i - 1] + (t[i] - t[i - 1]) * x[i - 1] / (x[i - 1] - x[i]))
         .collect()
-}
-
-fn settings(t_end: f64, output_step: f64) -> Settings {
-    Settings {
-        t_end,
-        output_step,
-        step: StepSettings {
-            rtol: 1e-11,
-            atol: 1e-13,
-            max_step: 1e-2,
-            ..StepSettings::default()
-        },
-        ..Settings::default()
-    }
 }
 
 #[test]
@@ -47,7 +36,7 @@ fn single_pendulum_period_matches_elliptic_integral() {
     let (m, l, ic) = (2.0, 1.5, 0.1);
     let chain = Chain::pendulum(m, l, ic).unwrap();
     let theta0 = 1.0;
-    let out = simulate(&chain, &[theta0], &[0.0], &settings(20.0, 1e-4)).unwrap();
+    let out = simulate(&chain, &[theta0], &[0.0], &tight(20.0, 1e-4)).unwrap();
     // Compound pendulum: ω₀² = m g l / (I_c + m l²); T = 4 K(sin(θ₀/2)) / ω₀.
     let omega0 = (m * GRAVITY * l / (ic + m * l * l)).sqrt();
     let period = 4.0 * ellip_k((theta0 / 2.0).sin()) / omega0;
@@ -62,9 +51,7 @@ fn single_pendulum_period_matches_elliptic_integral() {
 
 #[test]
 fn crane_small_oscillation_frequencies() {
-    let mut spec = CraneSpec::paper(false);
-    spec.slew = cranepy::drive::Input::fixed(0.0);
-    spec.rotation = cranepy::drive::Input::fixed(0.0);
+    let spec = free_swing_spec(0.0, 0.0);
     let bodies = spec.bodies.clone();
     let (l1, l2, h3) = (bodies[0].length, bodies[1].length, bodies[2].length);
     // At θ = 0, Φ = 0 the modes decouple. About Ω (y axis): the whole chain as one compound
@@ -90,7 +77,7 @@ fn crane_small_oscillation_frequencies() {
     for (k, name) in ["theta1", "theta2"].iter().enumerate() {
         let mut q0 = [0.0, 0.0];
         q0[k] = 1e-4;
-        let out = simulate(&chain, &q0, &[0.0, 0.0], &settings(12.0, 1e-4)).unwrap();
+        let out = simulate(&chain, &q0, &[0.0, 0.0], &tight(12.0, 1e-4)).unwrap();
         let zeros = down_crossings(&out, name);
         let measured = (zeros[zeros.len() - 1] - zeros[0]) / (zeros.len() - 1) as f64;
         assert!(
@@ -136,10 +123,7 @@ fn planar_double_rod_mass_matrix_is_exact() {
 
 #[test]
 fn energy_is_conserved_in_free_motion() {
-    let mut spec = CraneSpec::paper(false);
-    spec.slew = cranepy::drive::Input::fixed(0.3);
-    spec.rotation = cranepy::drive::Input::fixed(0.7);
-    let chain = Chain::crane(spec).unwrap();
+    let chain = Chain::crane(free_swing_spec(0.3, 0.7)).unwrap();
     let s = Settings {
         t_end: 60.0,
         output_step: 0.01,
@@ -151,8 +135,8 @@ fn energy_is_conserved_in_free_motion() {
         ..Settings::default()
     };
     let out = simulate(&chain, &[0.3, -0.2], &[0.1, 0.4], &s).unwrap();
-    let e = out.table.column("E").unwrap();
-    let ek = out.table.column("E_kin").unwrap();
+    let e = col(&out, "E");
+    let ek = col(&out, "E_kin");
     let scale = ek.iter().cloned().fold(0.0, f64::max);
     let drift = e.iter().map(|x| (x - e[0]).abs()).fold(0.0, f64::max);
     assert!(
@@ -165,10 +149,10 @@ fn energy_is_conserved_in_free_motion() {
 
 #[test]
 fn drive_work_equals_energy_change() {
-    let chain = Chain::crane(CraneSpec::paper(false)).unwrap();
+    let chain = paper_crane(false);
     let out = simulate(&chain, &[0.0, 0.0], &[0.0, 0.0], &Settings::default()).unwrap();
-    let e = out.table.column("E").unwrap();
-    let w = out.table.column("W_drive").unwrap();
+    let e = col(&out, "E");
+    let w = col(&out, "W_drive");
     let scale = e.iter().map(|x| (x - e[0]).abs()).fold(0.0, f64::max);
     assert!(scale > 1.0, "the drive must do work ({scale} J)");
     for i in 0..e.len() {
@@ -180,8 +164,8 @@ fn drive_work_equals_energy_change() {
         );
     }
     // The inputs end where docs/model.md §10 says.
-    let phi = out.table.column("phi").unwrap();
-    let big_phi = out.table.column("Phi").unwrap();
+    let phi = col(&out, "phi");
+    let big_phi = col(&out, "Phi");
     assert!((phi[phi.len() - 1] - 0.75).abs() < 1e-14);
     assert!((big_phi[big_phi.len() - 1] - 1.25).abs() < 1e-14);
     // Breakpoints: slew 3, 4, 6, 7 s and rotator 7, 7.5, 9.5, 10 s (7 s shared).
@@ -252,11 +236,7 @@ fn rk4_converges_with_fourth_order() {
 /// the same steps, O(h⁴), is off by 2.1e-9 rad, 50 times the 4e-11 rad at the end).
 #[test]
 fn dense_output_between_long_steps_is_as_accurate_as_the_steps() {
-    use cranepy::drive::Input;
-    let mut spec = CraneSpec::paper(false);
-    spec.slew = Input::fixed(0.0);
-    spec.rotation = Input::fixed(0.0);
-    let chain = Chain::crane(spec).unwrap();
+    let chain = free_swing_crane();
     let run = |rtol: f64, max_step: f64| {
         let s = Settings {
             t_end: 5.0,
@@ -279,20 +259,14 @@ fn dense_output_between_long_steps_is_as_accurate_as_the_steps() {
         "{steps} steps: the steps are long (≥ 20 ms on average)"
     );
     let err = |name: &str| {
-        let (a, b) = (
-            coarse.table.column(name).unwrap(),
-            reference.table.column(name).unwrap(),
-        );
+        let (a, b) = (col(&coarse, name), col(&reference, name));
         a.iter()
             .zip(b)
             .map(|(x, y)| (x - y).abs())
             .fold(0.0, f64::max)
     };
     let end = |name: &str| {
-        let (a, b) = (
-            coarse.table.column(name).unwrap(),
-            reference.table.column(name).unwrap(),
-        );
+        let (a, b) = (col(&coarse, name), col(&reference, name));
         (a.last().unwrap() - b.last().unwrap()).abs()
     };
     for name in ["theta1", "theta2"] {

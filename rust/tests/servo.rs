@@ -8,6 +8,9 @@ use cranepy::drive::{Input, Profile, Servo};
 use cranepy::model::{Chain, CraneSpec};
 use cranepy::simulate::{servo_drives, simulate, Control, DriveRef, Output, Settings, Stepper};
 
+mod common;
+use common::{assert_same_table, col, paper_crane};
+
 /// The paper's crane with servos for the slew and the rotator, commanded at `times`.
 fn servo_crane(slew: (&[f64], &[f64]), rotation: (&[f64], &[f64]), lag: f64) -> Chain {
     let mut spec = CraneSpec::paper(true);
@@ -24,41 +27,9 @@ fn servo_crane(slew: (&[f64], &[f64]), rotation: (&[f64], &[f64]), lag: f64) -> 
     Chain::crane(spec).unwrap()
 }
 
+/// Two runs bit for bit: their tables, their events and their breakpoints.
 fn assert_same(a: &Output, b: &Output) {
-    assert_eq!(a.table.names, b.table.names);
-    let first = (0..a.table.rows().min(b.table.rows())).find(|&i| {
-        a.table
-            .columns()
-            .zip(b.table.columns())
-            .any(|(x, y)| x[i].to_bits() != y[i].to_bits())
-    });
-    if let Some(i) = first {
-        let t = a.table.column("t").unwrap()[i];
-        let ea: Vec<_> = a
-            .events
-            .iter()
-            .filter(|e| e.t <= t + 0.02)
-            .map(|e| (e.t, e.kind))
-            .collect();
-        let eb: Vec<_> = b
-            .events
-            .iter()
-            .filter(|e| e.t <= t + 0.02)
-            .map(|e| (e.t, e.kind))
-            .collect();
-        eprintln!("first difference in row {i}, t = {t} s; events there\n{ea:?}\n{eb:?}");
-    }
-    assert_eq!(a.table.rows(), b.table.rows());
-    for (name, (x, y)) in a
-        .table
-        .names
-        .iter()
-        .zip(a.table.columns().zip(b.table.columns()))
-    {
-        for (i, (u, v)) in x.iter().zip(y).enumerate() {
-            assert_eq!(u.to_bits(), v.to_bits(), "{name}[{i}]: {u} vs {v}");
-        }
-    }
+    assert_same_table(a, b);
     assert_eq!(a.events, b.events);
     assert_eq!(a.breakpoints, b.breakpoints);
 }
@@ -70,7 +41,7 @@ fn never(_: f64) -> Control {
 #[test]
 fn servo_steps_are_the_paper_trapezoids() {
     let paper = simulate(
-        &Chain::crane(CraneSpec::paper(true)).unwrap(),
+        &paper_crane(true),
         &[0.0; 2],
         &[0.0; 2],
         &Settings::default(),
@@ -87,12 +58,12 @@ fn servo_steps_are_the_paper_trapezoids() {
 
 #[test]
 fn many_small_advances_are_one_run() {
-    let chain = Chain::crane(CraneSpec::paper(true)).unwrap();
+    let chain = paper_crane(true);
     let settings = Settings::default();
     let once = simulate(&chain, &[0.0; 2], &[0.0; 2], &settings).unwrap();
     let mut run = Stepper::new(Cow::Borrowed(&chain), &[0.0; 2], &[0.0; 2], &settings).unwrap();
-    let t_col = once.table.column("t").unwrap().to_vec();
-    let theta2 = once.table.column("theta2").unwrap().to_vec();
+    let t_col = col(&once, "t").to_vec();
+    let theta2 = col(&once, "theta2").to_vec();
     let idx = run
         .columns()
         .index(cranepy::output::Quantity::Angle(1))

@@ -2,13 +2,15 @@
 //! against known answers. The sources are defined here: a viscous damper (joint moments) and a
 //! push (a force at a body's centre of mass), each implementing [`Source`].
 
-use cranepy::integrate::StepSettings;
 use cranepy::kinematics::Kinematics;
-use cranepy::model::{Chain, CraneSpec, GRAVITY};
+use cranepy::model::{Chain, GRAVITY};
 use cranepy::simulate::{simulate, Columns, Output, Quantity, Settings};
 use cranepy::sources::{Contribution, Source};
 use nalgebra::Vector3;
 use std::f64::consts::PI;
+
+mod common;
+use common::{assert_same_table, col, paper_crane, tight};
 
 /// Viscous damping of every free joint, `τ_k = −c_k·θ̇_k`.
 #[derive(Debug)]
@@ -67,26 +69,6 @@ impl Source for Push {
         out: &mut Contribution<'_>,
     ) {
         out.body[self.body] = self.force(t);
-    }
-}
-
-fn col<'a>(out: &'a Output, name: &str) -> &'a [f64] {
-    out.table
-        .column(name)
-        .unwrap_or_else(|| panic!("no column {name}"))
-}
-
-fn tight(t_end: f64, output_step: f64) -> Settings {
-    Settings {
-        t_end,
-        output_step,
-        step: StepSettings {
-            rtol: 1e-11,
-            atol: 1e-13,
-            max_step: 1e-2,
-            ..StepSettings::default()
-        },
-        ..Settings::default()
     }
 }
 
@@ -226,11 +208,6 @@ fn constant_force_deflects_the_pendulum_to_its_static_angle() {
     assert!(worst_balance < 1e-10 * scale);
 }
 
-/// The paper's crane with friction, and what a run needs for the source tests.
-fn paper_crane() -> Chain {
-    Chain::crane(CraneSpec::paper(true)).unwrap()
-}
-
 /// A time-varying horizontal force on the log (body index 2, body III), small enough at t = 0
 /// that both joints start stuck.
 fn crane_push() -> Push {
@@ -245,7 +222,7 @@ fn crane_push() -> Push {
 
 /// The paper's crane with a damper on both free joints and [`crane_push`].
 fn crane_with_sources() -> Chain {
-    let mut chain = paper_crane();
+    let mut chain = paper_crane(true);
     chain.sources.push(Damper {
         name: "damping",
         c: vec![60.0, 40.0],
@@ -327,7 +304,7 @@ fn energy_balance_holds_with_sources_and_reactions_see_the_body_force() {
     assert!(col(&out, "P_damping").iter().all(|&p| p <= 0.0));
     assert!(wdamp.windows(2).all(|w| w[1] <= w[0]));
     // Against the same run without the sources: the reaction at Ω differs.
-    let plain = simulate(&paper_crane(), &[0.0, 0.0], &[0.0, 0.0], &s).unwrap();
+    let plain = simulate(&paper_crane(true), &[0.0, 0.0], &[0.0, 0.0], &s).unwrap();
     let (a, b) = (col(&out, "F_Omega_radial"), col(&plain, "F_Omega_radial"));
     let diff = a
         .iter()
@@ -348,7 +325,7 @@ fn energy_balance_holds_with_sources_and_reactions_see_the_body_force() {
 ///    exactly 0 in the extra work).
 #[test]
 fn a_chain_without_sources_is_unchanged() {
-    let chain = paper_crane();
+    let chain = paper_crane(true);
     let mut with = chain.clone();
     with.sources.push(Damper {
         name: "damping",
@@ -359,19 +336,7 @@ fn a_chain_without_sources_is_unchanged() {
     let s = Settings::default();
     let a = simulate(&chain, &[0.0, 0.0], &[0.0, 0.0], &s).unwrap();
     let b = simulate(&chain.clone(), &[0.0, 0.0], &[0.0, 0.0], &s).unwrap();
-    assert_eq!(a.table.names, b.table.names);
-    assert_eq!(a.table.rows(), b.table.rows());
-    for (name, (x, y)) in a
-        .table
-        .names
-        .iter()
-        .zip(a.table.columns().zip(b.table.columns()))
-    {
-        assert!(
-            x.iter().zip(y).all(|(u, v)| u.to_bits() == v.to_bits()),
-            "column {name} differs"
-        );
-    }
+    assert_same_table(&a, &b);
     assert_eq!(a.events, b.events);
     assert_eq!(a.stats, b.stats);
     // No source columns: none holds a source's power or work, and the only powers and works

@@ -1,4 +1,4 @@
-//! Friction and stick–slip tests against known answers (MODEL.md §4–6).
+//! Friction and stick–slip tests against known answers (docs/model.md §5–7).
 //!
 //! Every expectation here is computed independently of the engine's code paths: closed forms,
 //! a scalar bisection written in this file, or (test 1) a small reference integrator for the
@@ -11,16 +11,14 @@ use cranepy::model::{Base, Body, Chain, CraneSpec, Joint, GRAVITY};
 use cranepy::simulate::{simulate, EventKind, Output, Settings};
 use nalgebra::Vector3;
 
+mod common;
+use common::{col, paper_crane};
+
 const G: f64 = GRAVITY;
 
-fn col<'a>(out: &'a Output, name: &str) -> &'a [f64] {
-    out.table
-        .column(name)
-        .unwrap_or_else(|| panic!("no column {name}"))
-}
-
-/// Tight settings for comparisons with references at the 1e-9 level.
-fn tight(t_end: f64, output_step: f64) -> Settings {
+/// Tight settings for comparisons with references at the 1e-9 level: as [`common::tight`], but
+/// with the default largest step.
+fn tight_long_steps(t_end: f64, output_step: f64) -> Settings {
     Settings {
         t_end,
         output_step,
@@ -71,7 +69,7 @@ impl Coulomb {
     fn j(&self) -> f64 {
         self.ic + self.m * self.l * self.l
     }
-    /// Journal factor c(μ) = r₁ μ / √(1+μ²): capacity M = c·|R⊥| (MODEL.md §5, eq. 8–9).
+    /// Journal factor c(μ) = r₁ μ / √(1+μ²): capacity M = c·|R⊥| (docs/model.md §6, eq. 8–9).
     fn c(&self, mu: f64) -> f64 {
         self.friction.journal_radius * mu / (1.0 + mu * mu).sqrt()
     }
@@ -102,7 +100,7 @@ impl Coulomb {
     }
 }
 
-/// A reference mode of the pendulum: the same hybrid states as MODEL.md §6 prescribes.
+/// A reference mode of the pendulum: the same hybrid states as docs/model.md §7 prescribes.
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum RefMode {
     Stick,
@@ -262,7 +260,7 @@ fn coulomb_pendulum() {
     // before well outside (≈ 3.58e-3): no threshold is marginal.
     let theta0 = 0.0195;
     let (t_end, dt) = (14.0, 1e-3);
-    let out = simulate(&p.chain(), &[theta0], &[0.0], &tight(t_end, dt)).unwrap();
+    let out = simulate(&p.chain(), &[theta0], &[0.0], &tight_long_steps(t_end, dt)).unwrap();
     let t = col(&out, "t");
     let th = col(&out, "theta1");
     let dth = col(&out, "dtheta1");
@@ -385,7 +383,7 @@ fn coulomb_pendulum() {
     // (|θ_a| + |θ_b|)/2 the amplitude about θ_e. The remaining l θ̇² part of |R⊥| is even
     // about mid-swing and does not move the velocity zero at first order; the next terms
     // (11A'⁴/3072, θ_e² A'², the tangential reaction) are below 1e-8 relative.
-    // On top of that comes the stick band (MODEL.md §6):
+    // On top of that comes the stick band (docs/model.md §7):
     // within |θ̇| < ε the static moment M_S acts instead of M_K, so crossing the band near a
     // zero at θ_z (where the gravity moment is G = m g l |sin θ_z|, the acceleration nearly
     // constant) takes ε J/(G ± M_S) instead of ε J/(G ± M_K): the approach (+, decelerating)
@@ -735,7 +733,7 @@ fn breakaway_at_the_right_instant() {
 
 /// The paper's run at the paper's own step control (`Settings::paper()`: max step 1 ms).
 fn paper_run() -> Output {
-    let chain = Chain::crane(CraneSpec::paper(true)).unwrap();
+    let chain = paper_crane(true);
     simulate(&chain, &[0.0, 0.0], &[0.0, 0.0], &Settings::paper()).unwrap()
 }
 
@@ -745,7 +743,7 @@ fn paper_run() -> Output {
 /// fraction of the steps. The step count is pinned, so that a change shows up and is looked at.
 #[test]
 fn defaults_reproduce_the_paper_setting() {
-    let chain = Chain::crane(CraneSpec::paper(true)).unwrap();
+    let chain = paper_crane(true);
     let fine = paper_run();
     let out = simulate(&chain, &[0.0, 0.0], &[0.0, 0.0], &Settings::default()).unwrap();
     assert_eq!(out.events.len(), fine.events.len());
@@ -887,7 +885,7 @@ fn paper_scenario_with_friction() {
     assert_eq!(t[n], 30.0);
     assert_eq!((mode1[n], mode2[n], dth1[n], dth2[n]), (0.0, 0.0, 0.0, 0.0));
 
-    // Power balance on every row: E − E(0) = W_drive + W_friction (MODEL.md §3), both works
+    // Power balance on every row: E − E(0) = W_drive + W_friction (docs/model.md §8), both works
     // integrated with the motion; 1e-8 of the largest energy change.
     let e = col(&out, "E");
     let (wd, wf) = (col(&out, "W_drive"), col(&out, "W_friction"));
@@ -927,7 +925,7 @@ fn paper_scenario_with_friction() {
 
 #[test]
 fn stuck_rows_are_bitwise_constant_in_paper_scenario() {
-    // MODEL.md §6: while stuck, θ̇ = 0 exactly and θ is constant. The integrator keeps the
+    // docs/model.md §7: while stuck, θ̇ = 0 exactly and θ is constant. The integrator keeps the
     // state exact (the stuck derivative is 0.0), but output rows falling inside a step are
     // interpolated, and the cubic Hermite weights h00 + h01 = 1 only up to rounding: after Ω
     // sticks at 19.47 s, theta1 alternates by ±4.3e-19 rad (1 ulp) from row to row, and
@@ -1006,7 +1004,7 @@ fn apart(a: &Output, b: &Output) -> (f64, f64) {
 /// and a short retake instead of a full step and a full retake.
 #[test]
 fn short_steps_keep_the_paper_run_for_fewer_evaluations() {
-    let chain = Chain::crane(CraneSpec::paper(true)).unwrap();
+    let chain = paper_crane(true);
     for (rtol, atol, max_step, dt, dtheta, saved) in [
         (1e-10, 1e-12, 0.2, 8e-10, 1e-10, 600),
         (1e-6, 1e-9, 1.0, 3e-6, 3.5e-7, 700),
@@ -1052,7 +1050,7 @@ fn short_steps_keep_the_paper_run_for_fewer_evaluations() {
 /// (observed 2 116 and 2 116; at rtol 3e-11 before the kinks' retry, 2 442 and 2 443).
 #[test]
 fn still_chain_moves_as_the_whole_chain() {
-    let chain = Chain::crane(CraneSpec::paper(true)).unwrap();
+    let chain = paper_crane(true);
     let run = |still_chain: bool| {
         let s = Settings {
             still_chain,
@@ -1100,7 +1098,7 @@ fn still_chain_moves_as_the_whole_chain() {
 #[test]
 fn located_kinks_keep_the_runs_to_their_tolerance() {
     use cranepy::integrate::Method;
-    let chain = Chain::crane(CraneSpec::paper(true)).unwrap();
+    let chain = paper_crane(true);
     let mut tight = Settings::default();
     (tight.step.rtol, tight.step.atol, tight.step.max_step) = (1e-13, 1e-15, 0.01);
     let reference = simulate(&chain, &[0.0, 0.0], &[0.0, 0.0], &tight).unwrap();

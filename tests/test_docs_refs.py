@@ -37,10 +37,6 @@ SCANNED = (
 )
 THIS_FILE = Path(__file__).resolve()
 
-# docs/performance.md is the lead's page; its one reference to the design notes (the design
-# naming RK4 the default, docs/model.md §9) is fixed there, then this entry goes.
-BARE_NAME_ALLOWED = {"docs/performance.md"}
-
 # `docs/model.md §N`, `model.md §N–M, §K`; the `§` may follow on the next line of a comment.
 _SEP = r"(?:\s|//[/!]?|#)*"
 REF = re.compile(r"(?<![\w/])(?:docs/)?model\.md" + _SEP + r"((?:§\d+(?:[–-]\d+)?(?:,\s*)?)+)")
@@ -144,8 +140,6 @@ def test_links_into_the_model_doc_name_existing_anchors() -> None:
 def test_no_source_cites_the_design_notes() -> None:
     bad = []
     for p in scanned_files():
-        if rel(p) in BARE_NAME_ALLOWED:
-            continue
         for i, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1):
             if BARE_NAME.search(line):
                 bad.append(f"{rel(p)}:{i}: {line.strip()}")

@@ -6,14 +6,12 @@
 //! is the coordinate's *rate* (φ̇ and Φ̇ in docs/model.md §10: the angle is its integral) or the
 //! coordinate's *value* itself (the boom-tip radius ρ(t) and height h(t)).
 //!
-//! A new kind of profile lives in this file alone on the engine's side: a variant of
-//! [`Profile`] (its values, integral and breakpoints), one of [`ProfileData`] (its fields as a
-//! scenario gives them) and the check in [`ProfileData::build`].
-
-use serde::Deserialize;
+//! A new kind of profile is a variant of [`Profile`] here (its values, integral and
+//! breakpoints), and on the scenario layer's side a variant of
+//! [`crate::scenario::ProfileData`] (its fields as a scenario gives them) with its check in
+//! [`crate::scenario::ProfileData::build`].
 
 use crate::error::ModelError;
-use crate::scenario::Num;
 
 /// A scalar function of time with derivatives, integral and breakpoints.
 #[derive(Debug, Clone, PartialEq)]
@@ -694,125 +692,6 @@ impl Servo {
             .collect();
         b.dedup();
         b
-    }
-}
-
-/// A profile as data (what a scenario file or the Python package sends): `{"kind": "trapezoid", start, end, peak, ramp}`, `{"kind": "constant", value}`,
-/// `{"kind": "tabulated", times, values}`, `{"kind": "linear", times, values}` or
-/// `{"kind": "servo", accel, lag, v_max, times, commands, initial}`.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
-pub enum ProfileData {
-    /// Velocity trapezoid.
-    Trapezoid {
-        /// [s]
-        start: Num,
-        /// [s]
-        end: Num,
-        /// rad/s or m/s
-        peak: Num,
-        /// [s]
-        ramp: Num,
-    },
-    /// A constant.
-    Constant {
-        /// The value.
-        value: Num,
-    },
-    /// A table.
-    Tabulated {
-        /// [s]
-        times: Vec<Num>,
-        /// values
-        values: Vec<Num>,
-    },
-    /// Piecewise linear through the points.
-    Linear {
-        /// [s]
-        times: Vec<Num>,
-        /// values
-        values: Vec<Num>,
-    },
-    /// A commanded drive ([`Servo`]).
-    Servo {
-        /// a_max [rad/s² or m/s²]
-        accel: Num,
-        /// T [s] (default 0)
-        #[serde(default)]
-        lag: Option<Num>,
-        /// [rad/s or m/s] (default: none)
-        #[serde(default)]
-        v_max: Option<Num>,
-        /// Command instants [s].
-        #[serde(default)]
-        times: Vec<Num>,
-        /// Commands [rad/s or m/s].
-        #[serde(default)]
-        commands: Vec<Num>,
-        /// Velocity before the first command [rad/s or m/s] (default 0).
-        #[serde(default)]
-        initial: Option<Num>,
-        /// Position at t = 0 [m] when the servo commands the rate of a boom-tip position
-        /// (`boom_radius`, `boom_height`); none elsewhere (the slew starts at `phi0`, a joint
-        /// at its `angle0`).
-        #[serde(default)]
-        start: Option<Num>,
-    },
-}
-
-impl ProfileData {
-    /// The checked profile; `field` names it in errors.
-    pub fn build(&self, field: &str) -> Result<Profile, ModelError> {
-        match self {
-            ProfileData::Trapezoid {
-                start,
-                end,
-                peak,
-                ramp,
-            } => Profile::trapezoid(field, start.0, end.0, peak.0, ramp.0),
-            ProfileData::Constant { value } => {
-                Profile::constant(&format!("{field}.value"), value.0)
-            }
-            ProfileData::Tabulated { times, values } => {
-                let t: Vec<f64> = times.iter().map(|x| x.0).collect();
-                let v: Vec<f64> = values.iter().map(|x| x.0).collect();
-                Profile::tabulated(field, &t, &v)
-            }
-            ProfileData::Linear { times, values } => {
-                let t: Vec<f64> = times.iter().map(|x| x.0).collect();
-                let v: Vec<f64> = values.iter().map(|x| x.0).collect();
-                Profile::linear(field, &t, &v)
-            }
-            ProfileData::Servo {
-                accel,
-                lag,
-                v_max,
-                times,
-                commands,
-                initial,
-                start,
-            } => {
-                if let Some(x) = start {
-                    return Err(ModelError::invalid(
-                        format!("{field}.start"),
-                        x.0,
-                        "given only for a servo of boom_radius or boom_height (the slew starts \
-                         at phi0, a driven joint at its angle0)",
-                    ));
-                }
-                let t: Vec<f64> = times.iter().map(|x| x.0).collect();
-                let u: Vec<f64> = commands.iter().map(|x| x.0).collect();
-                Ok(Profile::Servo(Servo::new(
-                    field,
-                    accel.0,
-                    lag.map_or(0.0, |x| x.0),
-                    v_max.map(|x| x.0),
-                    initial.map_or(0.0, |x| x.0),
-                    &t,
-                    &u,
-                )?))
-            }
-        }
     }
 }
 

@@ -55,6 +55,7 @@ pub mod model;
 pub mod output;
 pub mod passive;
 pub mod scenario;
+pub mod settings;
 pub mod simulate;
 pub mod sources;
 pub mod summary;

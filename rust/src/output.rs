@@ -743,7 +743,10 @@ mod tests {
     fn a_clash_names_both_columns() {
         let mut chain = Chain::pendulum(1.0, 1.0, 0.1).unwrap();
         chain.joints[0].coordinate = "t".into();
-        let e = chain.validate().unwrap_err().to_string();
+        let e = Columns::new(&chain)
+            .check_unique(&chain)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("\"t\" twice (time; angle of joint"), "{e}");
     }
 }

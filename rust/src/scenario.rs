@@ -12,13 +12,14 @@
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Deserializer};
 
-use crate::drive::{Input, Profile, ProfileData};
+use crate::drive::{Input, Profile, Servo};
 use crate::error::{finite, ModelError};
 use crate::friction::{JointFriction, DEFAULT_STICK_BAND};
 use crate::integrate::{ErrorEstimate, EventLocator, Method, StepSettings};
 use crate::model::{Base, Body, Chain, Joint};
+use crate::output::Columns;
 use crate::passive::{AirDrag, ViscousDamping};
-use crate::simulate::{check_settings, Settings};
+use crate::settings::{check_initial, check_settings, Settings};
 
 /// A number that may arrive as a string for the non-finite values.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -119,6 +120,125 @@ pub struct FrictionData {
     /// M_bK [N·m]
     #[serde(default)]
     pub brake_kinetic: Option<Num>,
+}
+
+/// A profile as data (what a scenario file or the Python package sends): `{"kind": "trapezoid", start, end, peak, ramp}`, `{"kind": "constant", value}`,
+/// `{"kind": "tabulated", times, values}`, `{"kind": "linear", times, values}` or
+/// `{"kind": "servo", accel, lag, v_max, times, commands, initial}`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum ProfileData {
+    /// Velocity trapezoid.
+    Trapezoid {
+        /// [s]
+        start: Num,
+        /// [s]
+        end: Num,
+        /// rad/s or m/s
+        peak: Num,
+        /// [s]
+        ramp: Num,
+    },
+    /// A constant.
+    Constant {
+        /// The value.
+        value: Num,
+    },
+    /// A table.
+    Tabulated {
+        /// [s]
+        times: Vec<Num>,
+        /// values
+        values: Vec<Num>,
+    },
+    /// Piecewise linear through the points.
+    Linear {
+        /// [s]
+        times: Vec<Num>,
+        /// values
+        values: Vec<Num>,
+    },
+    /// A commanded drive ([`Servo`](crate::drive::Servo)).
+    Servo {
+        /// a_max [rad/s² or m/s²]
+        accel: Num,
+        /// T [s] (default 0)
+        #[serde(default)]
+        lag: Option<Num>,
+        /// [rad/s or m/s] (default: none)
+        #[serde(default)]
+        v_max: Option<Num>,
+        /// Command instants [s].
+        #[serde(default)]
+        times: Vec<Num>,
+        /// Commands [rad/s or m/s].
+        #[serde(default)]
+        commands: Vec<Num>,
+        /// Velocity before the first command [rad/s or m/s] (default 0).
+        #[serde(default)]
+        initial: Option<Num>,
+        /// Position at t = 0 [m] when the servo commands the rate of a boom-tip position
+        /// (`boom_radius`, `boom_height`); none elsewhere (the slew starts at `phi0`, a joint
+        /// at its `angle0`).
+        #[serde(default)]
+        start: Option<Num>,
+    },
+}
+
+impl ProfileData {
+    /// The checked profile; `field` names it in errors.
+    pub fn build(&self, field: &str) -> Result<Profile, ModelError> {
+        match self {
+            ProfileData::Trapezoid {
+                start,
+                end,
+                peak,
+                ramp,
+            } => Profile::trapezoid(field, start.0, end.0, peak.0, ramp.0),
+            ProfileData::Constant { value } => {
+                Profile::constant(&format!("{field}.value"), value.0)
+            }
+            ProfileData::Tabulated { times, values } => {
+                let t: Vec<f64> = times.iter().map(|x| x.0).collect();
+                let v: Vec<f64> = values.iter().map(|x| x.0).collect();
+                Profile::tabulated(field, &t, &v)
+            }
+            ProfileData::Linear { times, values } => {
+                let t: Vec<f64> = times.iter().map(|x| x.0).collect();
+                let v: Vec<f64> = values.iter().map(|x| x.0).collect();
+                Profile::linear(field, &t, &v)
+            }
+            ProfileData::Servo {
+                accel,
+                lag,
+                v_max,
+                times,
+                commands,
+                initial,
+                start,
+            } => {
+                if let Some(x) = start {
+                    return Err(ModelError::invalid(
+                        format!("{field}.start"),
+                        x.0,
+                        "given only for a servo of boom_radius or boom_height (the slew starts \
+                         at phi0, a driven joint at its angle0)",
+                    ));
+                }
+                let t: Vec<f64> = times.iter().map(|x| x.0).collect();
+                let u: Vec<f64> = commands.iter().map(|x| x.0).collect();
+                Ok(Profile::Servo(Servo::new(
+                    field,
+                    accel.0,
+                    lag.map_or(0.0, |x| x.0),
+                    v_max.map(|x| x.0),
+                    initial.map_or(0.0, |x| x.0),
+                    &t,
+                    &u,
+                )?))
+            }
+        }
+    }
 }
 
 fn yes() -> bool {
@@ -467,6 +587,7 @@ impl ScenarioData {
         if let Some(w) = &self.wind {
             chain.sources.push(w.build(&chain)?);
         }
+        Columns::new(&chain).check_unique(&chain)?;
         let free = chain.free_joints();
         let known: Vec<String> = free
             .iter()
@@ -493,7 +614,7 @@ impl ScenarioData {
             .iter()
             .map(|&i| value(&format!("d{}", chain.joints[i].coordinate)))
             .collect();
-        crate::simulate::check_initial(&chain, &q0, &qd0)?;
+        check_initial(&chain, &q0, &qd0)?;
         let mut step = StepSettings {
             rtol: self.rtol.0,
             atol: self.atol.0,

@@ -377,7 +377,6 @@ impl Chain {
                 f.validate(&field)?;
             }
         }
-        crate::output::Columns::new(self).check_unique(self)?;
         if let Base::BoomTip { radius, height, .. } = &self.base {
             for (name, input) in [("boom_radius", radius), ("boom_height", height)] {
                 if let Input::Value(p) = input {

@@ -57,15 +57,26 @@ def test_sigint_stops_simulate_with_the_partial_result():
         except KeyboardInterrupt as e:
             r = e.partial
             print("interrupted", type(e).__name__, r.table.height, r.table["t"][-1], e.time, flush=True)
+            # The work done and the metrics of the rows so far (issue 35: counters at 0, an empty summary).
+            s = r.summary()
+            print("steps", r.stats["steps"], r.stats["rhs_evals"], flush=True)
+            print("summary", len(s), s["peak_theta2"] == r.table["theta2"].abs().max(),
+                  s["time_to_rest"], flush=True)
     """)
     took, out, err = _interrupt(p)
     assert p.returncode == 0, err
     assert took < PROMPT, f"took {took:.2f} s to stop"
     assert "Panic" not in err and "panicked" not in err, err
-    words = out.split()
+    lines = out.splitlines()
+    words = lines[0].split()
     assert words[:2] == ["interrupted", "Interrupted"], out
     rows, last_t, time_reached = int(words[2]), float(words[3]), float(words[4])
     assert rows >= 1 and 0.0 <= last_t <= time_reached < 1e5
+    _, steps, rhs = lines[1].split()
+    # 1 s of work at the 1 ms step: thousands of steps, four RHS evaluations and more each.
+    assert 1000 < int(steps) < 4 * int(rhs), out
+    # 13 metrics of the paper's chain; the peak the table's; frictionless: no time to rest.
+    assert lines[2].split() == ["summary", "13", "True", "None"], out
 
 
 def test_sigint_with_a_progress_bar_is_not_swallowed():
@@ -94,11 +105,43 @@ def test_sigint_stops_a_sweep():
             cranepy.sweep(base, grid={{"slew.peak": [0.1, 0.2, 0.3, 0.4]}}, workers=2, progress=False)
             print("completed", flush=True)
         except KeyboardInterrupt as e:
-            print("interrupted", type(e).__name__, flush=True)
+            print("interrupted", type(e).__name__, e.partial.height, flush=True)
     """)
     took, out, err = _interrupt(p)
-    assert out.split() == ["interrupted", "Interrupted"], (out, err)
+    assert out.split() == ["interrupted", "Interrupted", "0"], (out, err)
     assert took < PROMPT, f"took {took:.2f} s to stop"
+
+
+def test_an_interrupted_sweep_carries_the_rows_finished():
+    """(issue 35) An interrupted sweep's ``.partial`` was None: it is the sweep's frame of the
+    rows finished (run to their end, or failed), in input order, each the row the whole sweep
+    would have given; with ``tables=True`` the pair (frame, results)."""
+    p = _start(f"""
+        import cranepy
+        quick = cranepy.Scenario.paper(t_end=13.0, output_step=0.1)
+        items = [quick, quick.replace(t_end=14.0), {{"bodies[2].density": -1.0}}, {LONG}, {LONG}]
+        whole = cranepy.sweep(quick, scenarios=items[:3], progress=False)
+        for tables in (False, True):
+            print("ready", flush=True)
+            try:
+                cranepy.sweep(quick, scenarios=items, workers=2, progress=False, tables=tables)
+                print("completed", flush=True)
+            except KeyboardInterrupt as e:
+                frame, results = e.partial if tables else (e.partial, None)
+                print("partial", frame["scenario"].to_list(), frame.equals(whole),
+                      None if results is None else [r is not None for r in results], flush=True)
+    """)
+    assert p.stdout is not None and p.stderr is not None
+    for expected in ("partial [0, 1, 2] True None", "partial [0, 1, 2] True [True, True, False]"):
+        time.sleep(2.0)
+        assert p.poll() is None, "the process ended before it was interrupted"
+        p.send_signal(signal.SIGINT)
+        line = p.stdout.readline().strip()
+        assert line == expected, (line, p.stderr.read() if line == "" else "")
+        if expected.endswith("None"):
+            assert p.stdout.readline().strip() == "ready"
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 0, err
 
 
 def test_sigint_stops_the_command_line_without_a_traceback(tmp_path: Path):
@@ -133,10 +176,11 @@ def test_sigint_stops_a_sweep_on_dask():
                     cranepy.sweep(base, grid={{"slew.peak": [0.1, 0.2]}}, client=client, progress=False)
                     print("completed", flush=True)
                 except KeyboardInterrupt as e:
-                    print("interrupted", type(e).__name__, flush=True)
+                    print("interrupted", type(e).__name__, e.partial.height, flush=True)
     """)
     took, out, err = _interrupt(p, after=2.0)
-    assert out.split()[:1] == ["interrupted"], (out, err[-2000:])
+    # The rows finished: none (both scenarios are long).
+    assert out.split()[:3] == ["interrupted", "Interrupted", "0"], (out, err[-2000:])
     assert took < 30.0, f"took {took:.2f} s (the cluster shuts down with the process)"
 
 

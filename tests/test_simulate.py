@@ -1,5 +1,7 @@
 """simulate(), Result and failures during a run."""
 
+import math
+
 import numpy as np
 import polars as pl
 import pytest
@@ -144,3 +146,66 @@ def test_to_parquet_round_trip(tmp_path):
     path = tmp_path / "t.parquet"
     r.to_parquet(path)
     assert pl.read_parquet(path).equals(r.table)
+
+
+def _longest_period(sc: cranepy.Scenario, t: float) -> float:
+    """The chain's longest small-oscillation period with the inputs frozen at ``t`` [s]."""
+    return float(cranepy.modes(sc, t=t)["period"].max())
+
+
+def test_residual_swing_is_null_until_the_run_can_show_it():
+    """(issue 35) The paper's drives stop at 10 s: a run to 10 s reported residual swings of 0
+    ("perfect damping"), one to 10.5 s 0.078 rad where the swing is 0.133 rad. A window after
+    the drives stop shorter than the chain's longest period is null, and summary() says why."""
+    full = cranepy.simulate(cranepy.Scenario.paper()).summary()
+    period = _longest_period(cranepy.Scenario.paper(), full["drive_end"])
+    assert 2.0 < period < 5.0
+    for t_end in (8.0, 10.0, 10.5, 10.0 + 0.99 * period):
+        r = cranepy.simulate(cranepy.Scenario.paper(t_end=t_end))
+        with pytest.warns(cranepy.MetricWarning, match="residual_theta1, residual_theta2") as caught:
+            s = r.summary()
+        assert s["residual_theta1"] is None and s["residual_theta2"] is None, (t_end, s)
+        assert s["peak_theta2"] is not None and s["energy_dissipated"] is not None
+        if t_end >= 10.0:
+            assert f"period, {period:.4f}".rstrip("0") in str(caught[0].message), caught[0].message
+            assert f"t_end ≥ {math.ceil((10.0 + period) * 1e4) / 1e4:g} s determines it" in str(caught[0].message)
+    # A window of one period (on the output grid) shows the swing: close to the full run's.
+    r = cranepy.simulate(cranepy.Scenario.paper(t_end=10.0 + math.ceil(period / 0.01) * 0.01))
+    s = r.summary()
+    assert s["residual_theta2"] == pytest.approx(full["residual_theta2"], rel=0.02)
+    # The rule is in the metric's description.
+    described = cranepy.metrics(cranepy.Scenario.paper()).filter(pl.col("name") == "residual_theta2")
+    assert "longest small-oscillation period" in described["description"][0]
+
+
+def test_stats_events_is_the_events_tables_length():
+    """(issue 35) stats['events'] was 112 for the paper's 88 events: the integrator's stops at
+    located zeros of the event functions (the kinks among them), now stats['event_stops']."""
+    for sc in (cranepy.Scenario.paper(), cranepy.Scenario.paper(t_end=12.0, friction=False)):
+        r = cranepy.simulate(sc)
+        assert r.stats["events"] == r.events.height
+        assert "event_stops" in r.stats
+    r = cranepy.simulate(cranepy.Scenario.paper())
+    # Every located mode change is a stop; those decided at t = 0 or at a breakpoint are not.
+    located = r.events.filter(pl.col("t") > 0).height
+    assert r.stats["event_stops"] >= located - r.stats["breakpoints"]
+
+
+def test_a_failed_runs_partial_carries_its_stats_and_summary():
+    """(issue 35) The partial Result of a failed run had every stats counter at 0 and an empty
+    summary(): it has the work done up to the failure, and the metrics of its rows (the residual
+    swing null: the run failed before the drives stopped)."""
+    sc = cranepy.Scenario.paper(rtol=1e-15, atol=1e-300, min_step=1e-6)
+    with pytest.raises(IntegrationError) as info:
+        cranepy.simulate(sc)
+    partial = info.value.partial
+    assert partial.stats["steps"] > 0 and partial.stats["rhs_evals"] > partial.stats["steps"]
+    assert partial.stats["events"] == partial.events.height
+    with pytest.warns(cranepy.MetricWarning, match="before the drives stop"):
+        s = partial.summary()
+    assert list(s) == list(cranepy.metrics(sc)["name"])
+    t = partial.table
+    assert s["peak_theta1"] == t["theta1"].abs().max()
+    assert s["max_F_P_radial"] == t["F_P_radial"].max()
+    assert s["energy_dissipated"] == -t["W_friction"][-1]
+    assert s["residual_theta1"] is None and s["time_to_rest"] is None

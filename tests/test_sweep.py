@@ -10,8 +10,9 @@ import cranepy
 from cranepy import Scenario, ScenarioError, Trapezoid
 from cranepy.sweep import METRICS, ParameterPathError, with_parameters
 
-# Paper-like and quick: 12 s, coarse output.
-BASE = Scenario.paper(t_end=12.0, output_step=0.05)
+# Paper-like and quick: 13 s, coarse output (3 s after the drives stop: more than the chain's
+# longest period, 2.95 s, so that the residual swing is determined).
+BASE = Scenario.paper(t_end=13.0, output_step=0.05)
 
 
 def test_with_parameters_paths():
@@ -91,3 +92,20 @@ def test_dask_local_cluster_equals_local_sweep():
             assert len(client.scheduler_info()["workers"]) == 2
             remote = cranepy.sweep(BASE, grid=grid, client=client, chunk_size=2, progress=False)
     assert remote.equals(local)
+
+
+def test_residual_swing_too_short_a_window_is_null_and_warned():
+    """(issue 35) A sweep over t_end showed a residual swing of 0 for runs that end when the
+    drives stop, as if damped perfectly: null below the chain's longest period after the drives
+    stop, one warning for the sweep, and the rows determined where the window is long enough."""
+    with pytest.warns(cranepy.MetricWarning, match=r"residual_theta1, residual_theta2: null in 2 of 3 rows") as w:
+        f = cranepy.sweep(BASE, grid={"t_end": [10.0, 10.5, 13.0]}, progress=False)
+    assert len([x for x in w if issubclass(x.category, cranepy.MetricWarning)]) == 1
+    assert f["residual_theta2"].to_list()[:2] == [None, None]
+    assert f["residual_theta2"][2] == cranepy.simulate(BASE).summary()["residual_theta2"]
+    assert f["error"].null_count() == 3
+    # A sweep that keeps other metrics only says nothing.
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", cranepy.MetricWarning)
+        cranepy.sweep(BASE, grid={"t_end": [10.0]}, metrics=["peak_theta2"], progress=False)

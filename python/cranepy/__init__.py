@@ -18,7 +18,7 @@ from . import shaping  # noqa: F401  (cranepy.shaping: input shapers)
 from . import tomlio as _tomlio  # noqa: F401
 from ._engine import __version__
 from .control import Simulator, State
-from .exceptions import CraneError, IntegrationError, InternalError, Interrupted, ScenarioError
+from .exceptions import CraneError, IntegrationError, InternalError, Interrupted, MetricWarning, ScenarioError
 from .fit import CorrelationWarning, FitResult, fit
 from .results import Result, columns, info, metrics, modes, simulate
 from .scenario import Body, Constant, Friction, Joint, Linear, Scenario, Servo, Tabulated, Trapezoid, Wind
@@ -39,6 +39,7 @@ __all__ = [
     "Interrupted",
     "Joint",
     "Linear",
+    "MetricWarning",
     "Result",
     "Scenario",
     "ScenarioError",

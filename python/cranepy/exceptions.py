@@ -23,7 +23,8 @@ class ScenarioError(CraneError, ValueError):
 class IntegrationError(CraneError, RuntimeError):
     """A run failed part-way. ``time`` is where [s], ``cause`` a short code
     (``step_size_too_small``, ``friction_loop``, ``non_finite``, ``singular_mass_matrix``,
-    ``event_storm``, ``step_limit``), and ``partial`` the :class:`cranepy.Result` up to there."""
+    ``event_storm``, ``step_limit``), and ``partial`` the :class:`cranepy.Result` up to there
+    (its table, events, stats and summary)."""
 
     def __init__(self, message: str, time: float | None = None, cause: str | None = None,
                  state: dict[str, float] | None = None, partial_data: Any = None) -> None:
@@ -37,6 +38,12 @@ class IntegrationError(CraneError, RuntimeError):
         self.partial: Any = None
 
 
+class MetricWarning(UserWarning):
+    """A summary metric is null because the run does not determine it, for a reason the user
+    can act on: a residual swing whose run ends before, or too soon after, the drives stop (the
+    message names the metrics, the window and the t_end that determines them)."""
+
+
 class InternalError(CraneError, RuntimeError):
     """The engine hit an internal error (a bug, not bad input): please report it with the
     scenario. No Rust panic reaches Python as anything else."""
@@ -45,7 +52,10 @@ class InternalError(CraneError, RuntimeError):
 class Interrupted(KeyboardInterrupt):
     """Ctrl-C (SIGINT) stopped a run or a sweep. A ``KeyboardInterrupt``, so that
     ``except KeyboardInterrupt`` and the interpreter treat it as one; ``time`` is where the run
-    was [s] and ``partial`` the :class:`cranepy.Result` up to there (None for a sweep)."""
+    was [s] (None for a sweep) and ``partial`` the results so far: for a run the
+    :class:`cranepy.Result` up to there (its table, events, stats and summary); for a sweep its
+    frame of the rows finished (run to their end or failed), in input order, as the whole sweep
+    would have given them (with ``tables=True`` the pair of that frame and its Results)."""
 
     def __init__(self, message: str = "interrupted", time: float | None = None, cause: str | None = None,
                  state: dict[str, float] | None = None, partial_data: Any = None) -> None:
@@ -55,4 +65,4 @@ class Interrupted(KeyboardInterrupt):
         self.partial: Any = None
 
 
-__all__ = ["CraneError", "IntegrationError", "InternalError", "Interrupted", "ScenarioError"]
+__all__ = ["CraneError", "IntegrationError", "InternalError", "Interrupted", "MetricWarning", "ScenarioError"]

@@ -1,7 +1,8 @@
 """Running a scenario and what comes back.
 
 :func:`simulate` runs the engine; :class:`Result` holds the output grid as a polars DataFrame
-(``table``), the mode changes (``events``) and the solver's work counters (``stats``).
+(``table``), the mode changes (``events``), the solver's work counters (``stats``) and the
+run's key figures (:meth:`Result.summary`).
 
 The columns of any scenario's table, with units and descriptions, come from the engine:
 :func:`columns` (``cranepy.columns(scenario)``). For the crane (SI units, angles in radians):
@@ -37,6 +38,7 @@ from __future__ import annotations
 import functools
 import math
 import sys
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -46,7 +48,7 @@ import numpy as np
 import polars as pl
 
 from . import _engine
-from .exceptions import IntegrationError, InternalError, Interrupted, ScenarioError
+from .exceptions import IntegrationError, InternalError, Interrupted, MetricWarning, ScenarioError
 from .scenario import Scenario
 
 MODES = ("stick", "slip+", "slip-")
@@ -65,8 +67,17 @@ class Result:
     scenario: Scenario
     table: pl.DataFrame
     events: pl.DataFrame
+    #: The work counters: ``steps``, ``rejected`` (steps), ``rhs_evals`` (evaluations of the
+    #: equations of motion), ``events`` (the events table's length: the mode changes),
+    #: ``event_stops`` (steps that ended at a located zero of an event function: the mode changes
+    #: located in time, not those decided at t = 0 or at a drive breakpoint, and the friction
+    #: moments' kinks, which change no mode), ``event_evals`` (evaluations of the event
+    #: functions), ``breakpoints`` (drive breakpoints landed on). A partial Result's count the
+    #: work up to where the run stopped.
     stats: dict[str, int] = field(default_factory=dict)
     summary_data: dict[str, Any] = field(default_factory=dict, repr=False)
+    #: Why metrics of ``summary_data`` are null where the user can act (metric name: reason).
+    summary_notes: dict[str, str] = field(default_factory=dict, repr=False)
 
     def __repr__(self) -> str:
         t = self.table["t"]
@@ -77,10 +88,17 @@ class Result:
         """Key figures of the run (SI units), computed by the engine (the metrics of
         :func:`cranepy.sweep`, listed in :data:`cranepy.sweep.METRICS`): per joint the peak
         swing max|θ| [rad] and the residual swing (half the peak-to-peak range of θ once the
-        drive has stopped) [rad]; ``drive_end`` [s]; ``time_to_rest`` [s] (the last mode change when every joint
-        with friction is stuck at the end; None when the chain still moves at t_end or no joint has friction);
-        ``energy_dissipated`` −W_friction [J]; the largest reactions [N] and friction moments [N·m]. Names,
-        units and descriptions: :func:`cranepy.metrics`."""
+        drive has stopped) [rad]; ``drive_end`` [s]; ``time_to_rest`` [s]; ``energy_dissipated``
+        −W_friction [J]; the largest reactions [N] and friction moments [N·m]. Names, units,
+        descriptions and the rules for null: :func:`cranepy.metrics`.
+
+        A metric the run does not determine is None: ``time_to_rest`` while the chain may still
+        move; the residual swing when the run ends before the drives stop or covers less than
+        the chain's longest small-oscillation period after they stop (it warns then, with a
+        :class:`cranepy.MetricWarning` that says which t_end determines it). A partial Result
+        (``IntegrationError.partial``, ``Interrupted.partial``) has the metrics of its rows by
+        the same rules."""
+        _warn_notes(self.summary_notes, stacklevel=3)
         return dict(self.summary_data)
 
     def to_parquet(self, path: str | Path) -> None:
@@ -123,6 +141,16 @@ class Result:
         return (f"<div><b>cranepy.Result</b>: {len(sc.bodies)} bodies, joints {', '.join(sc.joints)}"
                 + _html_table(rows) + "<details><summary>summary (SI units)</summary>" + _html_table(summary)
                 + "</details>" + _angles_png(self) + "</div>")
+
+
+def _warn_notes(notes: dict[str, str], stacklevel: int, rows: str = "") -> None:
+    """One :class:`MetricWarning` per reason in ``notes`` (metric: why it is null), naming its
+    metrics (``rows``: where, in a sweep)."""
+    by_reason: dict[str, list[str]] = {}
+    for name, why in notes.items():
+        by_reason.setdefault(why, []).append(name)
+    for why, names in by_reason.items():
+        warnings.warn(f"{', '.join(names)}: null{rows}: {why}", MetricWarning, stacklevel=stacklevel)
 
 
 def _html_table(rows: list[tuple[str, str]]) -> str:
@@ -330,7 +358,7 @@ def _to_result(scenario: Scenario, raw: dict[str, Any]) -> Result:
             gathered.slice(start + n_events, n_events).alias("to"),
         ])
     return Result(scenario=scenario, table=table, events=events, stats=dict(raw["stats"]),
-                  summary_data=dict(raw.get("summary", {})))
+                  summary_data=dict(raw.get("summary", {})), summary_notes=dict(raw.get("summary_notes", [])))
 
 
 #: The run with a controller in the loop (:func:`cranepy.control.run_controlled`), set by
@@ -347,8 +375,9 @@ def set_controlled_run(run: Callable[[Scenario, Any, Any], Result]) -> None:
 def simulate(scenario: Scenario, progress: bool | None = None, *, controller: Any = None,
              control_period: float | None = None) -> Result:
     """Run ``scenario``. Raises :class:`~cranepy.ScenarioError` for bad input and
-    :class:`~cranepy.IntegrationError` (with ``.partial``, the results up to the failure)
-    when the run cannot be completed.
+    :class:`~cranepy.IntegrationError` (with ``.partial``, the results up to the failure: table,
+    events, stats and summary) when the run cannot be completed; on Ctrl-C
+    :class:`~cranepy.Interrupted` (a ``KeyboardInterrupt``) with the same ``.partial``.
 
     ``progress``: show a progress bar (tqdm, on standard error) for runs that take longer than
     a second; default: only when standard error is a terminal.

@@ -24,8 +24,8 @@ from typing import Any, Literal, Protocol, cast, overload
 import polars as pl
 
 from . import _engine
-from .exceptions import CraneError, ScenarioError
-from .results import _to_result
+from .exceptions import CraneError, Interrupted, ScenarioError
+from .results import _to_result, _warn_notes
 from .results import metrics as metrics_of
 from .scenario import FRICTION_FIELDS, Joint, Scenario, canonical_path
 
@@ -33,9 +33,10 @@ METRICS: tuple[str, ...] = tuple(metrics_of(Scenario())["name"])
 """Summary metrics of the crane (SI units), as the engine names them (any scenario's, with
 units and descriptions: :func:`cranepy.metrics`): ``drive_end`` [s] (when the drive inputs
 stop changing), ``peak_theta*`` max|θ| [rad], ``residual_theta*`` half the peak-to-peak range
-of θ after the drive stops [rad], ``time_to_rest`` [s] (null if the chain is still moving at
-t_end, or without friction), ``energy_dissipated`` −W_friction [J], largest radial and |axial|
-reactions [N], largest |friction moment| [N·m]."""
+of θ after the drive stops [rad] (null if the run covers less than the chain's longest
+small-oscillation period after the drives stop), ``time_to_rest`` [s] (null if the chain may
+still move at t_end, or without friction), ``energy_dissipated`` −W_friction [J], largest
+radial and |axial| reactions [N], largest |friction moment| [N·m]."""
 
 class ParameterPathError(ScenarioError):
     """A sweep parameter path that does not lead to a Scenario field."""
@@ -155,7 +156,13 @@ def _sweep(
       it failed) as the second element of a tuple; without it, workers keep summaries only.
 
     A scenario that is invalid or fails part-way gives a row with its ``error`` and null
-    metrics; the sweep goes on.
+    metrics; the sweep goes on. A metric a run does not determine is null (see
+    :meth:`cranepy.Result.summary`); kept metrics left null for a reason the user can act on (a
+    residual swing's window too short) give one :class:`cranepy.MetricWarning` for the sweep.
+
+    Ctrl-C stops the sweep at once (locally or on Dask) with :class:`cranepy.Interrupted`,
+    whose ``partial`` is the frame of the rows finished (run to their end, or failed), in input
+    order, as the whole sweep would have given them; with ``tables`` the pair (frame, Results).
     """
     if (grid is None) == (scenarios is None):
         raise ValueError("sweep: give exactly one of grid= or scenarios=")
@@ -213,10 +220,27 @@ def _sweep(
         raise ValueError(f"sweep: unknown metrics {unknown}; available: {', '.join(available)}")
     if progress is None:
         progress = sys.stderr.isatty()
-    raw = _dispatch(jsons, workers, tables, progress, client, chunk_size)
+    try:
+        raw = _dispatch(jsons, workers, tables, progress, client, chunk_size)
+    except Interrupted as e:
+        # The rows finished go with the exception; a scenario not run to its end has none.
+        if isinstance(e.partial_data, list) and len(e.partial_data) == len(jsons):
+            for i, r in zip(index, e.partial_data):
+                prepared[i] = None if r.get("interrupted") else r
+            finished = [i for i, r in enumerate(prepared) if r is not None]
+            e.partial = _frame([param_rows[i] for i in finished], [built[i] for i in finished],
+                               [prepared[i] for i in finished], keep, tables, warn=False)
+        raise
     for i, r in zip(index, raw):
         prepared[i] = r
+    return _frame(param_rows, built, prepared, keep, tables, warn=True)
 
+
+def _frame(param_rows: list[dict[str, Any]], built: Sequence[Scenario | ScenarioError],
+           prepared: Sequence[dict[str, Any] | None], keep: list[str], tables: bool,
+           warn: bool) -> pl.DataFrame | tuple[pl.DataFrame, list[Any]]:
+    """The sweep's frame (and Results, with ``tables``) of these rows, their parameters, the
+    scenarios built and the engine's answers; ``warn``: once per reason for null metrics."""
     cols: dict[str, list[Any]] = {}
     for row in param_rows:
         for k in row:
@@ -229,14 +253,33 @@ def _sweep(
     cols["error"] = [r.get("error") for r in done]
     frame = pl.DataFrame(cols, schema_overrides={m: pl.Float64 for m in keep} | {"error": pl.String},
                          strict=False)
+    if warn:
+        _warn_null_metrics(done, keep)
     if not tables:
         return frame
     results = [
-        _to_result(sc, {**r["data"], "summary": r.get("summary", {})})
+        _to_result(sc, {**r["data"], "summary": r.get("summary", {}), "summary_notes": r.get("summary_notes", [])})
         if isinstance(sc, Scenario) and r is not None and "data" in r else None
         for sc, r in zip(built, prepared)
     ]
     return frame, results
+
+
+def _warn_null_metrics(rows: list[dict[str, Any]], keep: list[str]) -> None:
+    """One :class:`~cranepy.MetricWarning` per kind of reason the engine gave for kept metrics
+    left null (a residual swing's window too short), with how many rows and the first reason."""
+    first: dict[tuple[str, ...], tuple[int, str]] = {}
+    counts: dict[tuple[str, ...], int] = {}
+    for i, r in enumerate(rows):
+        notes = {m: why for m, why in r.get("summary_notes", []) if m in keep}
+        if notes:
+            names = tuple(notes)
+            counts[names] = counts.get(names, 0) + 1
+            first.setdefault(names, (i, next(iter(notes.values()))))
+    for names, n in counts.items():
+        i, why = first[names]
+        _warn_notes({m: why for m in names}, stacklevel=4,
+                    rows=f" in {n} of {len(rows)} rows (row {i}" + (", and others like it)" if n > 1 else ")"))
 
 
 def _build(base: Scenario, params: Mapping[str, Any]) -> Scenario | ScenarioError:
@@ -291,9 +334,20 @@ def _dispatch_dask(jsons: list[str], workers: int | None, tables: bool, client: 
                 bar.update(len(chunks[futures.index(fut)]))
         parts = client.gather(futures)
     except KeyboardInterrupt:
-        # Ctrl-C: the cluster drops the chunks still queued (a chunk being run finishes).
+        # Ctrl-C: the cluster drops the chunks not finished (a chunk being run finishes); the
+        # finished ones' rows go with the exception, as a local sweep's do.
+        client.cancel([f for f in futures if f.status != "finished"])
+        rows: list[dict[str, Any]] = []
+        for chunk, fut in zip(chunks, futures):
+            part = None
+            if fut.status == "finished":
+                try:
+                    part = fut.result(timeout=5)
+                except Exception:  # noqa: BLE001 - a chunk that cannot be fetched is not finished
+                    part = None
+            rows += part if part is not None else [{"interrupted": True}] * len(chunk)
         client.cancel(futures)
-        raise
+        raise Interrupted("sweep interrupted", partial_data=rows) from None
     return [r for part in parts for r in part]
 
 

@@ -491,13 +491,14 @@ impl<'a> Stepper<'a> {
         let dof = chain.dof();
         let mut y: Vec<f64> = q0.iter().chain(qd0).copied().collect();
         y.resize(Hybrid::state_len(&chain), 0.0);
-        let summary_only = settings.summary_only;
+        // A summary-only run samples the columns its metrics read.
+        let read = settings.summary_only.then(|| crate::summary::reads(&chain));
         let sampler = Sampler::new(
             &chain,
             row_count(settings),
             settings.output_step,
             settings.output_times.clone(),
-            |q| !summary_only || crate::summary::reads(q),
+            |q| read.as_ref().map_or(true, |r| r.contains(&q)),
         );
         let stops = chain.breakpoints(0.0, settings.t_end);
         let servos = servo_drives(&chain);
@@ -715,14 +716,15 @@ impl<'a> Stepper<'a> {
         }
     }
 
-    /// The failure `error` with the results up to it.
+    /// The failure `error` with the results up to it (the rows, the events and the work so
+    /// far).
     pub fn fail(self, error: SimError) -> Failure {
         Failure {
             error,
             partial: Output {
                 table: self.sampler.table,
                 events: self.events,
-                stats: Stats::default(),
+                stats: self.it.stats,
                 breakpoints: self.breakpoints_hit,
             },
             state: (self.last_t, self.last_y),

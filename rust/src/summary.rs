@@ -1,43 +1,25 @@
 //! Key figures of a run (what a sweep keeps of each scenario): peak and residual swing, time
 //! to rest, energy dissipated, largest reactions and friction moments.
 //!
-//! The metrics are data too: [`metrics`] lists name, unit and description of each for a chain
-//! (per free joint they take the names of its columns: `peak_theta1`, `max_F_Omega_radial`,
-//! `max_abs_M_f1`), and [`Summary::values`] gives their values in that order.
+//! Every metric is one entry of [`TABLE`]: for which items it is defined (the run, each free
+//! joint, each source), its name and description (per joint they take the names of its
+//! columns: `peak_theta1`, `max_F_Omega_radial`, `max_abs_M_f1`), its unit, which chains have
+//! it, and how its value comes from the run. The listing ([`metrics`], [`metric_names`]), the
+//! values ([`summarize`]) and the columns a summary-only run samples ([`reads`]) all walk that
+//! table: a new metric is one entry, in one place.
+//!
+//! A metric the run does not determine is null (`None`), never a number that looks like one:
+//! `time_to_rest` while the chain may still move, the residual swing when the rows after the
+//! drives stop are too few to show it (see [`residual_window`]). The same rules make the summary
+//! of a run that stopped part-way (an error, Ctrl-C): its metrics are those of the rows it
+//! made, and what those rows cannot tell is null.
+
+use std::cell::{OnceCell, RefCell};
+use std::ops::Range;
 
 use crate::model::Chain;
-use crate::output::{Columns, Quantity};
-use crate::simulate::Output;
-
-/// Summary of one run (SI units). Joint quantities are per free joint, in order.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Summary {
-    /// Time after which every drive input is constant [s] (0 if none moves).
-    pub drive_end: f64,
-    /// max |θ_k| over the run [rad].
-    pub peak_swing: Vec<f64>,
-    /// Half the peak-to-peak range of θ_k over the rows at or after `drive_end` [rad]: the
-    /// amplitude of the swing left once the drive has stopped.
-    pub residual_swing: Vec<f64>,
-    /// When the chain came to rest for good: the last mode change, if every frictional joint
-    /// is stuck on the last row; `None` otherwise (still moving at t_end, or no joint has
-    /// friction).
-    pub time_to_rest: Option<f64>,
-    /// Energy dissipated by friction, −W_friction(t_end) [J].
-    pub energy_dissipated: f64,
-    /// Largest radial reaction |R⊥| per free joint [N].
-    pub max_radial: Vec<f64>,
-    /// Largest |axial reaction| per free joint [N].
-    pub max_axial: Vec<f64>,
-    /// Largest |friction moment| per free joint [N·m].
-    pub max_friction_moment: Vec<f64>,
-    /// With link brakes: the energy they dissipated, −W_brake(t_end) [J], and the largest
-    /// brake moment used per free joint [N·m].
-    pub brake: Option<(f64, Vec<f64>)>,
-    /// Per source: its work at t_end, W_s(t_end) [J] (reported as the energy it dissipated,
-    /// −W_s, for a dissipative source such as damping).
-    pub source_work: Vec<f64>,
-}
+use crate::output::{Columns, Quantity, Table};
+use crate::simulate::{Event, Output};
 
 /// One summary metric: name, unit, description.
 #[derive(Debug, Clone, PartialEq)]
@@ -50,234 +32,477 @@ pub struct Metric {
     pub description: String,
 }
 
+/// The key figures of a run: one value per metric of [`metrics`], in order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Summary {
+    /// The metrics' names ([`metric_names`]).
+    pub names: Vec<String>,
+    /// Their values (SI units); `None`: null, the run does not determine it.
+    pub values: Vec<Option<f64>>,
+    /// Why metrics a user would expect were null (a residual swing's window too short): the
+    /// metric's name and the reason, a sentence (the Python package warns with them).
+    pub notes: Vec<(String, String)>,
+}
+
+impl Summary {
+    /// The value of metric `name`: `None` if there is no such metric, `Some(None)` if null.
+    pub fn get(&self, name: &str) -> Option<Option<f64>> {
+        let i = self.names.iter().position(|n| n == name)?;
+        Some(self.values[i])
+    }
+}
+
+/// For which items a metric is defined.
+#[derive(Clone, Copy)]
+enum Per {
+    /// One for the run.
+    Run,
+    /// One per free joint k; its label is the name of the column of this quantity of k.
+    Joint(fn(usize) -> Quantity),
+    /// One per source of the chain; its label is the source's name.
+    Source,
+}
+
+/// Of item `k` (0 for [`Per::Run`]) with label `label`: a name or a description.
+type Text = fn(&Chain, usize, &str) -> String;
+
+/// One metric, defined once.
+struct Def {
+    /// Its items.
+    per: Per,
+    /// SI unit.
+    unit: &'static str,
+    /// Name of item k.
+    name: Text,
+    /// Description of item k (written only for the listing, [`metrics`]).
+    describe: Text,
+    /// Whether the chain has it, for item k.
+    has: fn(&Chain, usize) -> bool,
+    /// Its value for item k, from the run (`None`: null). It reads the table only through
+    /// [`Run::col`], and reads every column it may need before it decides anything (so that
+    /// [`reads`], which evaluates it on a run without rows, finds them).
+    value: fn(&Run<'_>, usize) -> Option<f64>,
+}
+
+fn always(_: &Chain, _: usize) -> bool {
+    true
+}
+
+fn brakes(chain: &Chain, _: usize) -> bool {
+    chain.has_brake()
+}
+
+/// Whether source `s` only takes energy out: its metric is then the energy it dissipated.
+fn dissipative(chain: &Chain, s: usize) -> bool {
+    chain.sources.iter().nth(s).is_some_and(|x| x.dissipative())
+}
+
+/// max |x| over the rows, `None` without rows.
+fn max_abs(x: &[f64]) -> Option<f64> {
+    (!x.is_empty()).then(|| x.iter().fold(0.0_f64, |m, v| m.max(v.abs())))
+}
+
+/// The largest value over the rows, `None` without rows.
+fn max(x: &[f64]) -> Option<f64> {
+    (!x.is_empty()).then(|| x.iter().fold(f64::NEG_INFINITY, |m, v| m.max(*v)))
+}
+
+/// The summary metrics, in order: the only place a metric is defined.
+const TABLE: &[Def] = &[
+    Def {
+        per: Per::Run,
+        unit: "s",
+        name: |_, _, _| "drive_end".into(),
+        describe: |_, _, _| "time after which every drive input is constant (0 if none moves)".into(),
+        has: always,
+        value: |r, _| Some(r.drive_end),
+    },
+    Def {
+        per: Per::Joint(Quantity::Angle),
+        unit: "rad",
+        name: |_, _, c| format!("peak_{c}"),
+        describe: |_, _, c| format!("max |{c}| over the rows of the run"),
+        has: always,
+        value: |r, k| max_abs(r.col(Quantity::Angle(k))),
+    },
+    Def {
+        per: Per::Joint(Quantity::Angle),
+        unit: "rad",
+        name: |_, _, c| format!("residual_{c}"),
+        describe: |_, _, c| {
+            format!(
+                "half the peak-to-peak range of {c} over the rows at or after drive_end: the \
+                 amplitude of the swing left once the drives have stopped. Null when the run \
+                 ends before drive_end, or when those rows span less than the chain's longest \
+                 small-oscillation period (inputs frozen at drive_end, friction off; \
+                 `cranepy.modes(scenario, t=drive_end)`): a shorter window need not contain \
+                 the swing's extremes, and would understate it (0 for a window of one row)"
+            )
+        },
+        has: always,
+        value: |r, k| {
+            let theta = r.col(Quantity::Angle(k));
+            let rows = r.residual_rows()?;
+            let after = theta.get(rows)?;
+            let (lo, hi) = after
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+                    (lo.min(v), hi.max(v))
+                });
+            (!after.is_empty()).then(|| 0.5 * (hi - lo))
+        },
+    },
+    Def {
+        per: Per::Run,
+        unit: "s",
+        name: |_, _, _| "time_to_rest".into(),
+        describe: |_, _, _| {
+            "when the chain came to rest for good: the last mode change (or drive_end, if \
+             later), when every joint with friction is stuck on the last row and the drives \
+             have stopped by then; null otherwise (the chain may still move: it does at the \
+             last row, or a drive still moves it), and null if no joint has friction"
+                .into()
+        },
+        has: always,
+        value: |r, _| {
+            let free = r.chain.free_joints();
+            let frictional: Vec<usize> = (0..free.len())
+                .filter(|&k| r.chain.joints[free[k]].friction.is_some())
+                .collect();
+            let stuck = frictional
+                .iter()
+                .filter(|&&k| r.col(Quantity::Mode(k)).last() == Some(&0.0))
+                .count();
+            let t_last = r.t_last()?;
+            let at_rest = !frictional.is_empty()
+                && stuck == frictional.len()
+                && t_last >= r.drive_end;
+            at_rest.then(|| r.events.last().map_or(0.0, |e| e.t).max(r.drive_end))
+        },
+    },
+    Def {
+        per: Per::Run,
+        unit: "J",
+        name: |_, _, _| "energy_dissipated".into(),
+        describe: |_, _, _| {
+            "energy dissipated by joint friction, −W_friction on the last row (t_end)".into()
+        },
+        has: always,
+        value: |r, _| r.col(Quantity::FrictionWork).last().map(|w| -w),
+    },
+    Def {
+        per: Per::Joint(Quantity::RadialForce),
+        unit: "N",
+        name: |_, _, c| format!("max_{c}"),
+        describe: |_, _, c| format!("largest {c} over the rows"),
+        has: always,
+        value: |r, k| max(r.col(Quantity::RadialForce(k))),
+    },
+    Def {
+        per: Per::Joint(Quantity::AxialForce),
+        unit: "N",
+        name: |_, _, c| format!("max_abs_{c}"),
+        describe: |_, _, c| format!("largest |{c}| over the rows"),
+        has: always,
+        value: |r, k| max_abs(r.col(Quantity::AxialForce(k))),
+    },
+    Def {
+        per: Per::Joint(Quantity::FrictionMoment),
+        unit: "N·m",
+        name: |_, _, c| format!("max_abs_{c}"),
+        describe: |_, _, c| format!("largest |{c}| over the rows"),
+        has: always,
+        value: |r, k| max_abs(r.col(Quantity::FrictionMoment(k))),
+    },
+    Def {
+        per: Per::Run,
+        unit: "J",
+        name: |_, _, _| "energy_brake".into(),
+        describe: |_, _, _| {
+            "energy dissipated by the link brakes, −W_brake on the last row (part of \
+             energy_dissipated)"
+                .into()
+        },
+        has: brakes,
+        value: |r, _| r.col(Quantity::BrakeWork).last().map(|w| -w),
+    },
+    Def {
+        per: Per::Joint(Quantity::BrakeMoment),
+        unit: "N·m",
+        name: |_, _, c| format!("max_{c}"),
+        describe: |_, _, c| format!("largest brake moment used, {c}, over the rows"),
+        has: brakes,
+        value: |r, k| max_abs(r.col(Quantity::BrakeMoment(k))),
+    },
+    Def {
+        per: Per::Source,
+        unit: "J",
+        name: |chain, s, n| {
+            if dissipative(chain, s) {
+                format!("energy_{n}")
+            } else {
+                format!("work_{n}")
+            }
+        },
+        describe: |chain, s, n| {
+            if dissipative(chain, s) {
+                format!("energy dissipated by {n}, −W_{n} on the last row")
+            } else {
+                format!("work of {n} on the chain, W_{n} on the last row")
+            }
+        },
+        has: always,
+        value: |r, s| {
+            let w = r.col(Quantity::SourceWork(s)).last().copied()?;
+            Some(if dissipative(r.chain, s) {
+                -w
+            } else {
+                w
+            })
+        },
+    },
+];
+
+/// Each metric of `chain`, in order: its definition, its item and its item's label.
+fn items<'c>(chain: &'c Chain, columns: &'c Columns) -> impl Iterator<Item = (&'static Def, usize, String)> + 'c {
+    let label = move |q: Quantity| {
+        columns
+            .index(q)
+            .and_then(|i| columns.iter().nth(i))
+            .map_or_else(String::new, |c| c.name.clone())
+    };
+    TABLE.iter().flat_map(move |def| {
+        let labels: Vec<(usize, String)> = match def.per {
+            Per::Run => vec![(0, String::new())],
+            Per::Joint(q) => (0..chain.dof()).map(|k| (k, label(q(k)))).collect(),
+            Per::Source => chain
+                .sources
+                .iter()
+                .enumerate()
+                .map(|(s, source)| (s, source.name().to_string()))
+                .collect(),
+        };
+        labels
+            .into_iter()
+            .filter(move |(k, _)| (def.has)(chain, *k))
+            .map(move |(k, l)| (def, k, l))
+    })
+}
+
 /// The metrics of a run of `chain`, in the order of [`Summary::values`].
 pub fn metrics(chain: &Chain) -> Vec<Metric> {
-    metrics_with(chain, true)
+    let columns = Columns::new(chain);
+    items(chain, &columns)
+        .map(|(def, k, l)| Metric {
+            name: (def.name)(chain, k, &l),
+            unit: def.unit,
+            description: (def.describe)(chain, k, &l),
+        })
+        .collect()
 }
 
 /// The metrics' names alone, in the order of [`Summary::values`] (what a run's summary needs;
 /// [`metrics`] also writes the descriptions).
 pub fn metric_names(chain: &Chain) -> Vec<String> {
-    metrics_with(chain, false)
-        .into_iter()
-        .map(|m| m.name)
+    let columns = Columns::new(chain);
+    items(chain, &columns)
+        .map(|(def, k, l)| (def.name)(chain, k, &l))
         .collect()
 }
 
-fn metrics_with(chain: &Chain, describe: bool) -> Vec<Metric> {
-    let columns = Columns::new(chain);
-    let name = |q: Quantity| {
-        columns
-            .index(q)
-            .map(|i| {
-                columns
-                    .iter()
-                    .nth(i)
-                    .map_or("", |c| c.name.as_str())
-                    .to_string()
-            })
-            .unwrap_or_default()
-    };
-    let m = |name: String, unit, description: &dyn Fn() -> String| Metric {
-        name,
-        unit,
-        description: crate::output::written_if(describe, description),
-    };
-    let dof = chain.dof();
-    let mut out = vec![m("drive_end".into(), "s", &|| {
-        "time after which every drive input is constant (0 if none moves)".into()
-    })];
-    for k in 0..dof {
-        let c = name(Quantity::Angle(k));
-        out.push(m(format!("peak_{c}"), "rad", &|| {
-            format!("max |{c}| over the run")
-        }));
-    }
-    for k in 0..dof {
-        let c = name(Quantity::Angle(k));
-        out.push(m(format!("residual_{c}"), "rad", &|| {
-            format!("half the peak-to-peak range of {c} once the drive has stopped")
-        }));
-    }
-    out.push(m("time_to_rest".into(), "s", &|| "the last mode change, when every joint with friction is stuck at the end; null if the chain still moves at t_end or no joint has friction".into()));
-    out.push(m("energy_dissipated".into(), "J", &|| {
-        "energy dissipated by joint friction, −W_friction(t_end)".into()
-    }));
-    for k in 0..dof {
-        let r = name(Quantity::RadialForce(k));
-        out.push(m(format!("max_{r}"), "N", &|| format!("largest {r}")));
-    }
-    for k in 0..dof {
-        let a = name(Quantity::AxialForce(k));
-        out.push(m(format!("max_abs_{a}"), "N", &|| format!("largest |{a}|")));
-    }
-    for k in 0..dof {
-        let f = name(Quantity::FrictionMoment(k));
-        out.push(m(format!("max_abs_{f}"), "N·m", &|| {
-            format!("largest |{f}|")
-        }));
-    }
-    if chain.has_brake() {
-        out.push(m("energy_brake".into(), "J", &|| {
-            "energy dissipated by the link brakes, −W_brake(t_end) (part of energy_dissipated)"
-                .into()
-        }));
-        for k in 0..dof {
-            let b = name(Quantity::BrakeMoment(k));
-            out.push(m(format!("max_{b}"), "N·m", &|| {
-                format!("largest brake moment used, {b}")
-            }));
+/// The run as the metrics see it.
+struct Run<'a> {
+    chain: &'a Chain,
+    columns: Columns,
+    table: &'a Table,
+    /// Whether the table has every column (else it is a summary-only one: by name).
+    full: bool,
+    events: &'a [Event],
+    drive_end: f64,
+    /// The quantities read so far, when [`reads`] asks.
+    read: Option<RefCell<Vec<Quantity>>>,
+    /// The rows of the residual swing's window, or why the run does not determine it.
+    window: OnceCell<Result<Range<usize>, String>>,
+    /// Why the metric being evaluated is null, if it says.
+    why: RefCell<Option<String>>,
+}
+
+impl<'a> Run<'a> {
+    fn new(chain: &'a Chain, table: &'a Table, events: &'a [Event]) -> Self {
+        let columns = Columns::new(chain);
+        let drive_end = chain
+            .drive_breakpoints(0.0, f64::INFINITY)
+            .last()
+            .copied()
+            .unwrap_or(0.0);
+        Run {
+            full: table.names.len() == columns.len(),
+            chain,
+            columns,
+            table,
+            events,
+            drive_end,
+            read: None,
+            window: OnceCell::new(),
+            why: RefCell::new(None),
         }
     }
-    for source in chain.sources.iter() {
-        let n = source.name();
-        out.push(if source.dissipative() {
-            m(format!("energy_{n}"), "J", &|| {
-                format!("energy dissipated by {n}, −W_{n}(t_end)")
-            })
-        } else {
-            m(format!("work_{n}"), "J", &|| {
-                format!("work of {n} on the chain, W_{n}(t_end)")
-            })
+
+    /// The column of quantity `q` (empty if the table has not got it).
+    fn col(&self, q: Quantity) -> &'a [f64] {
+        if let Some(read) = &self.read {
+            read.borrow_mut().push(q);
+        }
+        let i = self.columns.index(q);
+        if self.full {
+            return i.map_or(&[], |i| self.table.column_at(i));
+        }
+        // A summary-only table: the column by its name.
+        i.and_then(|i| self.columns.iter().nth(i))
+            .and_then(|c| self.table.column(&c.name))
+            .unwrap_or(&[])
+    }
+
+    /// The time of the last row [s] (`None` without rows).
+    fn t_last(&self) -> Option<f64> {
+        self.col(Quantity::Time).last().copied()
+    }
+
+    /// The rows of the residual swing's window ([`residual_window`]), `None` (and why) if the
+    /// run does not determine it.
+    fn residual_rows(&self) -> Option<Range<usize>> {
+        let window = self.window.get_or_init(|| {
+            let t = self.col(Quantity::Time);
+            if self.read.is_some() {
+                return Err(String::new());
+            }
+            residual_window(self.chain, t, self.drive_end)
         });
-    }
-    out
-}
-
-fn max_abs(x: &[f64]) -> f64 {
-    x.iter().fold(0.0, |m, v| m.max(v.abs()))
-}
-
-impl Summary {
-    /// The values in the order of [`metrics`] (`None`: null).
-    pub fn values(&self) -> Vec<Option<f64>> {
-        let some = |v: &[f64]| v.iter().map(|&x| Some(x)).collect::<Vec<_>>();
-        let mut out = vec![Some(self.drive_end)];
-        out.extend(some(&self.peak_swing));
-        out.extend(some(&self.residual_swing));
-        out.push(self.time_to_rest);
-        out.push(Some(self.energy_dissipated));
-        out.extend(some(&self.max_radial));
-        out.extend(some(&self.max_axial));
-        out.extend(some(&self.max_friction_moment));
-        if let Some((energy, moments)) = &self.brake {
-            out.push(Some(*energy));
-            out.extend(some(moments));
+        match window {
+            Ok(rows) => Some(rows.clone()),
+            Err(why) => {
+                *self.why.borrow_mut() = Some(why.clone());
+                None
+            }
         }
-        out.extend(some(&self.source_work));
-        out
     }
 }
 
-/// Whether [`summarize`] reads the column of quantity `q`: a run that keeps only its summary
-/// (a sweep's, [`crate::simulate::Settings::summary_only`]) samples these and no others.
-pub fn reads(q: Quantity) -> bool {
-    matches!(
-        q,
-        Quantity::Time
-            | Quantity::Angle(_)
-            | Quantity::RadialForce(_)
-            | Quantity::AxialForce(_)
-            | Quantity::FrictionMoment(_)
-            | Quantity::FrictionWork
-            | Quantity::Mode(_)
-            | Quantity::BrakeWork
-            | Quantity::BrakeMoment(_)
-            | Quantity::SourceWork(_)
+/// The rows over which the residual swing of a run with times `t` [s] is taken, those at or
+/// after `drive_end`, or why the run does not determine it (a sentence).
+///
+/// The window must span at least the chain's longest small-oscillation period with the inputs
+/// frozen at `drive_end` ([`crate::info::small_oscillations`], friction off; its modes about
+/// q = 0, [`crate::info::chain_info`], where that finds no equilibrium; modes without restoring
+/// force have no period and do not count): half the range of a swing seen for less than one
+/// of its periods can be anything from 0 to its amplitude, so a run that ends at or soon after
+/// drive_end would report a swing it has not seen (0 for a window of one row).
+pub fn residual_window(chain: &Chain, t: &[f64], drive_end: f64) -> Result<Range<usize>, String> {
+    let Some(&t_last) = t.last() else {
+        return Err("the run has no rows".into());
+    };
+    if t_last < drive_end {
+        return Err(format!(
+            "the run ends at t = {} s, before the drives stop at drive_end = {} s",
+            seconds(t_last),
+            seconds(drive_end)
+        ));
+    }
+    let Some(period) = longest_period(chain, drive_end) else {
+        return Err(format!(
+            "the chain's small-oscillation periods at drive_end = {} s could not be computed, \
+             so no window can be judged long enough",
+            seconds(drive_end)
+        ));
+    };
+    let window = t_last - drive_end;
+    if window < period {
+        return Err(format!(
+            "the run covers {} s after the drives stop (drive_end = {} s, last row at t = {} \
+             s), less than the chain's longest small-oscillation period, {} s, which the swing \
+             needs to show its range; a run to t_end ≥ {} s determines it",
+            seconds(window),
+            seconds(drive_end),
+            seconds(t_last),
+            seconds(period),
+            seconds(((drive_end + period) * 1e4).ceil() / 1e4)
+        ));
+    }
+    let first = t.partition_point(|&x| x < drive_end);
+    Ok(first..t.len())
+}
+
+/// A time for a message: at most four decimals, no trailing zeros (`0`, `0.5`, `2.9495`).
+fn seconds(t: f64) -> String {
+    let s = format!("{:.4}", t);
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" {
+        "0".into()
+    } else {
+        s.into()
+    }
+}
+
+/// The longest finite small-oscillation period [s] of `chain` with its inputs frozen at `t`
+/// (0 without a mode that has a restoring force), `None` if the modes cannot be computed.
+fn longest_period(chain: &Chain, t: f64) -> Option<f64> {
+    let periods: Vec<f64> = match crate::info::small_oscillations(chain, t, &[]) {
+        Ok(o) => o.modes.iter().map(|m| m.period).collect(),
+        Err(_) => {
+            let zeros = vec![0.0; chain.dof()];
+            crate::info::chain_info(chain, t, &zeros)
+                .ok()?
+                .modes
+                .iter()
+                .map(|m| m.period)
+                .collect()
+        }
+    };
+    Some(
+        periods
+            .into_iter()
+            .filter(|p| p.is_finite())
+            .fold(0.0, f64::max),
     )
 }
 
-/// Summarise `out`, a run of `chain` (its table has every column, or at least those that
-/// [`reads`] accepts).
-pub fn summarize(chain: &Chain, out: &Output) -> Summary {
+/// The columns [`summarize`] reads for a run of `chain`: a run that keeps only its summary (a
+/// sweep's, [`crate::simulate::Settings::summary_only`]) samples these and no others. Found by
+/// evaluating every metric of [`TABLE`] on a run without rows, which records what it reads.
+pub fn reads(chain: &Chain) -> Vec<Quantity> {
+    let table = Table::default();
+    let mut run = Run::new(chain, &table, &[]);
+    run.read = Some(RefCell::new(vec![Quantity::Time]));
     let columns = Columns::new(chain);
-    let table = &out.table;
-    let full = table.names.len() == columns.len();
-    let col = |q: Quantity| -> &[f64] {
-        debug_assert!(reads(q), "summarize reads {q:?}: add it to `reads`");
-        let i = columns.index(q);
-        if full {
-            return i.map_or(&[], |i| table.column_at(i));
+    for (def, k, _) in items(chain, &columns) {
+        (def.value)(&run, k);
+    }
+    let mut read = run.read.take().map(RefCell::into_inner).unwrap_or_default();
+    read.sort_by_key(|q| columns.index(*q));
+    read.dedup();
+    read
+}
+
+/// Summarise `out`, a run of `chain` (complete or stopped part-way; its table has every column,
+/// or at least those that [`reads`] lists).
+pub fn summarize(chain: &Chain, out: &Output) -> Summary {
+    let run = Run::new(chain, &out.table, &out.events);
+    let columns = Columns::new(chain);
+    let (mut names, mut values, mut notes) = (Vec::new(), Vec::new(), Vec::new());
+    for (def, k, l) in items(chain, &columns) {
+        let name = (def.name)(chain, k, &l);
+        let value = (def.value)(&run, k);
+        if let (None, Some(why)) = (value, run.why.take()) {
+            notes.push((name.clone(), why));
         }
-        // A summary-only table: the column by its name.
-        i.and_then(|i| columns.iter().nth(i))
-            .and_then(|c| table.column(&c.name))
-            .unwrap_or(&[])
-    };
-    let t = col(Quantity::Time);
-    let drive_end = chain
-        .drive_breakpoints(0.0, f64::INFINITY)
-        .last()
-        .copied()
-        .unwrap_or(0.0);
-    let first_after = t.iter().position(|&x| x >= drive_end).unwrap_or(t.len());
-    let mut s = Summary {
-        drive_end,
-        peak_swing: vec![],
-        residual_swing: vec![],
-        time_to_rest: None,
-        energy_dissipated: -col(Quantity::FrictionWork).last().copied().unwrap_or(0.0),
-        max_radial: vec![],
-        max_axial: vec![],
-        max_friction_moment: vec![],
-        brake: None,
-        source_work: vec![],
-    };
-    for k in 0..chain.dof() {
-        let theta = col(Quantity::Angle(k));
-        s.peak_swing.push(max_abs(theta));
-        let after = &theta[first_after.min(theta.len())..];
-        let (lo, hi) = after
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
-                (lo.min(v), hi.max(v))
-            });
-        s.residual_swing.push(if after.is_empty() {
-            0.0
-        } else {
-            0.5 * (hi - lo)
-        });
-        s.max_radial.push(
-            col(Quantity::RadialForce(k))
-                .iter()
-                .fold(0.0, |m: f64, v| m.max(*v)),
-        );
-        s.max_axial.push(max_abs(col(Quantity::AxialForce(k))));
-        s.max_friction_moment
-            .push(max_abs(col(Quantity::FrictionMoment(k))));
+        names.push(name);
+        values.push(value);
     }
-    if chain.has_brake() {
-        let energy = -col(Quantity::BrakeWork).last().copied().unwrap_or(0.0);
-        let moments = (0..chain.dof())
-            .map(|k| max_abs(col(Quantity::BrakeMoment(k))))
-            .collect();
-        s.brake = Some((energy, moments));
+    Summary {
+        names,
+        values,
+        notes,
     }
-    s.source_work = chain
-        .sources
-        .iter()
-        .enumerate()
-        .map(|(i, source)| {
-            let w = col(Quantity::SourceWork(i)).last().copied().unwrap_or(0.0);
-            if source.dissipative() {
-                -w
-            } else {
-                w
-            }
-        })
-        .collect();
-    let free = chain.free_joints();
-    let frictional: Vec<usize> = (0..free.len())
-        .filter(|&k| chain.joints[free[k]].friction.is_some())
-        .collect();
-    if !frictional.is_empty()
-        && frictional
-            .iter()
-            .all(|&k| col(Quantity::Mode(k)).last() == Some(&0.0))
-    {
-        s.time_to_rest = Some(out.events.last().map_or(0.0, |e| e.t));
-    }
-    s
 }
 
 #[cfg(test)]
@@ -304,8 +529,16 @@ mod tests {
         chain
     }
 
+    fn run(chain: &Chain, t_end: f64) -> Output {
+        let s = Settings {
+            t_end,
+            ..Settings::default()
+        };
+        simulate(chain, &[0.0, 0.0], &[0.0, 0.0], &s).unwrap()
+    }
+
     /// The run's summary keys are the listed metrics' names, in order; each listed metric says
-    /// what it is.
+    /// what it is; a name is not listed twice.
     #[test]
     fn metric_names_are_the_listed_ones() {
         let chain = braked_and_damped();
@@ -314,6 +547,64 @@ mod tests {
         assert_eq!(metric_names(&chain), names);
         assert!(listed.iter().all(|m| !m.description.is_empty()));
         assert_eq!(names[0], "drive_end");
+        let mut unique = names.clone();
+        unique.sort();
+        unique.dedup();
+        assert_eq!(unique.len(), names.len(), "{names:?}");
+        let out = run(&chain, 30.0);
+        assert_eq!(summarize(&chain, &out).names, names);
+    }
+
+    /// Each entry of the table makes one metric per item: the paper's chain (2 free joints, no
+    /// brake, no source) has 1 + 2 + 2 + 1 + 1 + 2·3 metrics; a brake adds 1 + 2, a source 1.
+    /// The names follow the columns (`peak_theta1`, `max_F_Omega_radial`, `max_abs_M_f2`).
+    #[test]
+    fn the_table_makes_one_metric_per_item() {
+        let paper = Chain::crane(CraneSpec::paper(true)).unwrap();
+        let names = metric_names(&paper);
+        assert_eq!(names.len(), 13, "{names:?}");
+        for n in [
+            "peak_theta1",
+            "residual_theta2",
+            "time_to_rest",
+            "max_F_Omega_radial",
+            "max_abs_F_P_axial",
+            "max_abs_M_f2",
+        ] {
+            assert!(names.iter().any(|m| m == n), "{n} not in {names:?}");
+        }
+        let all = metric_names(&braked_and_damped());
+        assert_eq!(all.len(), 13 + 3 + 1, "{all:?}");
+        assert_eq!(all.last().map(String::as_str), Some("energy_damping"));
+        let units: Vec<&str> = metrics(&paper).iter().map(|m| m.unit).collect();
+        assert_eq!(units[0], "s");
+        assert_eq!(&units[1..5], ["rad"; 4]);
+    }
+
+    /// What the metrics read is what a summary-only run samples: the time, the angles, the
+    /// reactions, the friction moments, the modes, the works; not the energies or the points.
+    #[test]
+    fn reads_lists_what_the_metrics_read() {
+        let chain = braked_and_damped();
+        let r = reads(&chain);
+        for q in [
+            Quantity::Time,
+            Quantity::Angle(1),
+            Quantity::RadialForce(0),
+            Quantity::AxialForce(1),
+            Quantity::FrictionMoment(0),
+            Quantity::Mode(1),
+            Quantity::FrictionWork,
+            Quantity::BrakeWork,
+            Quantity::BrakeMoment(1),
+            Quantity::SourceWork(0),
+        ] {
+            assert!(r.contains(&q), "{q:?} not in {r:?}");
+        }
+        assert!(!r.contains(&Quantity::Energy) && !r.contains(&Quantity::Rate(0)));
+        // Without a brake, no brake column.
+        let paper = Chain::crane(CraneSpec::paper(true)).unwrap();
+        assert!(!reads(&paper).contains(&Quantity::BrakeWork));
     }
 
     /// A run that samples only what the summary reads has the same summary, bit for bit, and
@@ -339,6 +630,89 @@ mod tests {
         assert_eq!(short.events, full.events);
         let (a, b) = (summarize(&chain, &full), summarize(&chain, &short));
         assert_eq!(a, b);
-        assert!(a.brake.is_some() && a.source_work.len() == 1 && a.time_to_rest.is_some());
+        // Every metric is determined here (a brake, a source, at rest before t_end).
+        assert!(a.values.iter().all(Option::is_some), "{a:?}");
+        assert!(a.notes.is_empty());
+    }
+
+    /// The paper's values against the table they come from, computed here directly.
+    #[test]
+    fn values_are_those_of_the_table() {
+        let chain = Chain::crane(CraneSpec::paper(true)).unwrap();
+        let out = run(&chain, 30.0);
+        let s = summarize(&chain, &out);
+        let col = |n: &str| out.table.column(n).unwrap();
+        let v = |n: &str| s.get(n).unwrap().unwrap();
+        assert_eq!(v("drive_end"), 10.0);
+        let theta2 = col("theta2");
+        assert_eq!(
+            v("peak_theta2"),
+            theta2.iter().fold(0.0_f64, |m, x| m.max(x.abs()))
+        );
+        let t = col("t");
+        let after: Vec<f64> = t
+            .iter()
+            .zip(theta2)
+            .filter(|(t, _)| **t >= 10.0)
+            .map(|(_, x)| *x)
+            .collect();
+        let (lo, hi) = after
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| (l.min(*x), h.max(*x)));
+        assert_eq!(v("residual_theta2"), 0.5 * (hi - lo));
+        assert_eq!(v("energy_dissipated"), -col("W_friction").last().unwrap());
+        assert_eq!(v("time_to_rest"), out.events.last().unwrap().t);
+        assert!(s.notes.is_empty());
+    }
+
+    /// The run ending when the drives stop (t_end = 10 s, the rotator's end) cannot tell the
+    /// residual swing: null (it was 0, "perfect damping"), with a note; half a second later it
+    /// is still null (it was 0.078 rad against the 0.133 rad of the full run): the window is
+    /// shorter than the chain's longest period. A window of that period or more gives the value.
+    #[test]
+    fn residual_swing_is_null_below_the_longest_period() {
+        let chain = Chain::crane(CraneSpec::paper(false)).unwrap();
+        let period = longest_period(&chain, 10.0).unwrap();
+        let modes = crate::info::small_oscillations(&chain, 10.0, &[]).unwrap();
+        assert_eq!(period, modes.modes[0].period);
+        assert!(period > 2.0 && period < 10.0, "{period}");
+        for t_end in [10.0, 10.5, 10.0 + 0.99 * period] {
+            let s = summarize(&chain, &run(&chain, t_end));
+            assert_eq!(s.get("residual_theta1"), Some(None), "t_end {t_end}");
+            assert_eq!(s.get("residual_theta2"), Some(None), "t_end {t_end}");
+            let noted: Vec<&str> = s.notes.iter().map(|(n, _)| n.as_str()).collect();
+            assert_eq!(noted, ["residual_theta1", "residual_theta2"], "{:?}", s.notes);
+            assert!(s.notes[0].1.contains("longest small-oscillation period"), "{:?}", s.notes);
+            // The rest is determined.
+            assert!(s.get("peak_theta1").unwrap().is_some());
+        }
+        let t_end = 10.0 + (period / 0.01).ceil() * 0.01;
+        let s = summarize(&chain, &run(&chain, t_end));
+        assert!(s.get("residual_theta2").unwrap().unwrap() > 0.01);
+        assert!(s.notes.is_empty());
+        // Before the drives stop: null, and said so.
+        let s = summarize(&chain, &run(&chain, 8.0));
+        assert_eq!(s.get("residual_theta2"), Some(None));
+        assert!(s.notes[0].1.contains("before the drives stop"), "{:?}", s.notes);
+    }
+
+    /// A chain whose joints never slip (brakes far stronger than any moment) is stuck on every
+    /// row, yet the drives carry it until they stop: a run that ends before drive_end does not
+    /// determine when it rests (null; it was 0), and rest comes at drive_end, not at the last
+    /// mode change (t = 0, the initial decisions).
+    #[test]
+    fn time_to_rest_needs_the_drives_stopped() {
+        let mut spec = CraneSpec::paper(true);
+        for f in spec.friction.iter_mut().flatten() {
+            f.brake_static = 1e5;
+            f.brake_kinetic = 1e5;
+        }
+        let chain = Chain::crane(spec).unwrap();
+        let moving = summarize(&chain, &run(&chain, 8.0));
+        assert_eq!(moving.get("time_to_rest"), Some(None));
+        let out = run(&chain, 15.0);
+        assert!(out.events.iter().all(|e| e.t == 0.0), "{:?}", out.events);
+        let rested = summarize(&chain, &out);
+        assert_eq!(rested.get("time_to_rest"), Some(Some(10.0)));
     }
 }

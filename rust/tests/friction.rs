@@ -851,7 +851,7 @@ fn paper_scenario_with_friction() {
     );
     // Located events: all but the two initial decisions and the breakaway at the breakpoint
     // (85), and the 27 kinks, where a slipping joint's axial force passes zero.
-    assert_eq!(out.stats.events, 85 + 27);
+    assert_eq!(out.stats.event_stops, 85 + 27);
     // Steps: 30 000 steps of the 1 ms maximum plus the extra steps that end at events and
     // breakpoints (observed 30 076, none rejected: the maximum step, not the error, limits).
     assert!(
@@ -1134,7 +1134,7 @@ fn located_kinks_keep_the_runs_to_their_tolerance() {
         );
         // `apart` checked that both have the reference's events; only the located run stopped
         // at the kinks as well.
-        assert_eq!(with.stats.events, reference.stats.events);
+        assert_eq!(with.stats.event_stops, reference.stats.event_stops);
     }
 }
 
@@ -1166,7 +1166,7 @@ fn no_kink_where_the_moment_has_none() {
             o.stats.steps,
             o.stats.rejected,
             o.stats.rhs_evals,
-            o.stats.events,
+            o.stats.event_stops,
         )
     };
     assert_eq!(work(&with), work(&without));

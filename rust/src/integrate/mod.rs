@@ -298,8 +298,11 @@ pub struct Stats {
     pub rejected: usize,
     /// Evaluations of f.
     pub rhs_evals: usize,
-    /// Events located.
-    pub events: usize,
+    /// Steps that ended at a located zero of an event function: the mode changes located in
+    /// time (not those decided at t = 0 or at a drive breakpoint, which need no search) and
+    /// the friction moments' kinks (which change no mode). Not the number of events of
+    /// [`crate::simulate::Output::events`], the mode changes.
+    pub event_stops: usize,
     /// Evaluations of the event functions.
     pub event_evals: usize,
 }
@@ -1095,7 +1098,7 @@ impl Integrator {
         // The event's own function must become positive again before it can fire.
         self.armed[index] = false;
         self.stats.steps += 1;
-        self.stats.events += 1;
+        self.stats.event_stops += 1;
         Ok(StopReason::Event { index })
     }
 }
@@ -1298,7 +1301,7 @@ mod tests {
             stats_short.rhs_evals + 14 * 6 <= stats_long.rhs_evals,
             "{stats_short:?} vs {stats_long:?}"
         );
-        assert_eq!(stats_short.events, stats_long.events);
+        assert_eq!(stats_short.event_stops, stats_long.event_stops);
         eprintln!("short steps: {stats_short:?}\nwithout: {stats_long:?}");
     }
 

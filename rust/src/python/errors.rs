@@ -102,9 +102,10 @@ pub fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
         .unwrap_or_else(|| "unknown panic".into())
 }
 
-/// `cranepy.exceptions.Interrupted` (a `KeyboardInterrupt`) without partial results.
-pub fn interrupted(py: Python<'_>, what: &str) -> PyErr {
-    match raise(py, "Interrupted", what, |_| Ok(())) {
+/// `cranepy.exceptions.Interrupted` (a `KeyboardInterrupt`) with the results so far as
+/// `partial_data` (a sweep's rows), if any.
+pub fn interrupted(py: Python<'_>, what: &str, partial: Option<Bound<'_, PyAny>>) -> PyErr {
+    match raise(py, "Interrupted", what, |kw| kw.set_item("partial_data", partial)) {
         Ok(err) | Err(err) => err,
     }
 }

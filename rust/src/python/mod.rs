@@ -18,19 +18,34 @@ use crate::model::Chain;
 use crate::output::Columns;
 use crate::scenario::ScenarioData;
 use crate::simulate::{simulate_with_progress, Control, Output};
-use crate::summary::{metric_names, metrics, summarize, Summary};
+use crate::summary::{metrics, summarize, Summary};
 
 fn prepare(py: Python<'_>, scenario_json: &str) -> PyResult<crate::scenario::Prepared> {
     let sc = ScenarioData::from_json(scenario_json).map_err(|e| errors::model_error(py, &e))?;
     sc.prepare().map_err(|e| errors::model_error(py, &e))
 }
 
-/// The summary as a flat dict, keyed by the metric names ([`metric_names`]).
-fn summary_dict<'py>(py: Python<'py>, chain: &Chain, s: &Summary) -> PyResult<Bound<'py, PyDict>> {
+/// The summary as a flat dict, keyed by the metric names (`crate::summary::metric_names`);
+/// `None` is null.
+fn summary_dict<'py>(py: Python<'py>, s: &Summary) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    for (name, v) in metric_names(chain).iter().zip(s.values()) {
+    for (name, v) in s.names.iter().zip(&s.values) {
         d.set_item(name, v)?;
     }
+    Ok(d)
+}
+
+/// The run's dict (`output_dict`) with its summary (`summary`) and the notes on the metrics it
+/// leaves null (`summary_notes`): a run's, or a partial one's.
+pub(crate) fn result_dict<'py>(
+    py: Python<'py>,
+    chain: &Chain,
+    out: Output,
+) -> PyResult<Bound<'py, PyDict>> {
+    let summary = summarize(chain, &out);
+    let d = output_dict(py, chain, out)?;
+    d.set_item("summary", summary_dict(py, &summary)?)?;
+    d.set_item("summary_notes", summary.notes)?;
     Ok(d)
 }
 
@@ -51,8 +66,24 @@ fn column_kinds(chain: &Chain) -> Vec<&'static str> {
         .collect()
 }
 
+/// `Result.stats`: the work counters. `events` is the number of events of the events table
+/// (the mode changes); `event_stops` the steps that ended at a located zero of an event
+/// function (the mode changes that needed a search, and the friction moments' kinks).
+fn stats_dict<'py>(py: Python<'py>, out: &Output) -> PyResult<Bound<'py, PyDict>> {
+    let st = PyDict::new(py);
+    st.set_item("steps", out.stats.steps)?;
+    st.set_item("rejected", out.stats.rejected)?;
+    st.set_item("rhs_evals", out.stats.rhs_evals)?;
+    st.set_item("events", out.events.len())?;
+    st.set_item("event_stops", out.stats.event_stops)?;
+    st.set_item("event_evals", out.stats.event_evals)?;
+    st.set_item("breakpoints", out.breakpoints)?;
+    Ok(st)
+}
+
 fn output_dict<'py>(py: Python<'py>, chain: &Chain, out: Output) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
+    let stats = stats_dict(py, &out)?;
     // One buffer, column after column: polars slices it without copying.
     let (names, data, capacity, rows) = out.table.into_raw();
     d.set_item("names", PyList::new(py, &names)?)?;
@@ -95,14 +126,7 @@ fn output_dict<'py>(py: Python<'py>, chain: &Chain, out: Output) -> PyResult<Bou
         out.events.iter().map(|e| e.to.label()).collect::<Vec<_>>(),
     )?;
     d.set_item("events", ev)?;
-    let st = PyDict::new(py);
-    st.set_item("steps", out.stats.steps)?;
-    st.set_item("rejected", out.stats.rejected)?;
-    st.set_item("rhs_evals", out.stats.rhs_evals)?;
-    st.set_item("events", out.stats.events)?;
-    st.set_item("event_evals", out.stats.event_evals)?;
-    st.set_item("breakpoints", out.breakpoints)?;
-    d.set_item("stats", st)?;
+    d.set_item("stats", stats)?;
     Ok(d)
 }
 
@@ -147,14 +171,9 @@ fn simulate<'py>(
     let result = result
         .map_err(|payload| errors::internal_error(py, &errors::panic_text(payload.as_ref())))?;
     match result {
-        Ok(out) => {
-            let summary = summarize(&p.chain, &out);
-            let d = output_dict(py, &p.chain, out)?;
-            d.set_item("summary", summary_dict(py, &p.chain, &summary)?)?;
-            Ok(d)
-        }
+        Ok(out) => result_dict(py, &p.chain, out),
         Err(fail) if matches!(fail.error, crate::error::SimError::Interrupted { .. }) => {
-            let partial = output_dict(py, &p.chain, fail.partial)?;
+            let partial = result_dict(py, &p.chain, fail.partial)?;
             match stopped_by {
                 Some(e) if !e.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(py) => Err(e),
                 _ => Err(errors::sim_error(
@@ -185,7 +204,7 @@ fn simulate<'py>(
                 );
                 (*t, values)
             });
-            let partial = output_dict(py, &p.chain, fail.partial)?;
+            let partial = result_dict(py, &p.chain, fail.partial)?;
             Err(errors::sim_error(
                 py,
                 &fail.error,
@@ -196,7 +215,8 @@ fn simulate<'py>(
     }
 }
 
-/// One scenario of a sweep: the summary, or the error, and the table when asked for.
+/// One scenario of a sweep: the summary, or the error, and the table when asked for; or not
+/// run to its end, the sweep interrupted.
 enum SweepItem {
     Done {
         chain: Box<Chain>,
@@ -208,6 +228,7 @@ enum SweepItem {
         message: String,
         time: Option<f64>,
     },
+    Interrupted,
 }
 
 fn sweep_one(json: &str, keep: bool, cancel: &AtomicBool) -> SweepItem {
@@ -255,6 +276,9 @@ fn sweep_one(json: &str, keep: bool, cancel: &AtomicBool) -> SweepItem {
                 output: keep.then_some(out),
             }
         }
+        Err(f) if matches!(f.error, crate::error::SimError::Interrupted { .. }) => {
+            SweepItem::Interrupted
+        }
         Err(f) => {
             let time = match f.error {
                 crate::error::SimError::Model(_) => None,
@@ -275,10 +299,12 @@ fn sweep_one(json: &str, keep: bool, cancel: &AtomicBool) -> SweepItem {
 }
 
 /// Run many scenarios (JSON) in parallel on `workers` threads (default: all cores),
-/// with the GIL released. Returns, in input order, a dict per scenario: `summary` (as in
-/// `simulate_crane`) or `error` (message) with `error_type`; `data` (the columns) when
-/// `tables` is set. Results do not depend on the number of workers: each scenario is run on
-/// its own, start to end, by one thread. `progress(done)` is called about every 0.1 s.
+/// with the GIL released. Returns, in input order, a dict per scenario ([`sweep_dicts`]):
+/// `summary` and `summary_notes` (as in `simulate`) or `error` (message) with `error_type`;
+/// `data` (the columns) when `tables` is set. Results do not depend on the number of workers:
+/// each scenario is run on its own, start to end, by one thread. `progress(done)` is called
+/// about every 0.1 s. Ctrl-C stops the sweep: `cranepy.exceptions.Interrupted` with that list
+/// as `partial_data`, `{"interrupted": True}` for each scenario not run to its end.
 #[pyfunction]
 #[pyo3(signature = (scenario_jsons, workers=None, tables=false, progress=None))]
 fn sweep<'py>(
@@ -310,11 +336,7 @@ fn sweep<'py>(
                         .par_iter()
                         .map(|j| {
                             if cancel.load(Ordering::Relaxed) {
-                                return SweepItem::Failed {
-                                    kind: "Interrupted",
-                                    message: "interrupted".into(),
-                                    time: None,
-                                };
+                                return SweepItem::Interrupted;
                             }
                             let r = sweep_one(j, tables, &cancel);
                             done.fetch_add(1, Ordering::Relaxed);
@@ -343,20 +365,26 @@ fn sweep<'py>(
             handle.join().unwrap_or_default()
         })
     });
-    if let Some(e) = stopped_by {
-        return Err(
-            if e.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(py) {
-                errors::interrupted(py, "sweep interrupted")
-            } else {
-                e
-            },
-        );
-    }
     if items.len() != scenario_jsons.len() {
         return Err(pyo3::exceptions::PyRuntimeError::new_err(
             "a sweep worker stopped unexpectedly",
         ));
     }
+    let out = sweep_dicts(py, items)?;
+    match stopped_by {
+        // Ctrl-C: the rows so far go with the exception (`{"interrupted": True}` for a scenario
+        // not run to its end).
+        Some(e) if e.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(py) => Err(
+            errors::interrupted(py, "sweep interrupted", Some(out.into_any())),
+        ),
+        Some(e) => Err(e),
+        None => Ok(out),
+    }
+}
+
+/// The sweep's answer, a dict per scenario: `summary` and `summary_notes` (and `data`, the
+/// run's table, when kept), or `error`, `error_type` and `time`, or `interrupted`.
+fn sweep_dicts(py: Python<'_>, items: Vec<SweepItem>) -> PyResult<Bound<'_, PyList>> {
     let out = PyList::empty(py);
     for item in items {
         let d = PyDict::new(py);
@@ -366,7 +394,8 @@ fn sweep<'py>(
                 summary,
                 output,
             } => {
-                d.set_item("summary", summary_dict(py, &chain, &summary)?)?;
+                d.set_item("summary", summary_dict(py, &summary)?)?;
+                d.set_item("summary_notes", summary.notes)?;
                 if let Some(o) = output {
                     d.set_item("data", output_dict(py, &chain, o)?)?;
                 }
@@ -380,6 +409,7 @@ fn sweep<'py>(
                 d.set_item("error_type", kind)?;
                 d.set_item("time", time)?;
             }
+            SweepItem::Interrupted => d.set_item("interrupted", true)?,
         }
         out.append(d)?;
     }

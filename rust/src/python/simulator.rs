@@ -8,10 +8,9 @@ use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use super::{column_kinds, errors, output_dict, prepare, summary_dict};
+use super::{column_kinds, errors, prepare, result_dict};
 use crate::error::{ModelError, SimError};
 use crate::simulate::{servo_drives, servo_of, Control, DriveRef, Stepper};
-use crate::summary::summarize;
 
 /// A run of a scenario advanced step by step; see `cranepy.Simulator`.
 #[pyclass(unsendable, module = "cranepy._engine")]
@@ -133,11 +132,7 @@ impl Simulator {
 
     /// The results so far, as `simulate` returns them (rows of the output grid up to now).
     fn result<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let out = self.run.output();
-        let summary = summarize(self.run.chain(), &out);
-        let d = output_dict(py, self.run.chain(), out)?;
-        d.set_item("summary", summary_dict(py, self.run.chain(), &summary)?)?;
-        Ok(d)
+        result_dict(py, self.run.chain(), self.run.output())
     }
 }
 

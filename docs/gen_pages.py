@@ -340,6 +340,51 @@ def _described(frame: Any, only: set[str] | None = None) -> str:
     return table(("name", "unit", "description"), rows)
 
 
+def metric_rules() -> str:
+    """How the summary metrics are computed and when they are null (the rules of
+    `rust/src/summary.rs`, where every metric is one entry of its `TABLE`), with the paper's
+    figures computed here."""
+    paper = cranepy.Scenario.paper()
+    run = cranepy.simulate(paper)
+    full = run.summary()
+    period = float(cranepy.modes(paper, t=full["drive_end"])["period"].max())
+    short = cranepy.simulate(paper.replace(t_end=full["drive_end"] + 0.5)).table
+    after = short.filter(short["t"] >= full["drive_end"])["theta2"]
+    seen = 0.5 * (after.max() - after.min())
+    return f"""\
+The engine computes every metric from the rows of the table and the events (`rust/src/summary.rs`,
+where each metric is one entry of one table: its name, unit, description and value). **A metric the
+run does not determine is null**, never a number that looks like one:
+
+- `residual_<angle>` (half the peak-to-peak range over the rows at or after `drive_end`) is null
+  when the run ends before `drive_end`, or when the rows after it span less than the chain's
+  longest small-oscillation period with the inputs frozen at `drive_end` (friction off;
+  `cranepy.modes(scenario, t=drive_end)`; the paper's chain: {period:.2f} s). Half the range of a
+  swing seen for less than one of its periods can be anything from 0 to its amplitude: the
+  paper's rows from `drive_end` to {full["drive_end"] + 0.5:g} s give {seen:.3f} rad for θ₂, where the
+  swing is {full["residual_theta2"]:.3f} rad, and a window of one row (a run to `t_end = drive_end`) would give 0,
+  perfect damping. `Result.summary()` and `cranepy.sweep` then warn (`cranepy.MetricWarning`)
+  with the window, the period and the `t_end` that determines it.
+- `time_to_rest` is the last mode change (or `drive_end`, if later) when every joint with
+  friction is stuck on the last row and the drives have stopped by then; null while the chain
+  may still move (it does at the last row, or a drive still carries it) and without friction.
+- The peaks and largest values are over the rows; the energies and works are those of the last
+  row.
+
+A run that stops part-way (`IntegrationError.partial`, `Interrupted.partial`) has the summary of
+the rows it made, by the same rules: peaks and works so far, and null where those rows cannot
+tell (a run stopped before the drives stop has no residual swing). Its `stats` count the work up
+to there. An interrupted sweep's `partial` is its frame of the rows finished.
+
+`Result.stats`: `steps`, `rejected`, `rhs_evals`, `events` (the events table's length: the mode
+changes), `event_stops` (steps that ended at a located zero of an event function: the mode
+changes located in time, not those decided at t = 0 or at a drive breakpoint, and the friction
+moments' kinks, which change no mode; the paper's run: {run.stats["event_stops"]} for its
+{run.stats["events"]} events), `event_evals` (evaluations of the event functions), `breakpoints`
+(drive breakpoints landed on).
+"""
+
+
 def output_columns_page() -> str:
     out = ["# Output columns\n", GENERATED_NOTE.format(
         what="the engine's column and metric tables (`cranepy.columns(scenario)`, "
@@ -372,6 +417,7 @@ def output_columns_page() -> str:
     out.append("\n## Summary metrics\n")
     out.append("`Result.summary()` and the metric columns of `cranepy.sweep` "
                f"(`cranepy.sweep.METRICS` holds the crane's names: {len(cranepy.sweep.METRICS)}).\n")
+    out.append(metric_rules())
     sections(cranepy.metrics, "metrics", "")
     return "\n".join(out)
 

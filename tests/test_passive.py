@@ -576,7 +576,9 @@ def test_cli_run(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
 
 
 def test_sweep_over_passive_parameters() -> None:
-    base = windy_paper()
+    # 3 s after the drives stop: longer than the chain's longest period, so that every metric
+    # but time_to_rest is determined (the residual swing is null below it).
+    base = windy_paper().replace(t_end=13.0)
     names = cranepy.metrics(base)["name"].to_list()
     assert {"energy_brake", "energy_damping", "work_aero"} <= set(names)
     frame = cranepy.sweep(base, grid={"joints.P.damping": [0.0, 50.0], "wind.x": [0.0, 5.0]})

@@ -278,8 +278,8 @@ def _warn_null_metrics(rows: list[dict[str, Any]], keep: list[str]) -> None:
             first.setdefault(names, (i, next(iter(notes.values()))))
     for names, n in counts.items():
         i, why = first[names]
-        _warn_notes({m: why for m in names}, stacklevel=4,
-                    rows=f" in {n} of {len(rows)} rows (row {i}" + (", and others like it)" if n > 1 else ")"))
+        _warn_notes({m: why for m in names}, stacklevel=5,
+                    rows=f" in {n} of {len(rows)} rows (row {i}" + (", the first of them)" if n > 1 else ")"))
 
 
 def _build(base: Scenario, params: Mapping[str, Any]) -> Scenario | ScenarioError:

@@ -113,7 +113,9 @@ const TABLE: &[Def] = &[
         per: Per::Run,
         unit: "s",
         name: |_, _, _| "drive_end".into(),
-        describe: |_, _, _| "time after which every drive input is constant (0 if none moves)".into(),
+        describe: |_, _, _| {
+            "time after which every drive input is constant (0 if none moves)".into()
+        },
         has: always,
         value: |r, _| Some(r.drive_end),
     },
@@ -174,9 +176,8 @@ const TABLE: &[Def] = &[
                 .filter(|&&k| r.col(Quantity::Mode(k)).last() == Some(&0.0))
                 .count();
             let t_last = r.t_last()?;
-            let at_rest = !frictional.is_empty()
-                && stuck == frictional.len()
-                && t_last >= r.drive_end;
+            let at_rest =
+                !frictional.is_empty() && stuck == frictional.len() && t_last >= r.drive_end;
             at_rest.then(|| r.events.last().map_or(0.0, |e| e.t).max(r.drive_end))
         },
     },
@@ -254,17 +255,16 @@ const TABLE: &[Def] = &[
         has: always,
         value: |r, s| {
             let w = r.col(Quantity::SourceWork(s)).last().copied()?;
-            Some(if dissipative(r.chain, s) {
-                -w
-            } else {
-                w
-            })
+            Some(if dissipative(r.chain, s) { -w } else { w })
         },
     },
 ];
 
 /// Each metric of `chain`, in order: its definition, its item and its item's label.
-fn items<'c>(chain: &'c Chain, columns: &'c Columns) -> impl Iterator<Item = (&'static Def, usize, String)> + 'c {
+fn items<'c>(
+    chain: &'c Chain,
+    columns: &'c Columns,
+) -> impl Iterator<Item = (&'static Def, usize, String)> + 'c {
     let label = move |q: Quantity| {
         columns
             .index(q)
@@ -658,7 +658,9 @@ mod tests {
             .collect();
         let (lo, hi) = after
             .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| (l.min(*x), h.max(*x)));
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| {
+                (l.min(*x), h.max(*x))
+            });
         assert_eq!(v("residual_theta2"), 0.5 * (hi - lo));
         assert_eq!(v("energy_dissipated"), -col("W_friction").last().unwrap());
         assert_eq!(v("time_to_rest"), out.events.last().unwrap().t);
@@ -681,8 +683,17 @@ mod tests {
             assert_eq!(s.get("residual_theta1"), Some(None), "t_end {t_end}");
             assert_eq!(s.get("residual_theta2"), Some(None), "t_end {t_end}");
             let noted: Vec<&str> = s.notes.iter().map(|(n, _)| n.as_str()).collect();
-            assert_eq!(noted, ["residual_theta1", "residual_theta2"], "{:?}", s.notes);
-            assert!(s.notes[0].1.contains("longest small-oscillation period"), "{:?}", s.notes);
+            assert_eq!(
+                noted,
+                ["residual_theta1", "residual_theta2"],
+                "{:?}",
+                s.notes
+            );
+            assert!(
+                s.notes[0].1.contains("longest small-oscillation period"),
+                "{:?}",
+                s.notes
+            );
             // The rest is determined.
             assert!(s.get("peak_theta1").unwrap().is_some());
         }
@@ -693,7 +704,11 @@ mod tests {
         // Before the drives stop: null, and said so.
         let s = summarize(&chain, &run(&chain, 8.0));
         assert_eq!(s.get("residual_theta2"), Some(None));
-        assert!(s.notes[0].1.contains("before the drives stop"), "{:?}", s.notes);
+        assert!(
+            s.notes[0].1.contains("before the drives stop"),
+            "{:?}",
+            s.notes
+        );
     }
 
     /// A chain whose joints never slip (brakes far stronger than any moment) is stuck on every

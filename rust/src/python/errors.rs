@@ -105,7 +105,9 @@ pub fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
 /// `cranepy.exceptions.Interrupted` (a `KeyboardInterrupt`) with the results so far as
 /// `partial_data` (a sweep's rows), if any.
 pub fn interrupted(py: Python<'_>, what: &str, partial: Option<Bound<'_, PyAny>>) -> PyErr {
-    match raise(py, "Interrupted", what, |kw| kw.set_item("partial_data", partial)) {
+    match raise(py, "Interrupted", what, |kw| {
+        kw.set_item("partial_data", partial)
+    }) {
         Ok(err) | Err(err) => err,
     }
 }

@@ -151,7 +151,7 @@ const TABLE: &[Def] = &[
                 .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
                     (lo.min(v), hi.max(v))
                 });
-            (!after.is_empty()).then(|| 0.5 * (hi - lo))
+            (!after.is_empty()).then_some(0.5 * (hi - lo))
         },
     },
     Def {

@@ -473,12 +473,11 @@ pub fn reads(chain: &Chain) -> Vec<Quantity> {
     let table = Table::default();
     let mut run = Run::new(chain, &table, &[]);
     run.read = Some(RefCell::new(vec![Quantity::Time]));
-    let columns = Columns::new(chain);
-    for (def, k, _) in items(chain, &columns) {
+    for (def, k, _) in items(chain, &run.columns) {
         (def.value)(&run, k);
     }
     let mut read = run.read.take().map(RefCell::into_inner).unwrap_or_default();
-    read.sort_by_key(|q| columns.index(*q));
+    read.sort_by_key(|q| run.columns.index(*q));
     read.dedup();
     read
 }
@@ -487,9 +486,8 @@ pub fn reads(chain: &Chain) -> Vec<Quantity> {
 /// or at least those that [`reads`] lists).
 pub fn summarize(chain: &Chain, out: &Output) -> Summary {
     let run = Run::new(chain, &out.table, &out.events);
-    let columns = Columns::new(chain);
     let (mut names, mut values, mut notes) = (Vec::new(), Vec::new(), Vec::new());
-    for (def, k, l) in items(chain, &columns) {
+    for (def, k, l) in items(chain, &run.columns) {
         let name = (def.name)(chain, k, &l);
         let value = (def.value)(&run, k);
         if let (None, Some(why)) = (value, run.why.take()) {

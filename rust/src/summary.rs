@@ -709,6 +709,29 @@ mod tests {
         );
     }
 
+    /// A run that fails part-way (steps that would have to be shorter than min_step at the
+    /// first stick-slip transitions) hands over its work so far and rows whose summary is
+    /// theirs: the peaks of its rows, the residual swing null (it failed before the drives
+    /// stopped), and said why.
+    #[test]
+    fn a_partial_run_has_its_work_and_its_summary() {
+        let chain = Chain::crane(CraneSpec::paper(true)).unwrap();
+        let mut s = Settings::default();
+        s.step.rtol = 1e-15;
+        s.step.atol = 1e-300;
+        s.step.min_step = 1e-6;
+        let fail = simulate(&chain, &[0.0, 0.0], &[0.0, 0.0], &s).unwrap_err();
+        let p = &fail.partial;
+        assert!(p.stats.steps > 0 && p.stats.rhs_evals > p.stats.steps, "{:?}", p.stats);
+        let summary = summarize(&chain, p);
+        let theta1 = p.table.column("theta1").unwrap();
+        let peak = theta1.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+        assert_eq!(summary.get("peak_theta1"), Some(Some(peak)));
+        assert_eq!(summary.get("residual_theta1"), Some(None));
+        assert_eq!(summary.get("time_to_rest"), Some(None));
+        assert!(summary.notes[0].1.contains("before the drives stop"));
+    }
+
     /// A chain whose joints never slip (brakes far stronger than any moment) is stuck on every
     /// row, yet the drives carry it until they stop: a run that ends before drive_end does not
     /// determine when it rests (null; it was 0), and rest comes at drive_end, not at the last

@@ -722,7 +722,11 @@ mod tests {
         s.step.min_step = 1e-6;
         let fail = simulate(&chain, &[0.0, 0.0], &[0.0, 0.0], &s).unwrap_err();
         let p = &fail.partial;
-        assert!(p.stats.steps > 0 && p.stats.rhs_evals > p.stats.steps, "{:?}", p.stats);
+        assert!(
+            p.stats.steps > 0 && p.stats.rhs_evals > p.stats.steps,
+            "{:?}",
+            p.stats
+        );
         let summary = summarize(&chain, p);
         let theta1 = p.table.column("theta1").unwrap();
         let peak = theta1.iter().fold(0.0_f64, |m, x| m.max(x.abs()));

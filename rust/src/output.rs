@@ -12,6 +12,8 @@
 
 use crate::dynamics::Dynamics;
 use crate::friction::Mode;
+use crate::hybrid::Event;
+use crate::integrate::Stats;
 use crate::layout::StateLayout;
 use crate::model::{Base, Chain};
 
@@ -555,6 +557,19 @@ pub(crate) struct RowState<'a> {
     pub modes: &'a [Mode],
     /// The piece of the drives the row's step is on ([`crate::drive::Profile::eval_at`]).
     pub anchor: f64,
+}
+
+/// A completed run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Output {
+    /// Sampled results.
+    pub table: Table,
+    /// Every mode change, in time order.
+    pub events: Vec<Event>,
+    /// Work counters.
+    pub stats: Stats,
+    /// Number of drive breakpoints landed on.
+    pub breakpoints: usize,
 }
 
 /// Fills the output rows on the regular grid.

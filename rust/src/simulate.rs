@@ -21,21 +21,8 @@ use crate::output::{RowState, Sampler};
 use crate::settings::{check_initial, check_settings, row_count};
 
 pub use crate::hybrid::{Event, EventKind};
-pub use crate::output::{point_name, Column, Columns, Quantity, Table};
+pub use crate::output::{point_name, Column, Columns, Output, Quantity, Table};
 pub use crate::settings::Settings;
-
-/// A completed run.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Output {
-    /// Sampled results.
-    pub table: Table,
-    /// Every mode change, in time order.
-    pub events: Vec<Event>,
-    /// Work counters.
-    pub stats: Stats,
-    /// Number of drive breakpoints landed on.
-    pub breakpoints: usize,
-}
 
 /// A run that stopped: the error and the results up to where it stopped.
 #[derive(Debug, Clone, PartialEq)]

@@ -18,8 +18,8 @@ use std::cell::{OnceCell, RefCell};
 use std::ops::Range;
 
 use crate::model::Chain;
-use crate::output::{Columns, Quantity, Table};
-use crate::simulate::{Event, Output};
+use crate::hybrid::Event;
+use crate::output::{Columns, Output, Quantity, Table};
 
 /// One summary metric: name, unit, description.
 #[derive(Debug, Clone, PartialEq)]

@@ -1,17 +1,33 @@
-"""Command line: ``cranepy run|plot|info|validate`` (``--help`` on each)."""
+"""Command line: ``cranepy run|plot|info|validate|fit`` (``--help`` on each).
+
+Exit status: 0 done; 2 the input was refused before any work (a usage error, an invalid scenario
+or option value, an output path that cannot be written, a file that would be overwritten without
+``--force``), with one line on stderr naming the field, option or path; 1 the work failed (a run
+that could not be completed, a missing tool such as ffmpeg); 130 interrupted (Ctrl-C). No error
+shows a traceback (set ``CRANEPY_TRACEBACK=1`` to see one for an internal error).
+"""
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import math
+import os
 import sys
+import tempfile
 import time
+from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NoReturn
 
 from .exceptions import CraneError
 
 if TYPE_CHECKING:
     from .scenario import Scenario
+
+class UsageError(CraneError, ValueError):
+    """A command-line argument or path that is refused before any work (exit status 2)."""
+
 
 PRESETS = {"paper": "the paper's exemplary computation (docs/model.md §10)"}
 SCENARIO_HELP = f"a preset ({', '.join(PRESETS)}) or a scenario file (.toml)"
@@ -25,7 +41,47 @@ def load_scenario(name: str) -> Scenario:
         return Scenario.paper()
     if name.endswith(".toml") or Path(name).exists():
         return Scenario.from_toml(name)
-    raise CraneError(f"unknown scenario {name!r}: give a preset ({', '.join(PRESETS)}) or a .toml file")
+    raise UsageError(f"unknown scenario {name!r}: give a preset ({', '.join(PRESETS)}) or a .toml file")
+
+
+@contextlib.contextmanager
+def output_folder(out: Path, option: str = "--out") -> Iterator[None]:
+    """Make the output folder ``out`` (and its missing parents) and check that a file can be
+    written there, before the work starts (:class:`UsageError` naming ``option`` and the path);
+    the folders it made are removed again if the work then fails, so that a refused or failed
+    command leaves nothing behind."""
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"{option} {out}: is a file, not a folder")
+    missing = []
+    parent = out
+    while not parent.exists():
+        missing.append(parent)
+        if parent.parent == parent:
+            break
+        parent = parent.parent
+    if parent.exists() and not parent.is_dir():
+        raise UsageError(f"{option} {out}: {parent} is a file, not a folder")
+    created: list[Path] = []
+
+    def remove_created() -> None:
+        for d in reversed(created):
+            with contextlib.suppress(OSError):
+                d.rmdir()  # only if still empty
+
+    try:
+        for d in reversed(missing):
+            d.mkdir()
+            created.append(d)
+        with tempfile.TemporaryFile(dir=out, prefix=".cranepy-probe-"):
+            pass
+    except OSError as e:
+        remove_created()
+        raise UsageError(f"{option} {out}: cannot write there ({e.strerror or e})") from None
+    try:
+        yield
+    except BaseException:
+        remove_created()
+        raise
 
 
 def _write_atomic(frame: Any, path: Path, fmt: str) -> None:
@@ -53,10 +109,15 @@ def _cmd_run(args: argparse.Namespace) -> int:
         files.append(out / f"animation.{args.animate}")
     if not args.force and (code := _refuse_existing(files)):
         return code
-    t0 = time.perf_counter()
-    r = simulate(sc)
-    elapsed = time.perf_counter() - t0
-    out.mkdir(parents=True, exist_ok=True)
+    with output_folder(out):
+        t0 = time.perf_counter()
+        r = simulate(sc)
+        elapsed = time.perf_counter() - t0
+        return _write_run(args, sc, r, elapsed, out, table_path, events_path, scenario_path)
+
+
+def _write_run(args: argparse.Namespace, sc: Scenario, r: Any, elapsed: float, out: Path,
+               table_path: Path, events_path: Path, scenario_path: Path) -> int:
     if args.format == "parquet":
         r.to_parquet(table_path)
         r.events_to_parquet(events_path)
@@ -85,9 +146,12 @@ def _cmd_plot(args: argparse.Namespace) -> int:
     from .results import Result
 
     src = Path(args.results)
+    if not src.is_dir():
+        raise UsageError(f"{src}: {'is not a folder' if src.exists() else 'no such folder'} "
+                         "(the output folder of `cranepy run`)")
     table = next((src / f"table.{ext}" for ext in ("parquet", "csv") if (src / f"table.{ext}").exists()), None)
     if table is None:
-        raise CraneError(f"{src}: no table.parquet or table.csv (the output folder of `cranepy run`)")
+        raise UsageError(f"{src}: no table.parquet or table.csv (the output folder of `cranepy run`)")
     read = pl.read_parquet if table.suffix == ".parquet" else pl.read_csv
     events_file = table.with_name("events" + table.suffix)
     events = read(events_file) if events_file.exists() else pl.DataFrame()
@@ -98,7 +162,7 @@ def _cmd_plot(args: argparse.Namespace) -> int:
 
         sc = tomlio.loads(pl.read_parquet_metadata(table)["cranepy_scenario"], f"{table} (metadata)")
     else:
-        raise CraneError(f"{src}: no scenario.toml and no scenario in the table's metadata")
+        raise UsageError(f"{src}: no scenario.toml and no scenario in the table's metadata")
     frame = read(table)
     r = Result(scenario=sc, table=frame, events=events)
     from .plot import figure_files
@@ -109,9 +173,10 @@ def _cmd_plot(args: argparse.Namespace) -> int:
     files = figure_files(sc, out) + ([out / f"animation.{args.animate}"] if args.animate else [])
     if not args.force and (code := _refuse_existing(files)):
         return code
-    written = r.plot(out)
-    if args.animate:
-        written.append(_animate(r, Path(args.out), args.animate))
+    with output_folder(out):
+        written = r.plot(out)
+        if args.animate:
+            written.append(_animate(r, Path(args.out), args.animate))
     for p in written:
         print(f"  wrote {p}")
     return 0
@@ -160,14 +225,25 @@ def _cmd_info(args: argparse.Namespace) -> int:
     info = chain_info(sc)
     locked = tuple(args.locked or ())
     table = modes(sc, t=args.t, locked=locked)    # before printing: a bad --locked prints nothing
-    names = list(sc.joints)
-    print("bodies (inertia about the centre, body frame; each named by the joint that carries it):")
-    for name, b in zip(names, info["bodies"]):
+    from .plot import CRANE_BODIES
+
+    joints = list(sc.joints)
+    crane = joints == ["omega", "P", "Q"] and len(sc.bodies) == len(CRANE_BODIES)
+    names = list(CRANE_BODIES) if crane else [f"body {i + 1}" for i in range(len(sc.bodies))]
+    width = max(len(n) for n in names)
+    print("bodies (inertia about the centre, body frame; the joint that carries each):")
+    for name, joint, b in zip(names, joints, info["bodies"]):
         diag = ", ".join(f"{b['inertia'][i][i]:.4g}" for i in range(3))
-        print(f"  {name:8s} mass {b['mass']:9.3f} kg   I_xx, I_yy, I_zz = {diag} kg·m²   length {b['length']:g} m")
+        print(f"  {name:{width}s}  on {joint:6s} mass {b['mass']:9.3f} kg   I_xx, I_yy, I_zz = {diag} kg·m²   "
+              f"length {b['length']:g} m")
     coords = info["coordinates"]
     where = f"t = {args.t:g} s" + (f", {', '.join(locked)} locked" if locked else "")
-    print(f"small oscillations about the equilibrium, inputs frozen at {where} (cranepy.modes):")
+    free = [n for n, j in sc.joints.items() if j.is_free and n not in locked]
+    if not free:
+        why = "every free joint is locked" if locked else "the chain has no free joint"
+        print(f"small oscillations: none ({why}: no coordinate is left to oscillate)")
+    else:
+        print(f"small oscillations about the equilibrium, inputs frozen at {where} (cranepy.modes):")
     for m in table.iter_rows(named=True):
         shape = ", ".join(f"{m[f'shape_{c}']:+.3f}" for c in coords)
         print(f"  mode {m['mode']}: ω = {m['omega']:.5f} rad/s, f = {m['frequency']:.5f} Hz, T = {m['period']:.5f} s, "
@@ -191,17 +267,20 @@ def _parse_param(text: str) -> tuple[str, tuple[float, float]]:
             raise ValueError
         return path.strip(), (float(lo), float(hi))
     except ValueError:
-        raise CraneError(f"--param {text!r}: PATH=LOWER:UPPER expected, e.g. joints.P.static=0.05:0.6") from None
+        raise UsageError(f"--param {text!r}: PATH=LOWER:UPPER expected, e.g. joints.P.static=0.05:0.6") from None
 
 
 def _cmd_fit(args: argparse.Namespace) -> int:
     import warnings
 
-    from ._io import write_atomic
     from .fit import fit
 
     sc = load_scenario(args.scenario)
     params = dict(_parse_param(p) for p in args.param)
+    data = Path(args.data)
+    if not data.is_file():
+        raise UsageError(f"data {data}: {'is not a file' if data.exists() else 'no such file'} "
+                         "(measurements: .csv or .parquet with a column t [s])")
     out = Path(args.out)
     files = [out / "fitted.toml", out / "parameters.csv", out / "correlation.csv"]
     if not args.no_plots:
@@ -213,10 +292,16 @@ def _cmd_fit(args: argparse.Namespace) -> int:
         files += [out / f"fit_{c}.png" for c in cols]
     if not args.force and (code := _refuse_existing(files)):
         return code
-    with warnings.catch_warnings(record=True) as caught:
+    with output_folder(out), warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         r = fit(sc, args.data, params, columns=args.column or None, workers=args.workers, search=args.search)
-    out.mkdir(parents=True, exist_ok=True)
+        return _write_fit(args, r, params, files, caught)
+
+
+def _write_fit(args: argparse.Namespace, r: Any, params: dict[str, Any], files: list[Path], caught: list[Any]) -> int:
+    from ._io import write_atomic
+
+    out = Path(args.out)
     r.scenario.to_toml(out / "fitted.toml")
     write_atomic(out / "parameters.csv", r.table().write_csv)
     write_atomic(out / "correlation.csv", r.correlation.write_csv)
@@ -246,7 +331,7 @@ def _cmd_validate(args: argparse.Namespace) -> int:
 def main(argv: list[str] | None = None) -> int:
     from ._engine import __version__
 
-    parser = argparse.ArgumentParser(prog="cranepy", description="Dynamics of a forest crane's load carrying system.")
+    parser = _Parser(prog="cranepy", description="Dynamics of a forest crane's load carrying system.")
     parser.add_argument("--version", action="version", version=f"cranepy {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="simulate a scenario, write its table and figures",
@@ -271,7 +356,7 @@ def main(argv: list[str] | None = None) -> int:
                                       "period, damping ratio, shape) about the equilibrium with the inputs "
                                       "frozen at --t, and the static friction capacities at rest.")
     info.add_argument("scenario", help=SCENARIO_HELP)
-    info.add_argument("--t", type=float, default=0.0, help="time [s] at which the inputs are frozen for the modes "
+    info.add_argument("--t", type=_number(0.0, "a time [s]"), default=0.0, help="time [s] at which the inputs are frozen for the modes "
                       "(default 0)")
     info.add_argument("--locked", action="append", metavar="JOINT",
                       help="hold this free joint stuck for the modes (repeatable)")
@@ -287,13 +372,15 @@ def main(argv: list[str] | None = None) -> int:
                       help="a parameter and its bounds, e.g. joints.P.static=0.05:0.6 (repeat for more)")
     fitp.add_argument("--column", action="append", help="a measured column to fit (default: all output columns)")
     fitp.add_argument("--out", required=True, help="output folder (created if missing)")
-    fitp.add_argument("--workers", type=int, help="engine threads (default: all cores)")
-    fitp.add_argument("--search", type=int, default=0, help="points of a global search before the local fit")
+    fitp.add_argument("--workers", type=_whole(1), help="engine threads (default: all cores)")
+    fitp.add_argument("--search", type=_whole(0), default=0,
+                      help="points of a global search before the local fit")
     fitp.add_argument("--no-plots", action="store_true", help="write the tables only")
     fitp.add_argument("--force", action="store_true", help="overwrite existing output files")
     fitp.set_defaults(func=_cmd_fit)
     val = sub.add_parser("validate", help="check a scenario without running it",
-                         description="Check every field of a scenario; exit status 1 with the error if invalid.")
+                         description="Check every field of a scenario; exit status 2 with the error (one "
+                                     "line naming the field, the value and what is allowed) if invalid.")
     val.add_argument("scenario", help=SCENARIO_HELP)
     val.set_defaults(func=_cmd_validate)
     try:
@@ -303,13 +390,63 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(args.func(args))
     except CraneError as e:
-        print(f"cranepy: {e}", file=sys.stderr)
-        return 1
+        # Bad input (ValueError: a scenario field, an option, a path) is refused before any work:
+        # 2, as for a usage error; a failure of the work itself (a run that stops part-way): 1.
+        print(f"cranepy: {_one_line(str(e))}", file=sys.stderr)
+        return 2 if isinstance(e, ValueError) else 1
     except KeyboardInterrupt:
         # Ctrl-C: one line, no traceback, the shell's code for SIGINT; files are written to a
         # temporary name and renamed into place, so none is left half-written.
         print("cranepy: interrupted", file=sys.stderr)
         return 130
+    except OSError as e:
+        where = f"{e.filename}: " if e.filename else ""
+        print(f"cranepy: {where}{e.strerror or e}", file=sys.stderr)
+        return 1
+    except Exception as e:
+        if os.environ.get("CRANEPY_TRACEBACK"):
+            raise
+        print(f"cranepy: internal error: {type(e).__name__}: {_one_line(str(e))} (a bug: please report it with the "
+              "command; CRANEPY_TRACEBACK=1 shows the traceback)", file=sys.stderr)
+        return 1
+
+
+def _one_line(text: str) -> str:
+    return " ".join(text.split())
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line usage errors (exit status 2): ``cranepy fit: --workers 0: ...``."""
+
+    def error(self, message: str) -> NoReturn:
+        print(f"{self.prog}: {message} (see {self.prog} --help)", file=sys.stderr)
+        raise SystemExit(2)
+
+
+def _whole(least: int) -> Callable[[str], int]:
+    """An argparse type: a whole number ≥ ``least``."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            value = None
+        if value is None or value < least:
+            raise argparse.ArgumentTypeError(f"{text}: a whole number ≥ {least} expected")
+        return value
+    return parse
+
+
+def _number(least: float, what: str) -> Callable[[str], float]:
+    """An argparse type: a finite number ≥ ``least`` (``what`` it is, for the message)."""
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            value = math.nan
+        if not (math.isfinite(value) and value >= least):
+            raise argparse.ArgumentTypeError(f"{text}: {what} ≥ {least:g} expected (a finite number)")
+        return value
+    return parse
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -23,6 +23,10 @@ reaching a target slew angle with little residual sway.
 
 The run behind it is a :class:`cranepy.Simulator` (friction of Table II on): every step is
 exact, and a seed gives the same episode.
+
+``render_mode="rgb_array"`` (``gymnasium.make("cranepy/SlewSway-v0", render_mode="rgb_array")``):
+``render()`` returns the chain now as a 3-D view (link, gripper, log and their traces, as
+:func:`cranepy.view3d.animate` draws a frame), an RGB array (height, width, 3) of uint8.
 """
 
 from __future__ import annotations
@@ -30,9 +34,13 @@ from __future__ import annotations
 import math
 from typing import Any
 
-import gymnasium
+try:
+    import gymnasium
+    from gymnasium import spaces
+except ImportError as e:  # the optional extra
+    raise ModuleNotFoundError("cranepy.envs needs Gymnasium, which is not installed: "
+                              "pip install 'cranepy[gym]' (or pip install gymnasium)", name=e.name) from e
 import numpy as np
-from gymnasium import spaces
 
 from .control import Simulator
 from .exceptions import ScenarioError
@@ -50,9 +58,15 @@ class SlewSwayEnv(gymnasium.Env[np.ndarray, np.ndarray]):
     reward). ``control_period`` [s] between actions, ``t_end`` [s] of an episode, ``friction``:
     joint friction of Table II on or off."""
 
-    metadata: dict[str, Any] = {"render_modes": []}
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 10}
 
-    def __init__(self, control_period: float = 0.1, t_end: float = 20.0, friction: bool = True) -> None:
+    def __init__(self, control_period: float = 0.1, t_end: float = 20.0, friction: bool = True,
+                 render_mode: str | None = None) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ScenarioError(f"render_mode = {render_mode!r}: must be None or one of "
+                                f"{', '.join(repr(m) for m in self.metadata['render_modes'])}",
+                                field="render_mode", value=render_mode)
+        self.render_mode = render_mode
         for name, value in (("control_period", control_period), ("t_end", t_end)):
             if isinstance(value, bool) or not isinstance(value, (int, float)) \
                     or not (math.isfinite(value) and value > 0):
@@ -66,6 +80,7 @@ class SlewSwayEnv(gymnasium.Env[np.ndarray, np.ndarray]):
             slew=Servo(accel=0.25, lag=0.05, v_max=SLEW_V_MAX),
             rotation=Servo(accel=1.0, lag=0.05, v_max=ROTATOR_V_MAX),
             friction=friction, t_end=self.t_end, output_step=self.control_period)
+        self.metadata = {**self.metadata, "render_fps": 1.0 / self.control_period}
         self._v_max = np.array([SLEW_V_MAX, ROTATOR_V_MAX])
         self.action_space = spaces.Box(low=-self._v_max, high=self._v_max, dtype=np.float64)
         # Bounds no episode reaches: drive angles ±100 rad, sway angles ±π, rates ±10 rad/s.
@@ -102,6 +117,25 @@ class SlewSwayEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         if self._sim is None:
             raise RuntimeError("call reset() before result()")
         return self._sim.result()
+
+    def render(self) -> np.ndarray | None:  # type: ignore[override]
+        """The chain now as an RGB image (height, width, 3), uint8, with ``render_mode="rgb_array"``;
+        without a render mode, None and a warning that says how to get one (Gymnasium's rule)."""
+        if self.render_mode is None:
+            gymnasium.logger.warn('render() without a render mode does nothing: make the environment with '
+                                  'render_mode="rgb_array", e.g. gymnasium.make("cranepy/SlewSway-v0", '
+                                  'render_mode="rgb_array")')
+            return None
+        if self._sim is None:
+            raise RuntimeError("call reset() before render()")
+        from .view3d import _Animator
+
+        result = self._sim.result()
+        frame = _Animator(result, np.array([result.table.height - 1]), fps=float(self.metadata["render_fps"]), dpi=80)
+        try:
+            return np.array(frame.render(0)[:, :, :3], dtype=np.uint8)
+        finally:
+            frame.close()
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self._sim is None:

@@ -198,7 +198,7 @@ class Body:
     density: float | None = None
     mass: float | None = None
     centre: tuple[float, float, float] | None = None
-    inertia: tuple[tuple[float, float, float], ...] | None = None
+    inertia: tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]] | None = None
     length: float | None = None
     areas: tuple[float, float, float] | None = None
 

@@ -24,107 +24,201 @@ body, in file order (``to_toml`` writes them so). The crane's names
 ``rotation`` (a table), ``Phi0``, ``joint_p``, ``joint_q`` stand for ``joints.Q.drive``,
 ``joints.Q.angle0``, ``joints.P.offset``, ``joints.Q.offset``.
 
-Floats are written with Python's shortest round-trip repr, so ``to_toml`` then ``from_toml``
-gives back an equal scenario. Unknown keys are errors; every error names the file, the key and
-its line.
+Reading and writing follow the dataclasses' fields and their type annotations (:class:`Scenario`,
+:class:`Body`, :class:`Joint`, :class:`Wind`, the profiles): every field is written, a field that
+is None is left out (every optional field's default is None), and a value of the wrong type or
+shape is refused with the field's path, the value and what the field takes (``bodies[0].inertia =
+[1.0, 1.0, 0.1]: 3 arrays of 3 numbers expected``) before the engine checks the numbers. Floats
+are written with Python's shortest round-trip repr, so ``to_toml`` then ``from_toml`` gives back
+an equal scenario. Unknown keys are errors; every error names the file, the key and its line.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
+import json
 import math
+import numbers
 import re
 import tomllib
+import types
+import typing
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
 from .exceptions import ScenarioError
-from .scenario import ALIASES, CRANE_JOINTS, PROFILE_TYPES, PROFILES, Body, Joint, Profile, Scenario, Wind
+from .scenario import ALIASES, CRANE_JOINTS, PROFILES, Joint, Scenario
 
-_PROFILE_KEYS = {kind: tuple(f.name for f in dataclasses.fields(cls)) for kind, cls in PROFILES.items()}
-#: The keys a profile table must give (the others have defaults: a servo's lag, v_max, ...).
-_PROFILE_REQUIRED = {kind: tuple(f.name for f in dataclasses.fields(cls)
-                                 if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING)
-                     for kind, cls in PROFILES.items()}
-_SCALARS = ("t_end", "output_step", "output_times", "rtol", "atol", "max_step", "min_step", "event_tolerance",
-            "max_rows", "max_steps",
-            "error_estimate", "method", "friction", "phi0", "Phi0", "boom_radius", "boom_height", "joint_p", "joint_q")
+_KINDS: dict[type, str] = {cls: kind for kind, cls in PROFILES.items()}
 
 
-def _fmt(v: Any) -> str:
+@functools.cache
+def _hints(cls: type) -> dict[str, Any]:
+    """The fields of dataclass ``cls`` in order, each with its type (annotations resolved)."""
+    hints = typing.get_type_hints(cls)
+    return {f.name: hints[f.name] for f in dataclasses.fields(cls)}
+
+
+def _required(cls: type) -> tuple[str, ...]:
+    """The fields of ``cls`` without a default (a table must give them)."""
+    return tuple(f.name for f in dataclasses.fields(cls)
+                 if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING)
+
+
+def _alternatives(hint: Any) -> tuple[Any, ...]:
+    """The types ``hint`` allows: a union's members, None left out (in TOML a key left out)."""
+    if typing.get_origin(hint) in (typing.Union, types.UnionType):
+        return tuple(a for a in typing.get_args(hint) if a is not type(None))
+    return (hint,)
+
+
+def _is_tuple(hint: Any) -> bool:
+    return typing.get_origin(hint) is tuple
+
+
+def _describe(hint: Any, plural: bool = False) -> str:
+    """What a field of type ``hint`` takes, in words (``an array of 3 numbers``)."""
+    alts = _alternatives(hint)
+    profiles = [a for a in alts if a in _KINDS]
+    words = [_describe_one(a, plural) for a in alts if a not in _KINDS]
+    if profiles:
+        kinds = " | ".join(f'"{_KINDS[p]}"' for p in profiles)
+        words.append(f"{'profile tables' if plural else 'a profile table'} (kind = {kinds})")
+    return " or ".join(words)
+
+
+def _describe_one(h: Any, plural: bool) -> str:
+    simple = {float: ("a number", "numbers"), int: ("a whole number", "whole numbers"),
+              bool: ("true or false", "true or false"), str: ("a string", "strings")}
+    if h in simple:
+        return simple[h][plural]
+    if dataclasses.is_dataclass(h):
+        keys = ", ".join(_hints(h))
+        return f"tables of {keys}" if plural else f"a table of {keys}"
+    args = typing.get_args(h)
+    if _is_tuple(h):
+        if len(args) == 2 and args[1] is Ellipsis:
+            return f"arrays of {_describe(args[0], True)}" if plural else f"an array of {_describe(args[0], True)}"
+        return f"arrays of {len(args)} {_describe(args[0], True)}" if plural \
+            else f"an array of {len(args)} {_describe(args[0], True)}"
+    if typing.get_origin(h) is Mapping:
+        return f"tables of {_describe(args[1], True)}" if plural else f"a table of {_describe(args[1], True)}"
+    return str(h)  # pragma: no cover (every field type is one of the above)
+
+
+def _key(k: str) -> str:
+    """A TOML key: bare if it can be, else quoted."""
+    return k if re.fullmatch(r"[A-Za-z0-9_-]+", k) else _string(k)
+
+
+def _string(s: str) -> str:
+    # JSON's escapes are TOML's; DEL is the one control character JSON leaves raw.
+    return json.dumps(s, ensure_ascii=False).replace("\x7f", "\\u007f")
+
+
+def _show(v: Any, limit: int = 80) -> str:
+    """A value as it reads in TOML (for messages): ``[1.0, 1.0, 0.1]``, ``"big"``, a table
+    ``{a = 1}``; long ones cut with an ellipsis."""
+    if isinstance(v, bool):
+        text = "true" if v else "false"
+    elif isinstance(v, float):
+        text = "nan" if math.isnan(v) else ("inf" if v == math.inf else "-inf" if v == -math.inf else repr(v))
+    elif isinstance(v, str):
+        text = _string(v)
+    elif isinstance(v, dict):
+        text = "{" + ", ".join(f"{_key(str(k))} = {_show(x, limit)}" for k, x in v.items()) + "}"
+    elif isinstance(v, (list, tuple)):
+        text = "[" + ", ".join(_show(x, limit) for x in v) + "]"
+    else:
+        text = repr(v)
+    return text if len(text) <= limit else text[:limit - 1] + "…"
+
+
+# --- writing ---------------------------------------------------------------------------------
+
+
+def _value(v: Any, hint: Any, path: str) -> str:
+    """A field's value as TOML; a value that has no TOML form is an error, never left out."""
+    alts = _alternatives(hint)
     if isinstance(v, bool):
         return "true" if v else "false"
-    if isinstance(v, float):
-        if math.isnan(v):
+    if isinstance(v, numbers.Integral) and int in alts and float not in alts:
+        return str(int(v))
+    if isinstance(v, numbers.Real):
+        x = float(v)
+        if math.isnan(x):
             return "nan"
-        if math.isinf(v):
-            return "inf" if v > 0 else "-inf"
-        return repr(v)
-    if isinstance(v, int):
-        return repr(float(v))  # scenario numbers are floats; counts are written by the caller
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_fmt(x) for x in v) + "]"
+        if math.isinf(x):
+            return "inf" if x > 0 else "-inf"
+        return repr(x)
     if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    raise TypeError(f"cannot write {v!r} to TOML")
+        return _string(v)
+    if isinstance(v, (list, tuple)):
+        elem = [a for a in alts if _is_tuple(a)]
+        args = typing.get_args(elem[0]) if elem else ()
+        hints = [args[0]] * len(v) if len(args) == 2 and args[1] is Ellipsis else list(args) or [Any] * len(v)
+        hints += [Any] * (len(v) - len(hints))
+        return "[" + ", ".join(_value(x, h, f"{path}[{i}]") for i, (x, h) in enumerate(zip(v, hints))) + "]"
+    raise ScenarioError(f"{path} = {v!r}: cannot be written to TOML ({_describe(hint)} expected)",
+                        field=path, value=v)
 
 
-def _profile_table(p: Profile) -> dict[str, Any]:
-    # None (a servo without v_max) has no TOML form: the key is left out, which means None.
-    return {"kind": p.kind, **{k: getattr(p, k) for k in _PROFILE_KEYS[p.kind] if getattr(p, k) is not None}}
+def _items(obj: Any, path: str, hint: Any = None) -> list[tuple[str, Any, Any]]:
+    """The (key, value, type) a table holds: a dataclass's fields (a profile's ``kind`` first),
+    a mapping's items."""
+    if dataclasses.is_dataclass(obj):
+        items = [(k, getattr(obj, k), h) for k, h in _hints(type(obj)).items()]
+        if isinstance(obj, Scenario):  # the run's length first, as a reader looks for it
+            items.sort(key=lambda i: i[0] not in ("t_end", "output_step"))
+        if type(obj) in _KINDS:
+            items.insert(0, ("kind", _KINDS[type(obj)], str))
+        if isinstance(obj, Joint) and obj.drive is None and obj.angle0 == 0.0:
+            items = [i for i in items if i[0] != "angle0"]  # a free joint's angle is in [initial]
+        return items
+    if isinstance(obj, Mapping):
+        value_hint = typing.get_args(hint)[1] if typing.get_origin(hint) is Mapping else Any
+        return [(str(k), v, value_hint) for k, v in obj.items()]
+    raise ScenarioError(f"{path}: cannot be written to TOML ({_describe(hint)} expected)", field=path)  # pragma: no cover
+
+
+def _is_table(v: Any) -> bool:
+    return (dataclasses.is_dataclass(v) and not isinstance(v, type)) or isinstance(v, Mapping)
+
+
+def _is_table_array(v: Any) -> bool:
+    return isinstance(v, (list, tuple)) and bool(v) and all(dataclasses.is_dataclass(x) for x in v)
+
+
+def _write_table(obj: Any, keys: list[str], hint: Any, out: list[str], array: bool = False) -> None:
+    """``obj``'s keys after its header (``[a.b]``, ``[[a]]`` for an element of an array of
+    tables), its values first, then its tables."""
+    path = ".".join(keys)
+    items = [(k, v, h) for k, v, h in _items(obj, path, hint) if v is not None]  # None: left out
+    scalars = [(k, v, h) for k, v, h in items if not (_is_table(v) or _is_table_array(v))]
+    tables = [(k, v, h) for k, v, h in items if _is_table(v) or _is_table_array(v)]
+    if keys and (scalars or not tables or array):
+        header = ".".join(_key(k) for k in keys)
+        out += ["", f"[[{header}]]" if array else f"[{header}]"]
+    out += [f"{_key(k)} = {_value(v, h, f'{path}.{k}' if path else k)}" for k, v, h in scalars]
+    for k, v, h in tables:
+        if _is_table_array(v):
+            elem = typing.get_args(_alternatives(h)[0])[0]
+            for x in v:
+                _write_table(x, [*keys, k], elem, out, array=True)
+        else:
+            _write_table(v, [*keys, k], h, out)
 
 
 def dumps(sc: Scenario) -> str:
-    """The scenario as TOML text."""
+    """The scenario as TOML text: every field of every dataclass in it (None: left out)."""
     lines = ["# cranepy scenario: SI units (m, kg, s, rad)"]
-    for name in ("t_end", "output_step", "rtol", "atol", "max_step", "min_step", "event_tolerance", "friction",
-                 "phi0"):
-        lines.append(f"{name} = {_fmt(getattr(sc, name))}")
-    for name in ("max_rows", "max_steps"):
-        lines.append(f"{name} = {int(getattr(sc, name))}")
-    if sc.output_times is not None:
-        lines.append(f"output_times = {_fmt(list(sc.output_times))}")
-    lines.append(f"method = {_fmt(sc.method)}")
-    if sc.error_estimate is not None:
-        lines.append(f"error_estimate = {_fmt(sc.error_estimate)}")
-    for name in ("boom_radius", "boom_height"):
-        v = getattr(sc, name)
-        if not isinstance(v, PROFILE_TYPES):
-            lines.append(f"{name} = {_fmt(v)}")
-    tables: list[tuple[str, dict[str, Any]]] = []
-    for name in ("boom_radius", "boom_height"):
-        v = getattr(sc, name)
-        if isinstance(v, PROFILE_TYPES):
-            tables.append((f"[{name}]", _profile_table(v)))
-    tables.append(("[slew]", _profile_table(sc.slew)))
-    tables.append(("[initial]", dict(sc.initial)))
-    for b in sc.bodies:
-        tables.append(("[[bodies]]", {f.name: getattr(b, f.name) for f in dataclasses.fields(b)
-                                      if getattr(b, f.name) is not None}))
-    if sc.wind is not None:
-        w = sc.wind
-        tables.append(("[wind]", {k: getattr(w, k) for k in ("x", "y", "z", "air_density", "drag_coefficient")
-                                  if not isinstance(getattr(w, k), PROFILE_TYPES)}))
-        for k in ("x", "y", "z"):
-            v = getattr(w, k)
-            if isinstance(v, PROFILE_TYPES):
-                tables.append((f"[wind.{k}]", _profile_table(v)))
-    for name, j in sc.joints.items():
-        items = {f.name: getattr(j, f.name) for f in dataclasses.fields(j)
-                 if f.name != "drive" and getattr(j, f.name) is not None}
-        if j.drive is None:
-            items.pop("angle0")
-        tables.append((f"[joints.{name}]", items))
-        if j.drive is not None:
-            tables.append((f"[joints.{name}.drive]", _profile_table(j.drive)))
-    for header, items in tables:
-        lines.append("")
-        lines.append(header)
-        for k, v in items.items():
-            if k == "inertia":
-                v = [list(r) for r in v]
-            lines.append(f"{k} = {_fmt(v)}")
+    _write_table(sc, [], Scenario, lines)
     return "\n".join(lines) + "\n"
+
+
+# --- reading ---------------------------------------------------------------------------------
 
 
 class _Lines:
@@ -160,6 +254,126 @@ class _Lines:
         return None
 
 
+class _Mismatch(Exception):
+    """A value of the wrong type or shape at ``path`` (raised as a ScenarioError by the reader)."""
+
+    def __init__(self, path: str, value: Any, hint: Any) -> None:
+        super().__init__(path)
+        self.path, self.value, self.hint = path, value, hint
+
+
+class _Reader:
+    """TOML data → scenario objects, by the dataclasses' field types."""
+
+    def __init__(self, fail: Callable[..., ScenarioError]) -> None:
+        self.fail = fail
+
+    def check_keys(self, table: dict[str, Any], allowed: tuple[str, ...], prefix: str) -> None:
+        for k in table:
+            if k not in allowed:
+                path = f"{prefix}.{k}" if prefix else k
+                raise self.fail(path, f"unknown key {k!r}; allowed: {', '.join(allowed)}")
+
+    def value(self, v: Any, hint: Any, path: str) -> Any:
+        """``v`` converted to the field type ``hint``, or a ScenarioError naming ``path``."""
+        try:
+            return self._convert(v, hint, path)
+        except _Mismatch as m:
+            raise self.fail(m.path, f"{m.path} = {_show(m.value)}: {_describe(m.hint)} expected", m.value) from None
+
+    def _convert(self, v: Any, hint: Any, path: str) -> Any:
+        alts = _alternatives(hint)
+        if isinstance(v, dict):
+            if any(a in _KINDS for a in alts):
+                return self.profile(v, path, tuple(a for a in alts if a in _KINDS))
+            for a in alts:
+                if dataclasses.is_dataclass(a):
+                    return self.table(a, v, path)
+                if typing.get_origin(a) is Mapping:
+                    value_hint = typing.get_args(a)[1]
+                    return {k: self._convert(x, value_hint, f"{path}.{k}") for k, x in v.items()}
+            raise _Mismatch(path, v, hint)
+        for a in alts:
+            if a is bool and isinstance(v, bool):
+                return v
+            if a is str and isinstance(v, str):
+                return v
+            if a is float and isinstance(v, (int, float)) and not isinstance(v, bool):
+                try:
+                    return float(v)
+                except OverflowError:
+                    raise self.fail(path, f"{path} = {v}: too large (a number is at most about 1.8e308)", v) from None
+            if a is int and isinstance(v, (int, float)) and not isinstance(v, bool) and float(v).is_integer():
+                return int(v)
+            if _is_tuple(a) and isinstance(v, list):
+                args = typing.get_args(a)
+                many = len(args) == 2 and args[1] is Ellipsis
+                if not many and len(v) != len(args):
+                    continue
+                hints = [args[0]] * len(v) if many else list(args)
+                try:
+                    return tuple(self._convert(x, h, f"{path}[{i}]") for i, (x, h) in enumerate(zip(v, hints)))
+                except _Mismatch as m:
+                    # An element of the wrong kind where arrays nest: the shape is what is wrong.
+                    if any(_is_tuple(h) for h in hints):
+                        raise _Mismatch(path, v, hint) from None
+                    raise
+        raise _Mismatch(path, v, hint)
+
+    def table(self, cls: type, v: dict[str, Any], path: str, extra: tuple[str, ...] = ()) -> Any:
+        hints = _hints(cls)
+        self.check_keys(v, (*extra, *hints), path)
+        values = {k: self.value(x, hints[k], f"{path}.{k}") for k, x in v.items() if k not in extra}
+        try:
+            return cls(**values)
+        except ScenarioError as e:
+            raise self.fail(f"{path}.{e.field}" if e.field and not e.field.startswith(path) else (e.field or path),
+                            str(e), e.value) from None
+
+    def profile(self, v: dict[str, Any], path: str, allowed: tuple[type, ...]) -> Any:
+        kinds = {_KINDS[c]: c for c in allowed}
+        kind = v.get("kind")
+        if not isinstance(kind, str) or kind not in kinds:
+            raise self.fail(f"{path}.kind" if "kind" in v else path,
+                            f"kind must be one of {', '.join(repr(k) for k in kinds)}, got {_show(kind)}", kind)
+        cls = kinds[kind]
+        self.check_keys(v, ("kind", *_hints(cls)), path)
+        required = _required(cls)
+        missing = [k for k in required if k not in v]
+        if missing:
+            raise self.fail(path, f"a {kind} profile needs {', '.join(required)}; missing {', '.join(missing)}")
+        return self.table(cls, v, path, extra=("kind",))
+
+    def joints(self, tables: Any) -> dict[str, Joint]:
+        if not isinstance(tables, dict):
+            raise self.fail("joints", f"joints = {_show(tables)}: a table of joint tables expected ([joints.<name>])",
+                            tables)
+        # A table with an `axis` is a whole joint; one without changes the crane's joint of its
+        # name (a key left out keeps its default, Table II). Whole joints alone are the chain,
+        # in file order; with any change of the crane's joints, the chain is the crane's.
+        whole = all(isinstance(t, dict) and "axis" in t for t in tables.values())
+        hints = _hints(Joint)
+        joints: dict[str, Joint] = {} if whole else dict(CRANE_JOINTS)
+        for name, table in tables.items():
+            path = f"joints.{name}"
+            if not isinstance(table, dict):
+                raise self.fail(path, f"{path} = {_show(table)}: a table of joint data expected "
+                                      f"([{path}] with {', '.join(hints)})", table)
+            if "axis" not in table and name not in joints:
+                raise self.fail(path, f"a new joint needs its axis (the crane's joints are "
+                                      f"{', '.join(CRANE_JOINTS)}; a chain of its own gives every joint's axis)")
+            if "axis" in table:
+                joints[name] = self.table(Joint, table, path)
+                continue
+            self.check_keys(table, tuple(hints), path)
+            values = {k: self.value(x, hints[k], f"{path}.{k}") for k, x in table.items()}
+            try:
+                joints[name] = dataclasses.replace(joints[name], **values)
+            except ScenarioError as e:
+                raise self.fail(e.field or path, str(e), e.value) from None
+        return joints
+
+
 def loads(text: str, source: str = "<string>") -> Scenario:
     """Parse a scenario from TOML text; errors name ``source``, the key and its line."""
     try:
@@ -175,87 +389,12 @@ def loads(text: str, source: str = "<string>") -> Scenario:
         text = message if message.startswith(f"{field}") else f"{field}: {message}"
         return ScenarioError(f"{loc}: {text}", field=field, value=value)
 
-    def check_keys(table: dict[str, Any], allowed: tuple[str, ...], prefix: str) -> None:
-        for k in table:
-            if k not in allowed:
-                path = f"{prefix}.{k}" if prefix else k
-                raise fail(path, f"unknown key {k!r}; allowed: {', '.join(allowed)}")
-
-    def profile(v: Any, field: str) -> Any:
-        if not isinstance(v, dict):
-            return v
-        kind = v.get("kind")
-        if kind not in _PROFILE_KEYS:
-            raise fail(f"{field}.kind" if "kind" in v else field,
-                       f"kind must be one of {', '.join(repr(k) for k in _PROFILE_KEYS)}, got {kind!r}", kind)
-        keys = _PROFILE_KEYS[kind]
-        check_keys(v, ("kind", *keys), field)
-        required = _PROFILE_REQUIRED[kind]
-        missing = [k for k in required if k not in v]
-        if missing:
-            raise fail(field, f"a {kind} profile needs {', '.join(required)}; missing {', '.join(missing)}")
-        cls = PROFILES[kind]
-        try:
-            given: dict[str, Any] = {k: tuple(v[k]) if isinstance(v[k], list) else v[k] for k in keys if k in v}
-            return cls(**given)
-        except ScenarioError as e:
-            raise fail(f"{field}.{e.field}" if e.field else field, str(e), e.value) from None
-
-    fields = {f.name for f in dataclasses.fields(Scenario)} | set(ALIASES)
-    check_keys(data, tuple(sorted(fields)), "")
-    changes: dict[str, Any] = {}
-    for name in _SCALARS:
-        if name in data:
-            v = data[name]
-            if name in ("joint_p", "joint_q", "output_times"):
-                v = tuple(v) if isinstance(v, list) else v
-            changes[name] = profile(v, name) if name in ("boom_radius", "boom_height") else v
-    for name in ("slew", "rotation"):
-        if name in data:
-            changes[name] = profile(data[name], name)
-    if "initial" in data:
-        changes["initial"] = data["initial"]
-    if "wind" in data:
-        w = data["wind"]
-        if not isinstance(w, dict):
-            raise fail("wind", "a table expected ([wind] with x, y, z, air_density, drag_coefficient)")
-        wind_keys = tuple(f.name for f in dataclasses.fields(Wind))
-        check_keys(w, wind_keys, "wind")
-        changes["wind"] = Wind(**{k: profile(v, f"wind.{k}") for k, v in w.items()})
-    if "bodies" in data:
-        bodies = []
-        body_keys = tuple(f.name for f in dataclasses.fields(Body))
-        for i, b in enumerate(data["bodies"]):
-            check_keys(b, body_keys, f"bodies[{i}]")
-            b = {k: tuple(tuple(r) for r in v) if k == "inertia" else (tuple(v) if isinstance(v, list) else v)
-                 for k, v in b.items()}
-            bodies.append(Body(**b))
-        changes["bodies"] = tuple(bodies)
-    if "joints" in data:
-        tables = data["joints"]
-        if not isinstance(tables, dict):
-            raise fail("joints", "a table of joint tables expected ([joints.<name>])")
-        # A table with an `axis` is a whole joint; one without changes the crane's joint of its
-        # name (a key left out keeps its default, Table II). Whole joints alone are the chain,
-        # in file order; with any change of the crane's joints, the chain is the crane's.
-        whole = all(isinstance(t, dict) and "axis" in t for t in tables.values())
-        joint_keys = tuple(f.name for f in dataclasses.fields(Joint))
-        joints: dict[str, Joint] = {} if whole else dict(CRANE_JOINTS)
-        for name, table in tables.items():
-            if not isinstance(table, dict):
-                raise fail(f"joints.{name}", "a table of joint data expected")
-            check_keys(table, joint_keys, f"joints.{name}")
-            if "axis" not in table and name not in joints:
-                raise fail(f"joints.{name}", f"a new joint needs its axis (the crane's joints are "
-                                             f"{', '.join(CRANE_JOINTS)}; a chain of its own gives every joint's axis)")
-            values: dict[str, Any] = {k: (tuple(v) if isinstance(v, list) else v) for k, v in table.items()}
-            if "drive" in values:
-                values["drive"] = profile(values["drive"], f"joints.{name}.drive")
-            try:
-                joints[name] = Joint(**values) if "axis" in table else dataclasses.replace(joints[name], **values)
-            except ScenarioError as e:
-                raise fail(e.field or f"joints.{name}", str(e), e.value) from None
-        changes["joints"] = joints
+    reader = _Reader(fail)
+    hints = _hints(Scenario)
+    # The crane's names (rotation, Phi0, ...) take the type of the joint field they stand for.
+    hints.update({alias: _hints(Joint)[target.rsplit(".", 1)[1]] for alias, target in ALIASES.items()})
+    reader.check_keys(data, tuple(hints), "")
+    changes = {k: reader.joints(v) if k == "joints" else reader.value(v, hints[k], k) for k, v in data.items()}
     try:
         sc = Scenario(**changes)
         sc.validate()

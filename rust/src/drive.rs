@@ -12,7 +12,7 @@
 
 use serde::Deserialize;
 
-use crate::error::ModelError;
+use crate::error::{count, number, ModelError};
 use crate::scenario::Num;
 
 /// A scalar function of time with derivatives, integral and breakpoints.
@@ -72,14 +72,17 @@ impl Profile {
             return Err(ModelError::invalid(
                 format!("{field}.end"),
                 end,
-                format!("greater than start = {start}"),
+                format!("greater than start = {}", number(start)),
             ));
         }
         if ramp <= 0.0 || ramp > 0.5 * (end - start) {
             return Err(ModelError::invalid(
                 format!("{field}.ramp"),
                 ramp,
-                format!("0 < ramp <= (end - start)/2 = {}", 0.5 * (end - start)),
+                format!(
+                    "0 < ramp <= (end - start)/2 = {}",
+                    number(0.5 * (end - start))
+                ),
             ));
         }
         Ok(Profile::Trapezoid {
@@ -203,17 +206,22 @@ fn trapezoid_eval(ts: f64, te: f64, v: f64, r: f64, t: f64, anchor: f64) -> (f64
 /// increasing times. `field` names it in errors.
 fn check_table(field: &str, times: &[f64], values: &[f64]) -> Result<(), ModelError> {
     if times.len() != values.len() {
-        return Err(ModelError::invalid(
+        return Err(ModelError::structure(
             format!("{field}.values"),
-            values.len() as f64,
-            format!("as many values as times ({})", times.len()),
+            format!(
+                "{} for {}: as many values as times expected",
+                count(values.len(), "value"),
+                count(times.len(), "time")
+            ),
         ));
     }
     if times.len() < 2 {
-        return Err(ModelError::invalid(
+        return Err(ModelError::structure(
             format!("{field}.times"),
-            times.len() as f64,
-            "at least 2 points",
+            format!(
+                "{} given: a table needs at least 2 points",
+                count(times.len(), "time")
+            ),
         ));
     }
     for (i, (&t, &v)) in times.iter().zip(values).enumerate() {
@@ -235,7 +243,11 @@ fn check_table(field: &str, times: &[f64], values: &[f64]) -> Result<(), ModelEr
             return Err(ModelError::invalid(
                 format!("{field}.times[{i}]"),
                 t,
-                format!("strictly greater than times[{}] = {}", i - 1, times[i - 1]),
+                format!(
+                    "strictly greater than times[{}] = {}",
+                    i - 1,
+                    number(times[i - 1])
+                ),
             ));
         }
     }
@@ -509,15 +521,18 @@ impl Servo {
                 initial,
                 format!(
                     "a finite velocity [rad/s or m/s]{}",
-                    v_max.map_or(String::new(), |v| format!(" within ±v_max = {v}"))
+                    v_max.map_or(String::new(), |v| format!(" within ±v_max = {}", number(v)))
                 ),
             ));
         }
         if times.len() != commands.len() {
-            return Err(ModelError::invalid(
+            return Err(ModelError::structure(
                 format!("{field}.commands"),
-                commands.len() as f64,
-                format!("as many commands as times ({})", times.len()),
+                format!(
+                    "{} for {}: as many commands as times expected",
+                    count(commands.len(), "command"),
+                    count(times.len(), "time")
+                ),
             ));
         }
         let mut servo = Servo {
@@ -546,7 +561,11 @@ impl Servo {
                 return Err(ModelError::invalid(
                     format!("{field}.times[{i}]"),
                     t,
-                    format!("strictly greater than times[{}] = {}", i - 1, times[i - 1]),
+                    format!(
+                        "strictly greater than times[{}] = {}",
+                        i - 1,
+                        number(times[i - 1])
+                    ),
                 ));
             }
             servo.command(&format!("{field}.commands[{i}]"), t, u)?;
@@ -580,8 +599,10 @@ impl Servo {
                 return Err(ModelError::structure(
                     field.to_string(),
                     format!(
-                        "a command at t = {t} s, before the servo's last command instant, \
-                         {last} s (its table's times and the commands given so far)"
+                        "a command at t = {} s, before the servo's last command instant, \
+                         {} s (its table's times and the commands given so far)",
+                        number(t),
+                        number(last)
                     ),
                 ));
             }

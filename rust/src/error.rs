@@ -26,10 +26,19 @@ pub enum ModelError {
     },
 }
 
-/// A number as an error message shows it: plain, or when tiny or huge in exponent form with at
-/// least two exponent digits, as Python writes it (`1e-18`, `-1e-09`, not eighteen decimals).
-fn number(value: f64) -> String {
-    if value != 0.0 && value.is_finite() && !(1e-4..1e15).contains(&value.abs()) {
+/// A number as an error message shows it, for people: the shortest form that reads back as the
+/// value, rounded to 12 significant digits when it needs more (a computed `0.1 + 0.2` or
+/// `2.0 * 0.01` shows as `0.3`, `0.02`, not `0.30000000000000004`); plain, or when tiny or huge
+/// in exponent form with at least two exponent digits, as Python writes it (`1e-18`, `-1e-09`,
+/// `2.5e+20`, not eighteen decimals).
+pub(crate) fn number(value: f64) -> String {
+    if !value.is_finite() {
+        return format!("{value}");
+    }
+    // The value to 12 significant digits: the nearest double to a 12-digit decimal, whose
+    // shortest form has at most 12 digits (a value with fewer is unchanged).
+    let value = format!("{value:.11e}").parse::<f64>().unwrap_or(value);
+    if value != 0.0 && !(1e-4..1e15).contains(&value.abs()) {
         let text = format!("{value:e}");
         match text.split_once('e') {
             Some((mantissa, exponent)) => {
@@ -43,6 +52,15 @@ fn number(value: f64) -> String {
         }
     } else {
         format!("{value}")
+    }
+}
+
+/// `n` things in words: `1 value`, `3 values` (a count in a message, never shown as a value).
+pub(crate) fn count(n: usize, thing: &str) -> String {
+    if n == 1 {
+        format!("1 {thing}")
+    } else {
+        format!("{n} {thing}s")
     }
 }
 
@@ -90,7 +108,7 @@ pub enum SimError {
     #[error("invalid input: {0}")]
     Model(#[from] ModelError),
     /// Step control asked for a step below the minimum.
-    #[error("step size {step:e} s below the minimum {min_step:e} s at t = {time} s (the error estimate cannot be met; loosen rtol/atol or check the model)")]
+    #[error("step size {} s below the minimum {} s at t = {} s (the error estimate cannot be met; loosen rtol/atol or check the model)", number(*.step), number(*.min_step), number(*.time))]
     StepSizeTooSmall {
         /// Time of the failed step [s].
         time: f64,
@@ -100,7 +118,7 @@ pub enum SimError {
         min_step: f64,
     },
     /// The algebraic loop between reactions, friction and accelerations did not converge.
-    #[error("friction loop did not converge at t = {time} s after {iterations} iterations (residual {residual:e} N·m)")]
+    #[error("friction loop did not converge at t = {} s after {iterations} iterations (residual {} N·m)", number(*.time), number(*.residual))]
     FrictionLoop {
         /// Time of the evaluation [s].
         time: f64,
@@ -110,7 +128,7 @@ pub enum SimError {
         residual: f64,
     },
     /// The state or its derivative became NaN or infinite.
-    #[error("non-finite state at t = {time} s ({what})")]
+    #[error("non-finite state at t = {} s ({what})", number(*.time))]
     NonFinite {
         /// Time [s].
         time: f64,
@@ -118,13 +136,13 @@ pub enum SimError {
         what: String,
     },
     /// The mass matrix is not positive definite (a body without inertia about a free axis).
-    #[error("mass matrix not positive definite at t = {time} s: a free joint carries no inertia")]
+    #[error("mass matrix not positive definite at t = {} s: a free joint carries no inertia", number(*.time))]
     SingularMassMatrix {
         /// Time [s].
         time: f64,
     },
     /// Too many mode changes at one instant (a Zeno loop).
-    #[error("{count} mode changes at t = {time} s without time advancing (event storm)")]
+    #[error("{count} mode changes at t = {} s without time advancing (event storm)", number(*.time))]
     EventStorm {
         /// Time [s].
         time: f64,
@@ -132,17 +150,50 @@ pub enum SimError {
         count: usize,
     },
     /// The caller stopped the run (Ctrl-C, a cancelled sweep).
-    #[error("run interrupted at t = {time} s")]
+    #[error("run interrupted at t = {} s", number(*.time))]
     Interrupted {
         /// Time reached [s].
         time: f64,
     },
     /// The step counter limit was reached.
-    #[error("step limit of {limit} steps reached at t = {time} s")]
+    #[error("step limit of {limit} steps reached at t = {} s", number(*.time))]
     StepLimit {
         /// Time [s].
         time: f64,
         /// The limit.
         limit: usize,
     },
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_read_as_people_write_them() {
+        // Computed values with a rounding tail show rounded; what a user typed shows as typed.
+        assert_eq!(number(2.0 * 0.01 + 1e-18), "0.02");
+        assert_eq!(number(0.1 + 0.2), "0.3");
+        assert_eq!(number(0.020000000000000004), "0.02");
+        assert_eq!(number(0.123456789012), "0.123456789012");
+        assert_eq!(number(30.0), "30");
+        assert_eq!(number(-2.5), "-2.5");
+        assert_eq!(number(0.0), "0");
+        assert_eq!(number(1e-18), "1e-18");
+        assert_eq!(number(-1e-9), "-1e-09");
+        assert_eq!(number(2.0000000000000004e-5), "2e-05");
+        assert_eq!(number(2.5e20), "2.5e+20");
+        assert_eq!(number(f64::NAN), "NaN");
+        assert_eq!(number(f64::NEG_INFINITY), "-inf");
+        let e = SimError::StepSizeTooSmall {
+            time: 0.1 + 0.2,
+            step: 2.0000000000000004e-2,
+            min_step: 0.05,
+        };
+        assert!(
+            e.to_string()
+                .starts_with("step size 0.02 s below the minimum 0.05 s at t = 0.3 s"),
+            "{e}"
+        );
+    }
 }

@@ -274,7 +274,11 @@ fn count(field: &str, v: Option<Num>, default: usize) -> Result<usize, ModelErro
         Some(Num(x)) if x.is_finite() && x >= 1.0 && x.fract() == 0.0 && x <= 1e15 => {
             Ok(x as usize)
         }
-        Some(Num(x)) => Err(ModelError::invalid(field, x, "a whole number ≥ 1")),
+        Some(Num(x)) => Err(ModelError::invalid(
+            field,
+            x,
+            "a whole number from 1 to 1e15",
+        )),
     }
 }
 

@@ -12,7 +12,7 @@ use std::borrow::Cow;
 
 use crate::drive::{Input, Profile, Servo};
 use crate::dynamics::LoopSettings;
-use crate::error::SimError;
+use crate::error::{number, SimError};
 use crate::hybrid::{Change, Hybrid};
 use crate::integrate::System;
 use crate::integrate::{Integrator, Stats, StepSettings};
@@ -151,7 +151,7 @@ pub fn check_settings(s: &Settings) -> Result<(), crate::error::ModelError> {
                 return Err(crate::error::ModelError::invalid(
                     field,
                     t,
-                    format!("a time in [0, t_end = {} s]", s.t_end),
+                    format!("a time in [0, t_end = {} s]", number(s.t_end)),
                 ));
             }
             if i > 0 && !(t > times[i - 1]) {
@@ -161,7 +161,7 @@ pub fn check_settings(s: &Settings) -> Result<(), crate::error::ModelError> {
                     format!(
                         "later than output_times[{}] = {} s (increasing)",
                         i - 1,
-                        times[i - 1]
+                        number(times[i - 1])
                     ),
                 ));
             }
@@ -192,7 +192,8 @@ pub fn check_settings(s: &Settings) -> Result<(), crate::error::ModelError> {
                 "large enough that t_end/output_step stays below the row limit of {} rows \
                  (max_rows): t_end = {} s makes {rows:.3e} rows; lengthen output_step, shorten \
                  t_end or raise max_rows",
-                s.max_rows, s.t_end
+                s.max_rows,
+                number(s.t_end)
             ),
         ));
     }
@@ -203,8 +204,9 @@ pub fn check_settings(s: &Settings) -> Result<(), crate::error::ModelError> {
             "rtol",
             s.step.rtol,
             format!(
-                "≥ {MIN_RTOL:e} (double precision rounds every step at ~1.1e-16 of each value: \
-                 a smaller relative tolerance cannot be met)"
+                "≥ {} (double precision rounds every step at ~1.1e-16 of each value: \
+                 a smaller relative tolerance cannot be met)",
+                number(MIN_RTOL)
             ),
         ));
     }
@@ -218,7 +220,8 @@ pub fn check_settings(s: &Settings) -> Result<(), crate::error::ModelError> {
                 "large enough that t_end/max_step stays within the step limit of {} steps \
                  (max_steps): t_end = {} s needs at least {fewest:.3e} steps of max_step; \
                  lengthen max_step, shorten t_end or raise max_steps",
-                s.max_steps, s.t_end
+                s.max_steps,
+                number(s.t_end)
             ),
         ));
     }
@@ -226,7 +229,7 @@ pub fn check_settings(s: &Settings) -> Result<(), crate::error::ModelError> {
         return Err(crate::error::ModelError::invalid(
             "min_step",
             s.step.min_step,
-            format!("≤ max_step ({})", s.step.max_step),
+            format!("≤ max_step ({})", number(s.step.max_step)),
         ));
     }
     Ok(())

@@ -303,7 +303,7 @@ def test_cli_fit_bad_param(small_fit, tmp_path, capsys):
                          ("joints.nope.static=0.05:0.6", "joints.nope.static"),
                          ("joints.omega.static=0.3:0.6", "initial guess")):
         out = tmp_path / "never"
-        assert main(["fit", str(scenario), data, "--param", bad, "--out", str(out)]) == 1, bad
+        assert main(["fit", str(scenario), data, "--param", bad, "--out", str(out)]) == 2, bad  # refused input: 2
         err = capsys.readouterr().err
         assert err.startswith("cranepy: ") and message in err, (bad, err)
         assert not out.exists(), bad

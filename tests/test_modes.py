@@ -158,6 +158,6 @@ def test_cli_info_prints_the_modes(capsys):
     out = capsys.readouterr().out
     assert "inputs frozen at t = 12 s, omega locked" in out
     assert "mode 1:" in out and "mode 2:" not in out and "ζ = 0" in out
-    assert main(["info", "paper", "--locked", "Q"]) == 1
+    assert main(["info", "paper", "--locked", "Q"]) == 2  # a refused option: 2
     captured = capsys.readouterr()
     assert "small oscillations" not in captured.out and "not a free joint" in captured.err

@@ -88,7 +88,7 @@ def test_cli_validate_and_info(tmp_path, capsys):
     assert main(["validate", str(EXAMPLE)]) == 0
     assert "valid" in capsys.readouterr().out
     bad = _write(tmp_path, "t_end = -1.0\n")
-    assert main(["validate", str(bad)]) == 1
+    assert main(["validate", str(bad)]) == 2  # refused input: 2, as a usage error
     assert "t_end" in capsys.readouterr().err
     assert main(["info", "paper"]) == 0
     out = capsys.readouterr().out
@@ -117,7 +117,7 @@ def test_cli_plot_from_results(tmp_path):
     assert (tmp_path / "f" / "fig9_energy.png").exists() and (tmp_path / "f" / "stick_slip.png").exists()
     assert main(["plot", str(tmp_path / "r"), "--out", str(tmp_path / "f")]) == 2  # no silent overwrite
     assert main(["plot", str(tmp_path / "r"), "--out", str(tmp_path / "f"), "--force"]) == 0
-    assert main(["plot", str(tmp_path / "nothing"), "--out", str(tmp_path / "g")]) == 1
+    assert main(["plot", str(tmp_path / "nothing"), "--out", str(tmp_path / "g")]) == 2
 
 
 def test_summary():

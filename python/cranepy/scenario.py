@@ -353,6 +353,14 @@ class Joint:
             out["drive"], out["drive_field"] = self.drive.to_engine(field), field
             field = paths(f"{path}.angle0")
             out["angle0"], out["angle0_field"] = _num(self.angle0, field), field
+            if self.has_brake:
+                k = "brake_static" if self.brake_static != 0 else "brake_kinetic"
+                raise ScenarioError(f"{path}.{k} = {getattr(self, k)!r}: must be 0 on a driven joint (only a free "
+                                    "joint can carry a brake or friction)", field=f"{path}.{k}", value=getattr(self, k))
+        elif self.angle0 != 0.0:
+            field = paths(f"{path}.angle0")
+            raise ScenarioError(f"{field} = {self.angle0!r}: must be 0 on a free joint (a driven joint's angle at "
+                                f"t = 0; a free joint's is initial.{self.coordinate})", field=field, value=self.angle0)
         out["damping"] = _num_at(self.damping, path, "damping")
         if self.has_friction:
             missing = [k for k in FRICTION_FIELDS[:4] if getattr(self, k) is None]
@@ -368,6 +376,12 @@ class Joint:
         if "friction" in out:
             for k in ("brake_static", "brake_kinetic"):
                 out["friction"][k] = _num_at(getattr(self, k), path, k)
+        else:
+            # Unused without friction, but a value that could never be right is refused all the same.
+            band = _num_at(self.stick_band, path, "stick_band")
+            if not (math.isfinite(band) and band > 0):
+                raise ScenarioError(f"{path}.stick_band = {band!r}: must be a finite number > 0 rad/s",
+                                    field=f"{path}.stick_band", value=band)
         return out
 
 
@@ -785,7 +799,12 @@ def _num(x: Any, path: str) -> float:
         except ImportError:  # pragma: no cover
             pass
         raise ScenarioError(f"{path} = {x!r}: a number expected", field=path, value=x)
-    return float(x)
+    try:
+        return float(x)
+    except OverflowError:
+        raise ScenarioError(f"{path} = {str(x)[:12]}… ({len(str(x))} digits): too large (a number is at most "
+                            "about 1.8e308)",
+                            field=path, value=x) from None
 
 
 def _num_at(x: Any, path: str, key: str | int) -> float:

@@ -49,7 +49,7 @@ from pathlib import Path
 from typing import Any
 
 from .exceptions import ScenarioError
-from .scenario import ALIASES, CRANE_JOINTS, PROFILES, Joint, Scenario
+from .scenario import ALIASES, CRANE_JOINTS, PROFILES, Joint, Scenario, canonical_path
 
 _KINDS: dict[type, str] = {cls: kind for kind, cls in PROFILES.items()}
 
@@ -298,13 +298,16 @@ class _Reader:
                 return v
             if a is str and isinstance(v, str):
                 return v
-            if a is float and isinstance(v, (int, float)) and not isinstance(v, bool):
+            if a in (float, int) and isinstance(v, (int, float)) and not isinstance(v, bool):
                 try:
-                    return float(v)
+                    x = float(v)
                 except OverflowError:
-                    raise self.fail(path, f"{path} = {v}: too large (a number is at most about 1.8e308)", v) from None
-            if a is int and isinstance(v, (int, float)) and not isinstance(v, bool) and float(v).is_integer():
-                return int(v)
+                    raise self.fail(path, f"{path} = {str(v)[:12]}… ({len(str(v))} digits): too large (a number "
+                                          "is at most about 1.8e308)", v) from None
+                if a is float:
+                    return x
+                if x.is_integer():
+                    return int(v)
             if _is_tuple(a) and isinstance(v, list):
                 args = typing.get_args(a)
                 many = len(args) == 2 and args[1] is Ellipsis
@@ -383,7 +386,7 @@ def loads(text: str, source: str = "<string>") -> Scenario:
     where = _Lines(text)
 
     def fail(field: str, message: str, value: Any = None) -> ScenarioError:
-        line = where.line(field)
+        line = where.line(field) or where.line(canonical_path(field))  # the engine names Phi0 for joints.Q.angle0
         loc = f"{source}:{line}" if line else source
         # The engine's and the Scenario's messages start with the field already.
         text = message if message.startswith(f"{field}") else f"{field}: {message}"
@@ -410,6 +413,8 @@ def read(path: str | Path) -> Scenario:
         text = p.read_text(encoding="utf-8")
     except OSError as e:
         raise ScenarioError(f"{p}: cannot read: {e.strerror}", field=None) from None
+    except UnicodeDecodeError as e:
+        raise ScenarioError(f"{p}: not a scenario file (not UTF-8 text: byte {e.start})", field=None) from None
     return loads(text, str(p))
 
 

@@ -273,7 +273,8 @@ def test_subprocess_validate_one_line(text, field, tmp_path):
 
 def test_subprocess_bad_paths_before_the_run(tmp_path):
     (tmp_path / "afile").write_text("x")
-    for args, needle in ((("run", "paper", "--out", "afile"), "afile"), (("run", "paper", "--out", "/proc/x"), "/proc/x"),
+    for args, needle in ((("run", "paper", "--out", "afile"), "afile"),
+                         (("run", "paper", "--out", "/proc/x"), "/proc/x"),
                          (("fit", "paper", "afile", "--param", "joints.P.static=0.1:0.5", "--out", "o",
                            "--workers", "0"), "--workers")):
         r = _cli(*args, cwd=tmp_path)

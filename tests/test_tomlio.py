@@ -127,3 +127,145 @@ def test_summary():
     assert 19.0 < s["time_to_rest"] < 30.0
     assert s["energy_dissipated"] > 0
     assert s["max_F_Omega_radial"] > 867 * 9.81 * 0.99
+
+
+# --- every field, from the dataclasses ----------------------------------------------------------
+
+def _rich() -> cranepy.Scenario:
+    """A scenario in which every field of every dataclass differs from its default."""
+    from cranepy import Friction, Joint, Linear, Servo, Wind
+
+    crane = cranepy.Scenario().joints
+    joints = {
+        "omega": Joint(axis=(0.0, 1.0, 0.0), coordinate="swing", offset=(0.0, 0.01, 0.0), static=0.25, kinetic=0.15,
+                       journal_radius=0.05, ring_outer_radius=0.07, stick_band=2e-6, ring=False,
+                       friction_circle=False, damping=12.0, brake_static=30.0, brake_kinetic=20.0),
+        "P": crane["P"].with_friction(Friction(0.3, 0.2, 0.04, 0.05)),
+        "Q": Joint(axis="z", coordinate="Phi", offset=(0.0, 0.0, -0.95), angle0=0.3,
+                   drive=Linear((0.0, 2.0, 4.0), (0.0, 0.2, 0.0))),
+    }
+    return cranepy.Scenario(
+        bodies=(Body(dims=(0.1, 0.15, 1.0), density=7700.0),
+                Body(mass=100.0, centre=(0.0, 0.0, -0.45), inertia=((7.0, 0, 0), (0, 7.2, 0), (0, 0, 0.3)),
+                     length=0.9, areas=(0.1, 0.1, 0.02)),
+                Body(dims=(2.5, 0.35, 0.55), density=850.0)),
+        joints=joints,
+        boom_radius=Tabulated((0.0, 2.0, 5.0), (2.898, 3.5, 3.1)),
+        boom_height=Servo(accel=0.5, lag=0.1, v_max=0.2, times=(1.0, 3.0), commands=(0.1, 0.0), initial=0.05,
+                          start=5.0),
+        slew=Trapezoid(start=1.0, end=4.0, peak=0.2, ramp=0.5),
+        phi0=0.2, initial={"swing": 0.01, "dswing": -0.02, "theta2": 0.03, "dtheta2": 0.04}, friction=False,
+        wind=Wind(x=Constant(1.5), y=2.0, z=-0.5, air_density=1.1, drag_coefficient=1.3),
+        t_end=5.0, output_step=0.05, output_times=(0.0, 1.0, 2.5), rtol=1e-9, atol=1e-11, max_step=0.1,
+        min_step=1e-11, event_tolerance=1e-11, max_rows=1000, max_steps=10**6, error_estimate="embedded",
+        method="rk4")
+
+
+def _objects(v):
+    """Every dataclass object in a scenario (itself, its bodies, joints, profiles, wind)."""
+    import dataclasses
+    from collections.abc import Mapping
+
+    if dataclasses.is_dataclass(v):
+        yield v
+        for f in dataclasses.fields(v):
+            yield from _objects(getattr(v, f.name))
+    elif isinstance(v, Mapping):
+        for x in v.values():
+            yield from _objects(x)
+    elif isinstance(v, tuple):
+        for x in v:
+            yield from _objects(x)
+
+
+def _default(f):
+    import dataclasses
+
+    return f.default if f.default is not dataclasses.MISSING else (
+        f.default_factory() if f.default_factory is not dataclasses.MISSING else dataclasses.MISSING)
+
+
+def test_every_field_round_trips():
+    """Each field of each dataclass in the scenario is set to a value other than its default and
+    comes back from the file: TOML is written and read from the dataclasses' fields, so a field
+    added to them is in the file (and this test fails until it is set here too)."""
+    import dataclasses
+
+    from cranepy import Scenario, tomlio
+
+    sc = _rich()
+    sc.validate()
+    seen: dict[type, set[str]] = {}
+    for obj in _objects(sc):
+        for f in dataclasses.fields(obj):
+            if getattr(obj, f.name) != _default(f):
+                seen.setdefault(type(obj), set()).add(f.name)
+    for cls in (Scenario, Body, cranepy.Joint, cranepy.Wind, Trapezoid, Tabulated, cranepy.Linear, cranepy.Servo,
+                Constant):
+        # (method: another method than RK4 takes no error_estimate, so the default "rk4" stays.)
+        names = {f.name for f in dataclasses.fields(cls)} - {"method"}
+        assert seen.get(cls, set()) >= names, (cls.__name__, names - seen.get(cls, set()))
+    text = tomlio.dumps(sc)
+    back = tomlio.loads(text)
+    assert back == sc and back.to_engine_json() == sc.to_engine_json()
+    assert tomlio.dumps(back) == text
+
+
+def test_optional_fields_default_to_none():
+    """A field that is None is left out of the file, which reads back as its default: every
+    optional field's default must therefore be None."""
+    import dataclasses
+    import types
+    import typing
+
+    from cranepy import Scenario
+    from cranepy.scenario import PROFILE_TYPES
+
+    for cls in (Scenario, Body, cranepy.Joint, cranepy.Wind, *PROFILE_TYPES):
+        hints = typing.get_type_hints(cls)
+        for f in dataclasses.fields(cls):
+            if type(None) in typing.get_args(hints[f.name]) and typing.get_origin(hints[f.name]) in (
+                    typing.Union, types.UnionType):
+                assert f.default is None, (cls.__name__, f.name)
+
+
+@pytest.mark.parametrize("text, key", [
+    ("colour = 1.0\n", "colour"),
+    ("[[bodies]]\ndims = [1.0, 1.0, 1.0]\ndensity = 1.0\ncolour = 1\n", "bodies[0].colour"),
+    ("[joints.omega]\ncolour = 1\n", "joints.omega.colour"),
+    ("[slew]\nkind = \"constant\"\nvalue = 0.0\ncolour = 1\n", "slew.colour"),
+    ("[wind]\ncolour = 1\n", "wind.colour"),
+    ("[wind.x]\nkind = \"constant\"\nvalue = 0.0\ncolour = 1\n", "wind.x.colour"),
+    ("[joints.Q.drive]\nkind = \"constant\"\nvalue = 0.0\ncolour = 1\n", "joints.Q.drive.colour"),
+])
+def test_unknown_keys_are_errors_naming_them(tmp_path, text, key):
+    with pytest.raises(ScenarioError) as e:
+        cranepy.Scenario.from_toml(_write(tmp_path, text))
+    assert e.value.field == key and "unknown key 'colour'" in str(e.value) and "allowed:" in str(e.value)
+
+
+@pytest.mark.parametrize("text, field, needle", [
+    ("[[bodies]]\nmass = 1.0\ncentre = [0.0, 0.0, -0.5]\ninertia = [1.0, 1.0, 0.1]\n", "bodies[0].inertia",
+     "bodies[0].inertia = [1.0, 1.0, 0.1]: an array of 3 arrays of 3 numbers expected"),
+    ("[[bodies]]\ninertia = \"big\"\n", "bodies[0].inertia", 'bodies[0].inertia = "big": an array of 3 arrays'),
+    ("bodies = 3\n", "bodies", "bodies = 3: an array of tables of dims, density, mass"),
+    ("t_end = \"30\"\n", "t_end", 't_end = "30": a number expected'),
+    ("friction = 1\n", "friction", "friction = 1: true or false expected"),
+    ("max_rows = 1.5\n", "max_rows", "max_rows = 1.5: a whole number expected"),
+    ("[slew]\nkind = \"linear\"\ntimes = [0.0, 1.0]\nvalues = 3\n", "slew.values",
+     "slew.values = 3: an array of numbers expected"),
+    ("[slew]\nkind = \"linear\"\ntimes = [0.0, 1.0, 2.0]\nvalues = [0.0, 1.0]\n", "slew.values",
+     "slew.values: 2 values for 3 times: as many values as times expected"),
+    ("boom_radius = [1.0]\n", "boom_radius", "boom_radius = [1.0]: a number or a profile table (kind ="),
+    ("phi0 = {a = 1}\n", "phi0", "phi0 = {a = 1}: a number expected"),
+    ("[joints.omega]\naxis = [1.0, \"a\", 0.0]\n", "joints.omega.axis[1]", 'joints.omega.axis[1] = "a": a number'),
+    ("[joints.omega]\nangle0 = 0.5\n", "joints.omega.angle0", "must be 0 on a free joint"),
+    ("[joints.Q]\nbrake_static = 5.0\n", "joints.Q.brake_static", "must be 0 on a driven joint"),
+    ("[joints.Q]\nstick_band = nan\n", "joints.Q.stick_band", "must be a finite number > 0"),
+    ("t_end = 1" + "0" * 400 + "\n", "t_end", "(401 digits): too large"),
+])
+def test_wrong_types_and_shapes_name_the_field(tmp_path, text, field, needle):
+    with pytest.raises(ScenarioError) as e:
+        cranepy.Scenario.from_toml(_write(tmp_path, text))
+    assert e.value.field == field and needle in str(e.value), str(e.value)
+    assert "('b',)" not in str(e.value) and "TypeError" not in str(e.value)

@@ -356,7 +356,8 @@ def main(argv: list[str] | None = None) -> int:
                                       "period, damping ratio, shape) about the equilibrium with the inputs "
                                       "frozen at --t, and the static friction capacities at rest.")
     info.add_argument("scenario", help=SCENARIO_HELP)
-    info.add_argument("--t", type=_number(0.0, "a finite time [s]"), default=0.0, help="time [s] at which the inputs are frozen for the modes "
+    info.add_argument("--t", type=_number(0.0, "a finite time [s]"), default=0.0,
+                      help="time [s] at which the inputs are frozen for the modes "
                       "(default 0)")
     info.add_argument("--locked", action="append", metavar="JOINT",
                       help="hold this free joint stuck for the modes (repeatable)")

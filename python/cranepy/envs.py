@@ -118,7 +118,7 @@ class SlewSwayEnv(gymnasium.Env[np.ndarray, np.ndarray]):
             raise RuntimeError("call reset() before result()")
         return self._sim.result()
 
-    def render(self) -> np.ndarray | None:  # type: ignore[override]
+    def render(self) -> np.ndarray | None:
         """The chain now as an RGB image (height, width, 3), uint8, with ``render_mode="rgb_array"``;
         without a render mode, None and a warning that says how to get one (Gymnasium's rule)."""
         if self.render_mode is None:

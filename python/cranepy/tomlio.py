@@ -55,10 +55,10 @@ _KINDS: dict[type, str] = {cls: kind for kind, cls in PROFILES.items()}
 
 
 @functools.cache
-def _hints(cls: type) -> dict[str, Any]:
+def _hints(cls: type) -> Mapping[str, Any]:
     """The fields of dataclass ``cls`` in order, each with its type (annotations resolved)."""
     hints = typing.get_type_hints(cls)
-    return {f.name: hints[f.name] for f in dataclasses.fields(cls)}
+    return types.MappingProxyType({f.name: hints[f.name] for f in dataclasses.fields(cls)})
 
 
 def _required(cls: type) -> tuple[str, ...]:
@@ -72,6 +72,10 @@ def _alternatives(hint: Any) -> tuple[Any, ...]:
     if typing.get_origin(hint) in (typing.Union, types.UnionType):
         return tuple(a for a in typing.get_args(hint) if a is not type(None))
     return (hint,)
+
+
+def _is_dataclass_type(hint: Any) -> bool:
+    return isinstance(hint, type) and dataclasses.is_dataclass(hint)
 
 
 def _is_tuple(hint: Any) -> bool:
@@ -94,7 +98,7 @@ def _describe_one(h: Any, plural: bool) -> str:
               bool: ("true or false", "true or false"), str: ("a string", "strings")}
     if h in simple:
         return simple[h][plural]
-    if dataclasses.is_dataclass(h):
+    if _is_dataclass_type(h):
         keys = ", ".join(_hints(h))
         return f"tables of {keys}" if plural else f"a table of {keys}"
     args = typing.get_args(h)
@@ -168,7 +172,7 @@ def _value(v: Any, hint: Any, path: str) -> str:
 def _items(obj: Any, path: str, hint: Any = None) -> list[tuple[str, Any, Any]]:
     """The (key, value, type) a table holds: a dataclass's fields (a profile's ``kind`` first),
     a mapping's items."""
-    if dataclasses.is_dataclass(obj):
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
         items = [(k, getattr(obj, k), h) for k, h in _hints(type(obj)).items()]
         if isinstance(obj, Scenario):  # the run's length first, as a reader looks for it
             items.sort(key=lambda i: i[0] not in ("t_end", "output_step"))
@@ -180,7 +184,8 @@ def _items(obj: Any, path: str, hint: Any = None) -> list[tuple[str, Any, Any]]:
     if isinstance(obj, Mapping):
         value_hint = typing.get_args(hint)[1] if typing.get_origin(hint) is Mapping else Any
         return [(str(k), v, value_hint) for k, v in obj.items()]
-    raise ScenarioError(f"{path}: cannot be written to TOML ({_describe(hint)} expected)", field=path)  # pragma: no cover
+    raise ScenarioError(f"{path}: cannot be written to TOML ({_describe(hint)} expected)",  # pragma: no cover
+                        field=path)
 
 
 def _is_table(v: Any) -> bool:
@@ -287,7 +292,7 @@ class _Reader:
             if any(a in _KINDS for a in alts):
                 return self.profile(v, path, tuple(a for a in alts if a in _KINDS))
             for a in alts:
-                if dataclasses.is_dataclass(a):
+                if _is_dataclass_type(a):
                     return self.table(a, v, path)
                 if typing.get_origin(a) is Mapping:
                     value_hint = typing.get_args(a)[1]
@@ -316,7 +321,7 @@ class _Reader:
                 hints = [args[0]] * len(v) if many else list(args)
                 try:
                     return tuple(self._convert(x, h, f"{path}[{i}]") for i, (x, h) in enumerate(zip(v, hints)))
-                except _Mismatch as m:
+                except _Mismatch:
                     # An element of the wrong kind where arrays nest: the shape is what is wrong.
                     if any(_is_tuple(h) for h in hints):
                         raise _Mismatch(path, v, hint) from None
@@ -393,11 +398,12 @@ def loads(text: str, source: str = "<string>") -> Scenario:
         return ScenarioError(f"{loc}: {text}", field=field, value=value)
 
     reader = _Reader(fail)
-    hints = _hints(Scenario)
+    hints = dict(_hints(Scenario))
     # The crane's names (rotation, Phi0, ...) take the type of the joint field they stand for.
     hints.update({alias: _hints(Joint)[target.rsplit(".", 1)[1]] for alias, target in ALIASES.items()})
     reader.check_keys(data, tuple(hints), "")
-    changes = {k: reader.joints(v) if k == "joints" else reader.value(v, hints[k], k) for k, v in data.items()}
+    changes: dict[str, Any] = {k: reader.joints(v) if k == "joints" else reader.value(v, hints[k], k)
+                               for k, v in data.items()}
     try:
         sc = Scenario(**changes)
         sc.validate()

@@ -16,6 +16,7 @@ def test_passes_gymnasiums_env_checker():
     from gymnasium.utils.env_checker import check_env
 
     check_env(SlewSwayEnv(t_end=2.0), skip_render_check=True)
+    check_env(gymnasium.make("cranepy/SlewSway-v0", t_end=2.0, render_mode="rgb_array").unwrapped)  # and render
 
 
 def test_registered_and_seeded_reproducibly():
@@ -86,3 +87,37 @@ def test_bad_arguments_name_the_field():
         env.step(np.array([0.1]))
     with pytest.raises(cranepy.ScenarioError, match="target"):
         env.reset(options={"target": float("nan")})
+    with pytest.raises(cranepy.ScenarioError, match="render_mode") as e:
+        SlewSwayEnv(render_mode="human")
+    assert "rgb_array" in str(e.value)
+
+
+def test_render_rgb_array_draws_the_chain_as_it_moves():
+    env = gymnasium.make("cranepy/SlewSway-v0", render_mode="rgb_array")
+    env.reset(seed=0, options={"target": 1.0})
+    first = env.render()
+    assert first.dtype == np.uint8 and first.ndim == 3 and first.shape[2] == 3 and first.shape[0] > 100
+    assert len(np.unique(first.reshape(-1, 3), axis=0)) > 20  # a picture, not a blank canvas
+    for _ in range(30):
+        env.step(np.array([0.3, 0.5]))
+    later = env.render()
+    assert later.shape == first.shape
+    # The slew has turned the chain 0.5 rad or more: a good part of the picture has changed.
+    assert np.mean(np.any(later != first, axis=2)) > 0.01
+
+
+def test_render_without_a_mode_says_how_to_get_one():
+    env = SlewSwayEnv()
+    env.reset(seed=0)
+    with pytest.warns(UserWarning, match='render_mode="rgb_array"'):
+        assert env.render() is None
+
+
+def test_import_without_gymnasium_names_the_extra():
+    import subprocess
+    import sys
+
+    code = ("import sys; sys.modules['gymnasium'] = None\n"
+            "try:\n    import cranepy.envs\nexcept ModuleNotFoundError as e:\n    print(e.name, '|', e)\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert r.stdout.startswith("gymnasium |") and "pip install 'cranepy[gym]'" in r.stdout, r.stdout

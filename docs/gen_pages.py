@@ -393,9 +393,7 @@ def cli_page() -> str:
     commands = m.group(1).split(",")
     out = ["# Command line\n", GENERATED_NOTE.format(what="the `--help` texts of `cranepy` and its commands"),
            "Installed with the package as `cranepy` (also `python -m cranepy`). Every command "
-           "returns an exit status: 0 on success, 1 with a message on an invalid scenario or "
-           "a failed run, 2 on a usage error or an output file that exists without `--force`, "
-           "130 on Ctrl-C.\n",
+           f"returns an exit status: {cranepy.cli.EXIT_STATUS}\n",
            "## cranepy\n", f"```text\n$ cranepy --help\n{top}\n```\n"]
     for command in commands:
         out.append(f"## cranepy {command}\n")

@@ -1,11 +1,5 @@
-"""Command line: ``cranepy run|plot|info|validate|fit`` (``--help`` on each).
-
-Exit status: 0 done; 2 the input was refused before any work (a usage error, an invalid scenario
-or option value, an output path that cannot be written, a file that would be overwritten without
-``--force``), with one line on stderr naming the field, option or path; 1 the work failed (a run
-that could not be completed, a missing tool such as ffmpeg); 130 interrupted (Ctrl-C). No error
-shows a traceback (set ``CRANEPY_TRACEBACK=1`` to see one for an internal error).
-"""
+"""Command line: ``cranepy run|plot|info|validate|fit`` (``--help`` on each); the exit status
+of every command is :data:`EXIT_STATUS`."""
 
 from __future__ import annotations
 
@@ -24,6 +18,19 @@ from .exceptions import CraneError
 
 if TYPE_CHECKING:
     from .scenario import Scenario
+
+#: What every command's exit status means (the CLI page of the docs quotes it).
+EXIT_STATUS = (
+    "0 on success; 2 when the input is refused before any work starts — a usage error, an invalid "
+    "scenario (a field of the wrong type or shape, a value out of range), an option value out of "
+    "range (`--workers 0`, `--t -3`), an input that does not exist, an output folder that cannot be "
+    "made or written (`--out` naming a file, or an unwritable place), an output file that exists "
+    "without `--force` — with one line on stderr naming the field, the option or the path and what "
+    "is allowed, and nothing written; 1 when the work fails (a run that cannot be completed, ffmpeg "
+    "missing for `--animate mp4`; the output folder it made is removed again if still empty); 130 "
+    "on Ctrl-C. No error shows a Python traceback (`CRANEPY_TRACEBACK=1` shows it for an internal "
+    "error, which is a bug to report).")
+
 
 class UsageError(CraneError, ValueError):
     """A command-line argument or path that is refused before any work (exit status 2)."""

@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import numbers
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -355,11 +356,11 @@ class Joint:
             out["angle0"], out["angle0_field"] = _num(self.angle0, field), field
             if self.has_brake:
                 k = "brake_static" if self.brake_static != 0 else "brake_kinetic"
-                raise ScenarioError(f"{path}.{k} = {getattr(self, k)!r}: must be 0 on a driven joint (only a free "
+                raise ScenarioError(f"{path}.{k} = {_shown(getattr(self, k))}: must be 0 on a driven joint (only a free "
                                     "joint can carry a brake or friction)", field=f"{path}.{k}", value=getattr(self, k))
         elif self.angle0 != 0.0:
             field = paths(f"{path}.angle0")
-            raise ScenarioError(f"{field} = {self.angle0!r}: must be 0 on a free joint (a driven joint's angle at "
+            raise ScenarioError(f"{field} = {_shown(self.angle0)}: must be 0 on a free joint (a driven joint's angle at "
                                 f"t = 0; a free joint's is initial.{self.coordinate})", field=field, value=self.angle0)
         out["damping"] = _num_at(self.damping, path, "damping")
         if self.has_friction:
@@ -380,7 +381,7 @@ class Joint:
             # Unused without friction, but a value that could never be right is refused all the same.
             band = _num_at(self.stick_band, path, "stick_band")
             if not (math.isfinite(band) and band > 0):
-                raise ScenarioError(f"{path}.stick_band = {band!r}: must be a finite number > 0 rad/s",
+                raise ScenarioError(f"{path}.stick_band = {_shown(band)}: must be a finite number > 0 rad/s",
                                     field=f"{path}.stick_band", value=band)
         return out
 
@@ -798,7 +799,7 @@ def _num(x: Any, path: str) -> float:
                 return float(x)
         except ImportError:  # pragma: no cover
             pass
-        raise ScenarioError(f"{path} = {x!r}: a number expected", field=path, value=x)
+        raise ScenarioError(f"{path} = {_shown(x)}: a number expected", field=path, value=x)
     try:
         return float(x)
     except OverflowError:
@@ -815,12 +816,34 @@ def _num_at(x: Any, path: str, key: str | int) -> float:
     return _num(x, f"{path}[{key}]" if isinstance(key, int) else f"{path}.{key}")
 
 
+def _shown(v: Any) -> str:
+    """A value as an error message shows it: a number for people, as the engine shows one (its
+    shortest form, rounded to 12 significant digits when it needs more: ``0.02``, not
+    ``0.020000000000000004``; a NumPy number as a plain one), a sequence element by element,
+    anything else as its repr."""
+    if isinstance(v, bool) or v is None or isinstance(v, str):
+        return repr(v)
+    if isinstance(v, numbers.Integral):
+        text = str(int(v))
+        return text if len(text) <= 20 else f"{text[:12]}… ({len(text)} digits)"
+    if isinstance(v, numbers.Real):
+        x = float(v)
+        return repr(float(f"{x:.12g}")) if math.isfinite(x) else repr(x)
+    if isinstance(v, (list, tuple)) or (_is_sequence(v) and not isinstance(v, Mapping)):
+        try:
+            items = ", ".join(_shown(x) for x in v)
+        except TypeError:  # pragma: no cover (a sized object that cannot be iterated)
+            return repr(v)
+        return f"({items}{',' if len(v) == 1 else ''})" if isinstance(v, tuple) else f"[{items}]"
+    return repr(v)
+
+
 def _count(n: int, one: str, many: str) -> str:
     return f"{n} {one if n == 1 else many}"
 
 
 def _bad(path: str, value: Any, allowed: str) -> Any:
-    raise ScenarioError(f"{path} = {value!r}: must be {allowed}", field=path, value=value)
+    raise ScenarioError(f"{path} = {_shown(value)}: must be {allowed}", field=path, value=value)
 
 
 def _is_sequence(v: Any) -> bool:
@@ -837,7 +860,7 @@ def _as_float(x: Any) -> Any:
 
 def _vec(v: Any, path: str, n: int) -> list[float]:
     if not _is_sequence(v) or len(v) != n:
-        raise ScenarioError(f"{path} = {v!r}: {n} numbers expected", field=path, value=v)
+        raise ScenarioError(f"{path} = {_shown(v)}: {n} numbers expected", field=path, value=v)
     return [_num_at(x, path, i) for i, x in enumerate(v)]
 
 

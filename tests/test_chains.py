@@ -252,8 +252,8 @@ def test_four_body_cli_info_and_validate(capsys):
     expected = [m["period"] for m in cranepy.info(four_body())["modes"]]
     assert len(periods) == 3
     np.testing.assert_allclose(periods, expected, rtol=1e-5)
-    for name in ("omega", "R", "Q", "P"):
-        assert re.search(rf"^  {name} +mass", out, re.M), name
+    for i, name in enumerate(("omega", "R", "Q", "P")):
+        assert re.search(rf"^  body {i + 1} +on {name} +mass", out, re.M), name  # the body, and its joint
     assert main(["validate", str(EXAMPLE)]) == 0
     assert "valid" in capsys.readouterr().out
 

@@ -269,3 +269,15 @@ def test_wrong_types_and_shapes_name_the_field(tmp_path, text, field, needle):
         cranepy.Scenario.from_toml(_write(tmp_path, text))
     assert e.value.field == field and needle in str(e.value), str(e.value)
     assert "('b',)" not in str(e.value) and "TypeError" not in str(e.value)
+
+
+def test_engine_messages_show_numbers_for_people():
+    """A bound the engine computes, (end − start)/2 = 0.30000000000000004, reads 0.3; a count is
+    a count, not a value."""
+    with pytest.raises(ScenarioError) as e:
+        cranepy.Scenario.paper(slew=Trapezoid(start=0.1, end=0.7, peak=1.0, ramp=0.5)).validate()
+    assert e.value.field == "slew.ramp"
+    assert "= 0.3" in str(e.value) and "0.30000000000000004" not in str(e.value), str(e.value)
+    with pytest.raises(ScenarioError) as e:
+        cranepy.Scenario.paper(slew=cranepy.Linear((0.0, 1.0, 2.0), (0.0, 1.0))).validate()
+    assert str(e.value) == "slew.values: 2 values for 3 times: as many values as times expected"

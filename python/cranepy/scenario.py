@@ -356,12 +356,14 @@ class Joint:
             out["angle0"], out["angle0_field"] = _num(self.angle0, field), field
             if self.has_brake:
                 k = "brake_static" if self.brake_static != 0 else "brake_kinetic"
-                raise ScenarioError(f"{path}.{k} = {_shown(getattr(self, k))}: must be 0 on a driven joint (only a free "
-                                    "joint can carry a brake or friction)", field=f"{path}.{k}", value=getattr(self, k))
+                v = getattr(self, k)
+                raise ScenarioError(f"{path}.{k} = {_shown(v)}: must be 0 on a driven joint (only a free joint can "
+                                    "carry a brake or friction)", field=f"{path}.{k}", value=v)
         elif self.angle0 != 0.0:
             field = paths(f"{path}.angle0")
-            raise ScenarioError(f"{field} = {_shown(self.angle0)}: must be 0 on a free joint (a driven joint's angle at "
-                                f"t = 0; a free joint's is initial.{self.coordinate})", field=field, value=self.angle0)
+            raise ScenarioError(f"{field} = {_shown(self.angle0)}: must be 0 on a free joint (a driven joint's angle "
+                                f"at t = 0; a free joint's is initial.{self.coordinate})", field=field,
+                                value=self.angle0)
         out["damping"] = _num_at(self.damping, path, "damping")
         if self.has_friction:
             missing = [k for k in FRICTION_FIELDS[:4] if getattr(self, k) is None]

@@ -221,8 +221,19 @@ def test_bad_input_paths_and_options(tmp_path, capsys):
     binary.write_bytes(b"\xff\xfe\x00t_end = 1\n")
     data = tmp_path / "data.csv"
     data.write_text("t,theta1\n0.0,0.0\n0.1,0.0\n")
+    garbage = tmp_path / "g.parquet"
+    garbage.write_bytes(b"\x00\x01 not parquet")
+    ragged = tmp_path / "r.csv"
+    ragged.write_text("t,theta1\n0.0,0.0\n1,2,3,4\n")
+    results = tmp_path / "results"
+    results.mkdir()
+    (results / "table.parquet").write_bytes(b"\x00\x01 not parquet")
     out = tmp_path / "out"
     cases = [
+        (["fit", "paper", str(garbage), "--param", "joints.P.static=0.1:0.5", "--out", str(out)], "g.parquet"),
+        (["fit", "paper", str(ragged), "--param", "joints.P.static=0.1:0.5", "--out", str(out), "--no-plots"],
+         "r.csv"),
+        (["plot", str(results), "--out", str(out)], "table.parquet"),
         (["validate", str(tmp_path / "none.toml")], "none.toml"),
         (["validate", str(folder)], "x.toml"),
         (["validate", str(binary)], "b.toml"),

@@ -161,16 +161,16 @@ def _cmd_plot(args: argparse.Namespace) -> int:
         raise UsageError(f"{src}: no table.parquet or table.csv (the output folder of `cranepy run`)")
     read = pl.read_parquet if table.suffix == ".parquet" else pl.read_csv
     events_file = table.with_name("events" + table.suffix)
-    events = read(events_file) if events_file.exists() else pl.DataFrame()
+    events = _read(read, events_file) if events_file.exists() else pl.DataFrame()
     if (src / "scenario.toml").exists():
         sc = load_scenario(str(src / "scenario.toml"))
-    elif table.suffix == ".parquet" and "cranepy_scenario" in pl.read_parquet_metadata(table):
+    elif table.suffix == ".parquet" and "cranepy_scenario" in (meta := _read(pl.read_parquet_metadata, table)):
         from . import tomlio
 
-        sc = tomlio.loads(pl.read_parquet_metadata(table)["cranepy_scenario"], f"{table} (metadata)")
+        sc = tomlio.loads(meta["cranepy_scenario"], f"{table} (metadata)")
     else:
         raise UsageError(f"{src}: no scenario.toml and no scenario in the table's metadata")
-    frame = read(table)
+    frame = _read(read, table)
     r = Result(scenario=sc, table=frame, events=events)
     from .plot import figure_files
 
@@ -187,6 +187,20 @@ def _cmd_plot(args: argparse.Namespace) -> int:
     for p in written:
         print(f"  wrote {p}")
     return 0
+
+
+def _read(reader: Callable[[Any], Any], path: Path) -> Any:
+    """``reader(path)``, a table file read by polars; a file it cannot read is refused
+    (:class:`UsageError` naming it) rather than reported as an internal error."""
+    import polars as pl
+
+    try:
+        return reader(path)
+    except CraneError:
+        raise
+    except (pl.exceptions.PolarsError, OSError, ValueError) as e:
+        first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        raise UsageError(f"{path}: cannot read it as a table ({first})") from None
 
 
 def _refuse_existing(files: list[Path]) -> int:
@@ -288,20 +302,23 @@ def _cmd_fit(args: argparse.Namespace) -> int:
     if not data.is_file():
         raise UsageError(f"data {data}: {'is not a file' if data.exists() else 'no such file'} "
                          "(measurements: .csv or .parquet with a column t [s])")
+    from .fit import read_data
+
+    measured = _read(read_data, data)  # read once, here: a file that is not a table is refused before the fit
     out = Path(args.out)
     files = [out / "fitted.toml", out / "parameters.csv", out / "correlation.csv"]
     if not args.no_plots:
         # The figures are one per fitted column: by default every measured output column.
-        from .fit import _engine_columns, read_data
+        from .fit import _engine_columns
 
         outputs = set(_engine_columns(sc)) - {"t"}
-        cols = args.column or [c for c in read_data(args.data).columns if c in outputs]
+        cols = args.column or [c for c in measured.columns if c in outputs]
         files += [out / f"fit_{c}.png" for c in cols]
     if not args.force and (code := _refuse_existing(files)):
         return code
     with output_folder(out), warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        r = fit(sc, args.data, params, columns=args.column or None, workers=args.workers, search=args.search)
+        r = fit(sc, measured, params, columns=args.column or None, workers=args.workers, search=args.search)
         return _write_fit(args, r, params, files, caught)
 
 

@@ -281,3 +281,11 @@ def test_engine_messages_show_numbers_for_people():
     with pytest.raises(ScenarioError) as e:
         cranepy.Scenario.paper(slew=cranepy.Linear((0.0, 1.0, 2.0), (0.0, 1.0))).validate()
     assert str(e.value) == "slew.values: 2 values for 3 times: as many values as times expected"
+
+
+@pytest.mark.parametrize("inertia, shown", [("big", "'big'"), ((1.0, 1.0, 0.1), "(1.0, 1.0, 0.1)")])
+def test_a_wrong_inertia_from_python_shows_the_value(inertia, shown):
+    body = Body(mass=1.0, centre=(0.0, 0.0, -0.5), inertia=inertia)
+    with pytest.raises(ScenarioError) as e:
+        cranepy.Scenario(bodies=(body,), joints={"a": cranepy.Joint()}).validate()
+    assert str(e.value) == f"bodies[0].inertia = {shown}: a 3×3 matrix expected (3 rows of 3 numbers [kg·m²])"

@@ -216,8 +216,9 @@ class Body:
             raise ScenarioError(f"{path}: give dims and density, or mass, centre and inertia", field=path)
         centre = _vec(self.centre, f"{path}.centre", 3)
         rows = self.inertia
-        if not _is_sequence(rows) or len(rows) != 3:
-            raise ScenarioError(f"{path}.inertia: a 3×3 matrix expected", field=f"{path}.inertia")
+        if not _is_sequence(rows) or len(rows) != 3 or not all(_is_sequence(r) for r in rows):
+            raise ScenarioError(f"{path}.inertia = {_shown(rows)}: a 3×3 matrix expected (3 rows of 3 numbers "
+                                "[kg·m²])", field=f"{path}.inertia", value=rows)
         inertia = [_vec(r, f"{path}.inertia[{i}]", 3) for i, r in enumerate(rows)]
         length = self.length if self.length is not None else -2.0 * centre[2]
         out = {"mass": _num(self.mass, f"{path}.mass"), "centre": centre, "inertia": inertia,

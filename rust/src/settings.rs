@@ -4,6 +4,7 @@
 //! scenario layer checks a run without depending on the loop.
 
 use crate::dynamics::LoopSettings;
+use crate::error::number;
 use crate::integrate::StepSettings;
 use crate::model::Chain;
 
@@ -96,7 +97,7 @@ pub fn check_settings(s: &Settings) -> Result<(), crate::error::ModelError> {
                 return Err(crate::error::ModelError::invalid(
                     field,
                     t,
-                    format!("a time in [0, t_end = {} s]", s.t_end),
+                    format!("a time in [0, t_end = {} s]", number(s.t_end)),
                 ));
             }
             if i > 0 && !(t > times[i - 1]) {
@@ -106,7 +107,7 @@ pub fn check_settings(s: &Settings) -> Result<(), crate::error::ModelError> {
                     format!(
                         "later than output_times[{}] = {} s (increasing)",
                         i - 1,
-                        times[i - 1]
+                        number(times[i - 1])
                     ),
                 ));
             }
@@ -137,7 +138,8 @@ pub fn check_settings(s: &Settings) -> Result<(), crate::error::ModelError> {
                 "large enough that t_end/output_step stays below the row limit of {} rows \
                  (max_rows): t_end = {} s makes {rows:.3e} rows; lengthen output_step, shorten \
                  t_end or raise max_rows",
-                s.max_rows, s.t_end
+                s.max_rows,
+                number(s.t_end)
             ),
         ));
     }
@@ -148,8 +150,9 @@ pub fn check_settings(s: &Settings) -> Result<(), crate::error::ModelError> {
             "rtol",
             s.step.rtol,
             format!(
-                "≥ {MIN_RTOL:e} (double precision rounds every step at ~1.1e-16 of each value: \
-                 a smaller relative tolerance cannot be met)"
+                "≥ {} (double precision rounds every step at ~1.1e-16 of each value: \
+                 a smaller relative tolerance cannot be met)",
+                number(MIN_RTOL)
             ),
         ));
     }
@@ -163,7 +166,8 @@ pub fn check_settings(s: &Settings) -> Result<(), crate::error::ModelError> {
                 "large enough that t_end/max_step stays within the step limit of {} steps \
                  (max_steps): t_end = {} s needs at least {fewest:.3e} steps of max_step; \
                  lengthen max_step, shorten t_end or raise max_steps",
-                s.max_steps, s.t_end
+                s.max_steps,
+                number(s.t_end)
             ),
         ));
     }
@@ -171,7 +175,7 @@ pub fn check_settings(s: &Settings) -> Result<(), crate::error::ModelError> {
         return Err(crate::error::ModelError::invalid(
             "min_step",
             s.step.min_step,
-            format!("≤ max_step ({})", s.step.max_step),
+            format!("≤ max_step ({})", number(s.step.max_step)),
         ));
     }
     Ok(())

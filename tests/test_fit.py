@@ -22,7 +22,7 @@ import pytest  # noqa: E402
 import cranepy  # noqa: E402
 from cranepy import CorrelationWarning, ScenarioError  # noqa: E402
 from cranepy.cli import main  # noqa: E402
-from cranepy.fit import CORRELATION_LIMIT  # noqa: E402
+from cranepy.fit import CORRELATION_LIMIT, SEARCH_PER_PARAMETER  # noqa: E402
 from cranepy.sweep import parameter, with_parameters  # noqa: E402
 
 FAST = {"rtol": 1e-8, "atol": 1e-11, "max_step": 0.05}
@@ -372,3 +372,103 @@ def test_an_estimate_next_to_its_bound_is_not_flagged():
     se = free.std_errors["joints.omega.damping"]
     near = cranepy.fit(pendulum(), data, {"joints.omega.damping": (free.values["joints.omega.damping"] - se, 100.0)})
     assert not free.unidentifiable and not near.unidentifiable
+
+
+# 7. Records whose friction is 10–40 % away from Table II, fitted with bounds alone: the default
+# (a global Sobol search, then local fits) finds the basin; a fit left in a local minimum says so.
+
+TABLE_II = {"joints.omega.static": 0.2, "joints.omega.kinetic": 0.1, "joints.P.static": 0.3, "joints.P.kinetic": 0.2}
+#: Truths of the 30 s cycle from which the local fit from Table II alone (search=0) stops in a
+#: local minimum (residuals 10–100 times the noise), each with the seed of its noise.
+FAR_TRUTHS = [
+    ((0.25, 0.12, 0.35, 0.17), 200),     # +25 %, +20 %, +17 %, −15 %: the issue's record
+    ((0.27, 0.07, 0.25, 0.16), 1),       # +35 %, −30 %, −17 %, −20 %
+    ((0.22, 0.14, 0.42, 0.25), 2),       # +10 %, +40 %, +40 %, +25 %
+    ((0.18, 0.12, 0.24, 0.14), 3),       # −10 %, +20 %, −20 %, −30 %
+]
+
+
+def far_record(values: tuple[float, ...], seed: int) -> tuple[cranepy.Scenario, dict[str, float], pl.DataFrame]:
+    base = paper(30.0)
+    truth = dict(zip(TABLE_II, values))
+    return base, truth, noisy(record(with_parameters(base, truth), times(30.0)), seed)
+
+
+@pytest.mark.parametrize(("values", "seed"), FAR_TRUTHS)
+def test_bounds_alone_find_the_basin(values, seed):
+    base, truth, data = far_record(values, seed)
+    for p, v in truth.items():                            # 10–40 % away from the first guess
+        assert 0.09 <= abs(v / TABLE_II[p] - 1) <= 0.41, p
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", cranepy.LocalMinimumWarning)
+        warnings.simplefilter("ignore", CorrelationWarning)
+        f = cranepy.fit(base, data, {p: FRICTION_BOUNDS for p in truth})
+    assert f.converged and f.searched == 4 * SEARCH_PER_PARAMETER
+    for c, rms in f.residual_rms.items():                 # the residual is the noise
+        assert rms == pytest.approx(SIGMA, rel=0.05), c
+        assert abs(f.autocorrelation[c]) < 0.1 and f.noise[c] == pytest.approx(SIGMA, rel=0.05), c
+    flagged = {p for u in f.unidentifiable for p in u}
+    for p, v in truth.items():
+        # Determined: within 3 % (the kinetic coefficients always are, to 0.1 %); undetermined
+        # (P's static coefficient, which only decides a stick or two): flagged.
+        assert p in flagged or f.values[p] == pytest.approx(v, rel=0.03), (p, f.values[p], v)
+    for p in ("joints.omega.kinetic", "joints.P.kinetic"):
+        assert f.values[p] == pytest.approx(truth[p], rel=1e-3), p
+    assert f.values["joints.omega.static"] == pytest.approx(truth["joints.omega.static"], rel=0.03)
+
+
+def _reference_least_squares(base, data, truth, x0, **kw):
+    """SciPy's least_squares on the same residual, written here from cranepy.simulate alone:
+    the parameters scaled to [0, 1] by the bounds, forward differences of 1e-4 (the fit's step;
+    SciPy's default √ε is far below the stick–slip landscape's kinks)."""
+    from scipy.optimize import least_squares
+
+    lo, hi = FRICTION_BOUNDS
+    sc = base.replace(output_times=tuple(data["t"].to_list()))
+    measured = np.concatenate([data[c].to_numpy() for c in ("theta1", "theta2")])
+
+    def residual(x):
+        values = dict(zip(truth, lo + np.clip(x, 0.0, 1.0) * (hi - lo)))
+        try:
+            table = cranepy.simulate(with_parameters(sc, values)).table
+        except ScenarioError:                              # μ_K > μ_S: far off, step back
+            return np.full(measured.size, 1.0)
+        return np.concatenate([table[c].to_numpy() for c in ("theta1", "theta2")]) - measured
+
+    return least_squares(residual, (np.asarray(x0) - lo) / (hi - lo), bounds=(0.0, 1.0), method="trf",
+                         diff_step=1e-4, x_scale=1.0, **kw)
+
+
+def test_a_local_minimum_is_reported_not_called_success():
+    # The issue's record, the local fit alone from Table II (search=0): a local minimum.
+    base, truth, data = far_record(*FAR_TRUTHS[0])
+    with pytest.warns(cranepy.LocalMinimumWarning, match=r"local minimum.*search=0.*theta1: rms.*search=\d+") as w:
+        f = cranepy.fit(base, data, {p: FRICTION_BOUNDS for p in truth}, search=0)
+    assert not issubclass(cranepy.LocalMinimumWarning, CorrelationWarning)
+    assert len([x for x in w if x.category is cranepy.LocalMinimumWarning]) == 1
+    assert not f.converged and f.searched == 0 and f.local_fits == 1
+    assert all(rms > 10 * SIGMA for rms in f.residual_rms.values())
+    assert all(rho > 0.9 for rho in f.autocorrelation.values())
+    # The noise level the residual's differences show is still the noise: the misfit is smooth.
+    assert all(n == pytest.approx(SIGMA, rel=0.6) for n in f.noise.values())
+    # The independent reference: SciPy's least_squares from the same start stops in a local
+    # minimum as well (the basin is the landscape's, not an artefact of cranepy.fit) ...
+    ref = _reference_least_squares(base, data, truth, list(TABLE_II.values()), max_nfev=40)
+    assert ref.status > 0, ref.message                             # (it converged, to its tolerances)
+    assert math.sqrt(2 * ref.cost / data.height / 2) > 10 * SIGMA
+    # ... and from the default fit's estimate finds nothing better: it is the minimum.
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", CorrelationWarning)
+        good = cranepy.fit(base, data, {p: FRICTION_BOUNDS for p in truth})
+    assert good.converged
+    best = _reference_least_squares(base, data, truth, list(good.values.values()), max_nfev=15)
+    ours = sum(float(((good.result.table[c] - data[c]).to_numpy() ** 2).sum()) for c in ("theta1", "theta2"))
+    assert 2 * best.cost >= ours - 1.0 * SIGMA**2                 # Δχ² < 1
+    assert 2 * best.cost <= ours * (1 + 1e-9)                      # (the same residual)
+
+
+def test_search_is_validated(small_fit):
+    for bad in (-1, 2.5, True, "64"):
+        with pytest.raises(ScenarioError, match="search") as e:
+            cranepy.fit(small_fit["base"], small_fit["data"], small_fit["bounds"], search=bad)
+        assert e.value.field == "search"

@@ -18,8 +18,17 @@ from . import shaping  # noqa: F401  (cranepy.shaping: input shapers)
 from . import tomlio as _tomlio  # noqa: F401
 from ._engine import __version__
 from .control import Simulator, State
-from .exceptions import CraneError, IntegrationError, InternalError, Interrupted, ScenarioError
-from .fit import CorrelationWarning, FitResult, fit
+from .exceptions import (
+    CorrelationWarning,
+    CraneError,
+    CraneWarning,
+    IntegrationError,
+    InternalError,
+    Interrupted,
+    LocalMinimumWarning,
+    ScenarioError,
+)
+from .fit import FitResult, fit
 from .results import Result, columns, info, metrics, modes, simulate
 from .scenario import Body, Constant, Friction, Joint, Linear, Scenario, Servo, Tabulated, Trapezoid, Wind
 from .sweep import sweep
@@ -32,6 +41,7 @@ __all__ = [
     "Constant",
     "CorrelationWarning",
     "CraneError",
+    "CraneWarning",
     "FitResult",
     "Friction",
     "IntegrationError",
@@ -39,6 +49,7 @@ __all__ = [
     "Interrupted",
     "Joint",
     "Linear",
+    "LocalMinimumWarning",
     "Result",
     "Scenario",
     "ScenarioError",

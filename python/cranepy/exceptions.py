@@ -55,4 +55,24 @@ class Interrupted(KeyboardInterrupt):
         self.partial: Any = None
 
 
-__all__ = ["CraneError", "IntegrationError", "InternalError", "Interrupted", "ScenarioError"]
+class CraneWarning(UserWarning):
+    """Base class of every cranepy warning."""
+
+
+class CorrelationWarning(CraneWarning):
+    """:func:`cranepy.fit`: the data cannot separate some of the fitted parameters: their
+    estimates are correlated beyond ``cranepy.fit.CORRELATION_LIMIT``, or the Jacobian is
+    singular (a parameter the data do not see at all), or the sum of squares is flat or kinked
+    at the estimate. A property of the record (what it can tell), not of the fit."""
+
+
+class LocalMinimumWarning(CraneWarning):
+    """:func:`cranepy.fit` stopped in a local minimum: its residual is not the measurement
+    noise (not white: its sample-to-sample differences show a noise level well below its rms).
+    ``FitResult.converged`` is False; the estimates are not the best fit. A property of the
+    fit, not of the record: a larger ``search=``, other bounds or a better first guess may find
+    the right basin (or the model lacks an effect the record shows)."""
+
+
+__all__ = ["CorrelationWarning", "CraneError", "CraneWarning", "IntegrationError", "InternalError", "Interrupted",
+           "LocalMinimumWarning", "ScenarioError"]

@@ -12,17 +12,23 @@ of θ₁ and θ₂), simulated with friction coefficients other than Table II's,
 3. the same fit on ``--draws`` independent noise draws: do the truths lie within 3 standard
    errors?
 4. the log's mass (``bodies[2].density``) with the friction known, from Table I's 900 kg/m³;
-5. a truth in another basin of the rough (stick–slip) landscape: the local fit from Table II
-   stops in a local minimum; ``search=256`` (a Sobol search before the local fit) finds it.
+5. a truth in another basin of the rough (stick–slip) landscape: the local fit alone from
+   Table II (``search=0``) stops in a local minimum and says so (``converged=False``, a
+   ``LocalMinimumWarning``); the default (a Sobol search before the local fit) finds it.
 
-    python examples/identify_friction.py [--out docs/identify_friction.png] [--draws 10]
+    python examples/identify_friction.py [--out out/identify_friction] [--draws 10]
 
-Writes only the figure (``--out``); prints every number docs/identify_friction.md quotes.
+Writes the figure ``identify_friction.png`` and ``identify_friction.json`` (every number
+docs/identify_friction.md quotes, which tests/test_fit.py checks against the page) into the
+folder ``--out`` (default ``out/identify_friction``; ``--out docs`` regenerates the page's
+figure and numbers), and prints them.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import math
 import os
 import statistics
 import time
@@ -52,7 +58,6 @@ DENSITY_TRUTH, DENSITY_BOUNDS = 950.0, (500.0, 1500.0)   # [kg/m³]; Table I: 90
 #: A truth the local fit from Table II does not reach (a local minimum on the way).
 FAR_TRUTH = {"joints.omega.static": 0.25, "joints.omega.kinetic": 0.12,
              "joints.P.static": 0.35, "joints.P.kinetic": 0.17}
-SEARCH = 256
 SYMBOL = {"joints.omega.static": "μ_S,Ω", "joints.omega.kinetic": "μ_K,Ω",
           "joints.P.static": "μ_S,P", "joints.P.kinetic": "μ_K,P", "bodies[2].density": "ρ_log"}
 
@@ -67,25 +72,39 @@ def measure(truth_scenario: cranepy.Scenario, seed: int) -> tuple[pl.DataFrame, 
 
 
 def fit(base: cranepy.Scenario, data: pl.DataFrame, bounds: dict, **kw) -> tuple[cranepy.FitResult, list[str]]:
+    """The fit, and the messages of its warnings (CorrelationWarning, LocalMinimumWarning)."""
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         f = cranepy.fit(base, data, bounds, **kw)
-    return f, [str(w.message) for w in caught if issubclass(w.category, cranepy.CorrelationWarning)]
+    return f, [f"{w.category.__name__}: {w.message}" for w in caught
+               if issubclass(w.category, (cranepy.CorrelationWarning, cranepy.LocalMinimumWarning))]
 
 
 def report(f: cranepy.FitResult, truth: dict, warned: list[str]) -> None:
-    print(f"  convergence: {f.simulations} simulations ({f.evaluations} residuals, {f.jacobians} Jacobians) "
-          f"in {f.seconds:.2f} s wall, {1e3 * f.seconds / f.simulations:.1f} ms per simulation; {f.message}")
+    print(f"  convergence: {f.simulations} simulations ({f.searched} of the search, {f.local_fits} local "
+          f"fit{'s' if f.local_fits > 1 else ''}, {f.evaluations} residuals, {f.jacobians} Jacobians) in "
+          f"{f.seconds:.2f} s wall, {1e3 * f.seconds / f.simulations:.1f} ms per simulation; {f.message}; "
+          f"converged: {f.converged}")
     for p, v in f.values.items():
         se = f.std_errors[p]
         print(f"  {SYMBOL[p]:6s} {p:22s} {v:.6g} ± {se:.2g}  (truth {truth[p]:g}, first guess {f.initial[p]:g}; "
               f"error {v - truth[p]:+.2g} = {(v - truth[p]) / se:+.2f} SE)")
     print("  rms residual: " + ", ".join(f"{c} {r:.4g} rad" for c, r in f.residual_rms.items())
-          + f" (noise σ = {SIGMA:g} rad)")
+          + f" (noise σ = {SIGMA:g} rad); lag-1 autocorrelation "
+          + ", ".join(f"{c} {r:+.3f}" for c, r in f.autocorrelation.items()))
     for w in warned:
-        print(f"  CorrelationWarning: {w}")
+        print(f"  {w}")
     if not warned:
-        print("  no CorrelationWarning")
+        print("  no warning")
+
+
+def numbers_of(f: cranepy.FitResult, truth: dict) -> dict:
+    """What the page quotes of a fit."""
+    return {"values": f.values, "std_errors": f.std_errors, "truth": truth, "residual_rms": f.residual_rms,
+            "autocorrelation": f.autocorrelation, "converged": f.converged, "simulations": f.simulations,
+            "searched": f.searched, "local_fits": f.local_fits, "evaluations": f.evaluations,
+            "jacobians": f.jacobians, "seconds": f.seconds, "unidentifiable": [list(u) for u in f.unidentifiable],
+            "correlation": {r[0]: dict(zip(f.correlation.columns[1:], r[1:])) for r in f.correlation.iter_rows()}}
 
 
 def profile(f: cranepy.FitResult, data: pl.DataFrame, grid: np.ndarray) -> np.ndarray:
@@ -115,11 +134,6 @@ def edges(f: cranepy.FitResult, data: pl.DataFrame, truth: dict, delta: float = 
         print(f"  Δχ² at {SYMBOL[p]} {-delta:+g}: {lo:+.3g}, at {delta:+g}: {hi:+.3g}")
 
 
-def broken(f: cranepy.FitResult) -> bool:
-    """Standard errors of ~1e-30: a Jacobian step made μ_K > μ_S (a bug of cranepy.fit)."""
-    return min(f.std_errors.values()) < 1e-12
-
-
 def p_events(sc: cranepy.Scenario, static: float) -> list[tuple[str, float]]:
     """P's breakaways and sticks, (kind, time [s]), with μ_S,P = ``static``."""
     ev = cranepy.simulate(with_parameters(sc, {"joints.P.static": float(static)})).events
@@ -131,11 +145,15 @@ def show(events: list[tuple[str, float]]) -> str:
     return ", ".join(f"{k} {t:.3f} s" for k, t in events)
 
 
-def main(argv: list[str] | None = None) -> Path:
+def main(argv: list[str] | None = None) -> dict:
+    """Runs the study; writes the figure and the numbers into ``--out``; returns the numbers."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--out", default=str(Path(__file__).resolve().parents[1] / "docs" / "identify_friction.png"))
+    ap.add_argument("--out", default="out/identify_friction",
+                    help="folder of identify_friction.png and .json (default: out/identify_friction; "
+                         "docs: the page's)")
     ap.add_argument("--draws", type=int, default=10, help="noise draws of case 3 (seeds 0 … N−1; 0: skip)")
     args = ap.parse_args(argv)
+    numbers: dict = {"draws": []}
     started = time.perf_counter()
     print(f"cranepy {cranepy.__version__}, {os.cpu_count()} cores, load average "
           f"{' '.join(f'{x:.2f}' for x in os.getloadavg())} (1, 5, 15 min) at the start")
@@ -152,12 +170,14 @@ def main(argv: list[str] | None = None) -> Path:
         runs.append(time.perf_counter() - t0)
     print(f"\nthe record: {data.height} samples of θ₁, θ₂ over {T_END:g} s at {RATE:g} Hz, noise σ = {SIGMA:g} rad; "
           f"one simulation of it takes {1e3 * statistics.median(runs):.1f} ms (median of 5, one core)")
+    numbers["simulation_ms"] = 1e3 * statistics.median(runs)
 
     # 1. Four friction coefficients from Table II.
     print("\n1. the four friction coefficients, Table II as the first guess")
     bounds = {p: BOUNDS for p in TRUTH}
     f, warned = fit(base, data, bounds)
     report(f, TRUTH, warned)
+    numbers["case1"] = numbers_of(f, TRUTH)
     print("  correlation of the estimates:")
     for row in f.correlation.iter_rows():
         print("   " + f" {SYMBOL[row[0]]:6s}" + "".join(f" {x:+.3f}" for x in row[1:]))
@@ -167,8 +187,8 @@ def main(argv: list[str] | None = None) -> Path:
 
     # 2. χ² along μ_S,P.
     grid = np.concatenate([[f.values["joints.P.kinetic"]], np.arange(0.2125, 0.45, 0.0025)])
-    chi2 = profile(f, data, grid)
-    dchi2 = chi2 - chi2.min()
+    prof = profile(f, data, grid)
+    dchi2 = prof - prof.min()
     free = grid[dchi2 <= 1.0]
     cliff = grid[np.argmax(dchi2 > 100.0)]
     print(f"\n2. χ² along μ_S,P (the other three at their fit), {len(grid)} points {grid[0]:g} … {grid[-1]:g}:")
@@ -186,6 +206,12 @@ def main(argv: list[str] | None = None) -> Path:
         mid = 0.5 * (lo + hi)
         lo, hi = (lo, mid) if abs(p_events(f.scenario, mid)[-1][1] - stuck) < 1e-3 else (mid, hi)
     threshold = hi
+    numbers["case2"] = {"points": len(grid), "from": float(grid[0]), "to": float(grid[-1]),
+                        "free_to": float(free.max()), "cliff": float(cliff),
+                        "below_cliff_max": float(dchi2[grid < cliff].max()),
+                        "at_cliff": float(dchi2[grid == cliff][0]), "at_truth": float(at_truth),
+                        "stuck": float(stuck), "threshold": float(threshold),
+                        "events": {f"{x:.5g}": p_events(f.scenario, x) for x in (f.values["joints.P.static"], 0.40)}}
     print(f"  P stays stuck from its velocity reversal at {stuck:.3f} s for μ_S,P ≥ {threshold:.5f} "
           f"(bisection); below, it swings on and sticks later")
 
@@ -197,22 +223,18 @@ def main(argv: list[str] | None = None) -> Path:
             d = data if seed == 0 else measure(truth_sc, seed)[0]
             g, w = (f, warned) if seed == 0 else fit(base, d, bounds)
             draws.append(g)
+            numbers["draws"].append(numbers_of(g, TRUTH))
             z = {p: (g.values[p] - TRUTH[p]) / g.std_errors[p] for p in TRUTH}
             print(f"  seed {seed}: {g.simulations:3d} sims {g.seconds:5.2f} s; " + "; ".join(
                 f"{SYMBOL[p]} {g.values[p]:.5f}±{g.std_errors[p]:.2g} ({z[p]:+.1f})" for p in TRUTH)
-                + (f"; CorrelationWarning, {len(g.unidentifiable)} pairs" if w else "")
-                + ("; SE BROKEN (μ_K step > μ_S)" if broken(g) else ""))
+                + (f"; flagged: {', '.join(SYMBOL[p] for u in g.unidentifiable for p in u)}" if g.unidentifiable
+                   else "") + ("" if g.converged else "; NOT CONVERGED"))
         for p in TRUTH:
             within = sum(abs(g.values[p] - TRUTH[p]) <= 3 * g.std_errors[p] for g in draws)
             vals = [g.values[p] for g in draws]
             print(f"  {SYMBOL[p]}: truth within 3 SE in {within}/{len(draws)}; estimates {min(vals):.5f} … "
                   f"{max(vals):.5f}")
-        print(f"  standard errors broken (~1e-30, a Jacobian step with μ_K,P > μ_S,P) in "
-              f"{sum(map(broken, draws))}/{len(draws)} draws")
-        ok = [g for g in draws if not broken(g)]
-        for p in TRUTH:
-            within = sum(abs(g.values[p] - TRUTH[p]) <= 3 * g.std_errors[p] for g in ok)
-            print(f"  {SYMBOL[p]}: within 3 SE in {within}/{len(ok)} of the draws with sound standard errors")
+        print(f"  converged: {sum(g.converged for g in draws)}/{len(draws)}")
         secs = [g.seconds for g in draws]
         sims = [g.simulations for g in draws]
         print(f"  wall time per fit: median {statistics.median(secs):.2f} s, max {max(secs):.2f} s; simulations: "
@@ -225,25 +247,36 @@ def main(argv: list[str] | None = None) -> Path:
     dens_data, _ = measure(with_parameters(dens_base, {"bodies[2].density": DENSITY_TRUTH}), seed=100)
     fd, wd = fit(dens_base, dens_data, {"bodies[2].density": DENSITY_BOUNDS})
     report(fd, {"bodies[2].density": DENSITY_TRUTH}, wd)
+    numbers["case4"] = numbers_of(fd, {"bodies[2].density": DENSITY_TRUTH})
     volume = float(np.prod(base.bodies[2].dims))
     v, se = fd.values["bodies[2].density"], fd.std_errors["bodies[2].density"]
     print(f"  log mass {v * volume:.2f} ± {se * volume:.2g} kg (truth {DENSITY_TRUTH * volume:.1f} kg, "
           f"volume {volume:g} m³)")
 
-    # 5. Another basin: local fit, then search.
+    # 5. Another basin: the local fit alone, then the default (the search first).
     print(f"\n5. a truth {tuple(FAR_TRUTH.values())} in another basin, Table II as the first guess")
     far_data, _ = measure(with_parameters(base, FAR_TRUTH), seed=200)
-    fl, wl = fit(base, far_data, bounds)
-    print("  local fit only:")
+    fl, wl = fit(base, far_data, bounds, search=0)
+    print("  the local fit alone (search=0):")
     report(fl, FAR_TRUTH, wl)
-    fs, ws = fit(base, far_data, bounds, search=SEARCH)
-    print(f"  with search={SEARCH}:")
+    fs, ws = fit(base, far_data, bounds)
+    print("  the default (the global search, then the local fit):")
     report(fs, FAR_TRUTH, ws)
     edges(fs, far_data, FAR_TRUTH)
+    numbers["case5_local"] = numbers_of(fl, FAR_TRUTH)
+    numbers["case5"] = numbers_of(fs, FAR_TRUTH)
+    numbers["case5"]["chi2_truth_minus_estimate"] = chi2(fs.scenario, far_data, FAR_TRUTH) - chi2(fs.scenario,
+                                                                                                   far_data, {})
 
     print(f"\nload average {' '.join(f'{x:.2f}' for x in os.getloadavg())} (1, 5, 15 min) at the end; "
           f"whole script {time.perf_counter() - started:.1f} s")
-    return figure(Path(args.out), f, data, grid, dchi2, stuck, threshold, draws, fd)
+    out = Path(args.out)
+    figure(out / "identify_friction.png", f, data, grid, dchi2, stuck, threshold, draws, fd)
+    numbers["seconds"] = time.perf_counter() - started
+    (out / "identify_friction.json").write_text(json.dumps(numbers, indent=1, default=float) + "\n",
+                                                encoding="utf-8")
+    print(f"wrote {out / 'identify_friction.json'}")
+    return numbers
 
 
 def figure(out: Path, f: cranepy.FitResult, data: pl.DataFrame, grid: np.ndarray, dchi2: np.ndarray, stuck: float,
@@ -256,8 +289,10 @@ def figure(out: Path, f: cranepy.FitResult, data: pl.DataFrame, grid: np.ndarray
         ax2 = fig.add_subplot(gs[2:4, 0], sharex=ax1)
         ax3 = fig.add_subplot(gs[4:6, 0], sharex=ax1)
         for ax, c, name in ((ax1, "theta1", "θ₁ (Ω)"), (ax2, "theta2", "θ₂ (P)")):
-            ax.plot(t, data[c].to_numpy(), ".", ms=1.5, color="0.55", label="measured (truth + noise)")
-            ax.plot(t, f.result.table[c].to_numpy(), "-", lw=1.0, color="C0", label="fitted")
+            # The fitted line below, the measured points on top (small, dark, half transparent).
+            ax.plot(t, f.result.table[c].to_numpy(), "-", lw=2.2, color="C0", alpha=0.5, zorder=2, label="fitted")
+            ax.plot(t, data[c].to_numpy(), ".", ms=2.0, mew=0, color="k", alpha=0.55, zorder=3,
+                    label="measured (truth + noise)")
             ax.set_ylabel(f"{name} [rad]")
             ax.legend(loc="upper right", markerscale=4)
         ax1.set_title("Fit of the four friction coefficients to a 30 s record at 100 Hz (σ = 1e-4 rad)")
@@ -278,17 +313,17 @@ def figure(out: Path, f: cranepy.FitResult, data: pl.DataFrame, grid: np.ndarray
         # Standardized errors over the draws.
         axz = fig.add_subplot(gs[0:3, 1])
         fits = draws or [f]
-        bad = np.array([broken(g) for g in fits])
         params = ["joints.omega.static", "joints.omega.kinetic", "joints.P.kinetic", "joints.P.static"]
         labels = []
         for k, p in enumerate(params):
             z = np.array([(g.values[p] - TRUTH[p]) / g.std_errors[p] for g in fits])
             y = k + np.linspace(-0.25, 0.25, len(z)) if len(z) > 1 else np.array([float(k)])
             colour = "C3" if p == "joints.P.static" else "C0"
-            axz.plot(np.clip(z[~bad], -9.5, 9.5), y[~bad], "o", ms=4, color=colour)
-            axz.plot(np.clip(z[bad], -9.5, 9.5), y[bad], "x", ms=5, color="0.45")
+            flagged = np.array([any(p in u for u in g.unidentifiable) for g in fits])
+            axz.plot(np.clip(z[~flagged], -9.5, 9.5), y[~flagged], "o", ms=4, color=colour)
+            axz.plot(np.clip(z[flagged], -9.5, 9.5), y[flagged], "o", ms=4, mfc="none", color=colour)
             axz.plot(np.clip(z[:1], -9.5, 9.5), y[:1], "o", ms=8, mfc="none", color="k")
-            ses = [g.std_errors[p] for g, b in zip(fits, bad) if not b]
+            ses = [g.std_errors[p] for g in fits if math.isfinite(g.std_errors[p])]
             spread = f"{min(ses):.2g} … {max(ses):.2g}" if max(ses) > 3 * min(ses) else f"~{statistics.median(ses):.1g}"
             labels.append(f"{SYMBOL[p]}\n(SE {spread})")
         zd = (fd.values["bodies[2].density"] - DENSITY_TRUTH) / fd.std_errors["bodies[2].density"]
@@ -302,19 +337,17 @@ def figure(out: Path, f: cranepy.FitResult, data: pl.DataFrame, grid: np.ndarray
         axz.set_xlabel("(estimate − truth) / standard error   (|·| ≤ 3 shaded; clipped at ±9.5)")
         axz.set_title(f"Estimates against the truth, {len(fits)} noise draws (ringed: the record at left)",
                       fontsize=10)
-        axz.plot([], [], "x", ms=5, color="0.45", label="SE ~1e-30: a Jacobian step made μ_K,P > μ_S,P (a bug)")
-        axz.legend(loc="lower center", fontsize=8)
+        axz.plot([], [], "o", ms=4, color="C0", label="determined")
+        axz.plot([], [], "o", ms=4, mfc="none", color="C3", label="flagged by the fit (CorrelationWarning)")
+        axz.legend(loc="lower center", fontsize=8, ncols=2)
 
         # The estimates of μ_S,P with their SE, over χ² along μ_S,P.
         axe = fig.add_subplot(gs[3, 1])
         axp = fig.add_subplot(gs[4:6, 1], sharex=axe)
-        for k, (g, b) in enumerate(zip(fits, bad)):
+        for k, g in enumerate(fits):
             v, se = g.values["joints.P.static"], g.std_errors["joints.P.static"]
-            if b:
-                axe.plot([v], [k], "x", ms=5, color="0.45")
-            else:
-                axe.errorbar([v], [k], xerr=[[max(0.0, min(se, v - grid[0]))], [max(0.0, min(se, grid[-1] - v))]],
-                             fmt="o", ms=4, color="C3", capsize=2, lw=0.9, mfc="none" if k else "C3")
+            axe.errorbar([v], [k], xerr=[[max(0.0, min(se, v - grid[0]))], [max(0.0, min(se, grid[-1] - v))]],
+                         fmt="o", ms=4, color="C3", capsize=2, lw=0.9, mfc="none" if k else "C3")
         axe.axvline(TRUTH["joints.P.static"], color="k", lw=1.0)
         axe.set_ylim(len(fits) - 0.4, -0.6)
         axe.set_yticks([0, len(fits) - 1], ["seed 0", f"seed {len(fits) - 1}"], fontsize=8)

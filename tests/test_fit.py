@@ -87,6 +87,8 @@ def test_noise_free_friction_coefficients_are_recovered():
         assert f.values[p] == pytest.approx(v, rel=1e-6), p
     assert max(f.residual_rms.values()) < 1e-9
     assert f.simulations > f.evaluations > 0 and f.jacobians > 0
+    # A smooth residual at the integration's own error is no local minimum.
+    assert f.converged and f.searched == 3 * SEARCH_PER_PARAMETER
 
 
 def test_noise_free_density_and_damping_are_recovered():

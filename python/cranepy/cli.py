@@ -288,7 +288,9 @@ def main(argv: list[str] | None = None) -> int:
     fitp.add_argument("--column", action="append", help="a measured column to fit (default: all output columns)")
     fitp.add_argument("--out", required=True, help="output folder (created if missing)")
     fitp.add_argument("--workers", type=int, help="engine threads (default: all cores)")
-    fitp.add_argument("--search", type=int, default=0, help="points of a global search before the local fit")
+    fitp.add_argument("--search", type=int, default=None,
+                      help="points of the global (Sobol) search before the local fit (default: 32 per parameter; "
+                           "0: none, one local fit from the scenario's values)")
     fitp.add_argument("--no-plots", action="store_true", help="write the tables only")
     fitp.add_argument("--force", action="store_true", help="overwrite existing output files")
     fitp.set_defaults(func=_cmd_fit)

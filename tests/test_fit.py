@@ -7,7 +7,11 @@ fit, so that a noise-free fit can reach the truth to the optimizer's tolerance):
 
 from __future__ import annotations
 
+import importlib.util
+import json
 import math
+import re
+import statistics
 import warnings
 from pathlib import Path
 
@@ -25,6 +29,7 @@ from cranepy.cli import main  # noqa: E402
 from cranepy.fit import CORRELATION_LIMIT, SEARCH_PER_PARAMETER  # noqa: E402
 from cranepy.sweep import parameter, with_parameters  # noqa: E402
 
+ROOT = Path(__file__).resolve().parents[1]
 FAST = {"rtol": 1e-8, "atol": 1e-11, "max_step": 0.05}
 SIGMA = 1e-4  # [rad] encoder noise
 FRICTION_BOUNDS = (0.05, 0.6)
@@ -396,16 +401,9 @@ def far_record(values: tuple[float, ...], seed: int) -> tuple[cranepy.Scenario, 
     return base, truth, noisy(record(with_parameters(base, truth), times(30.0)), seed)
 
 
-@pytest.mark.parametrize(("values", "seed"), FAR_TRUTHS)
-def test_bounds_alone_find_the_basin(values, seed):
-    base, truth, data = far_record(values, seed)
-    for p, v in truth.items():                            # 10–40 % away from the first guess
-        assert 0.09 <= abs(v / TABLE_II[p] - 1) <= 0.41, p
-    with warnings.catch_warnings():
-        warnings.simplefilter("error", cranepy.LocalMinimumWarning)
-        warnings.simplefilter("ignore", CorrelationWarning)
-        f = cranepy.fit(base, data, {p: FRICTION_BOUNDS for p in truth})
-    assert f.converged and f.searched == 4 * SEARCH_PER_PARAMETER
+def assert_found(f: cranepy.FitResult, truth: dict[str, float]) -> None:
+    """The fit reached the noise, and the parameters it determines are the truth's."""
+    assert f.converged
     for c, rms in f.residual_rms.items():                 # the residual is the noise
         assert rms == pytest.approx(SIGMA, rel=0.05), c
         assert abs(f.autocorrelation[c]) < 0.1 and f.noise[c] == pytest.approx(SIGMA, rel=0.05), c
@@ -417,6 +415,35 @@ def test_bounds_alone_find_the_basin(values, seed):
     for p in ("joints.omega.kinetic", "joints.P.kinetic"):
         assert f.values[p] == pytest.approx(truth[p], rel=1e-3), p
     assert f.values["joints.omega.static"] == pytest.approx(truth["joints.omega.static"], rel=0.03)
+
+
+@pytest.mark.parametrize(("values", "seed"), FAR_TRUTHS[1:])   # (the first: in the test below)
+def test_bounds_alone_find_the_basin(values, seed):
+    base, truth, data = far_record(values, seed)
+    for p, v in truth.items():                            # 10–40 % away from the first guess
+        assert 0.09 <= abs(v / TABLE_II[p] - 1) <= 0.41, p
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", cranepy.LocalMinimumWarning)
+        warnings.simplefilter("ignore", CorrelationWarning)
+        f = cranepy.fit(base, data, {p: FRICTION_BOUNDS for p in truth})
+    assert f.searched == 4 * SEARCH_PER_PARAMETER
+    assert_found(f, truth)
+
+
+@pytest.fixture(scope="module")
+def issue_record():
+    """The issue's record (FAR_TRUTHS[0]; the example's case 5): the local fit alone from
+    Table II, with its warnings, and the default fit."""
+    base, truth, data = far_record(*FAR_TRUTHS[0])
+    bounds = {p: FRICTION_BOUNDS for p in truth}
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        local = cranepy.fit(base, data, bounds, search=0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", cranepy.LocalMinimumWarning)
+        warnings.simplefilter("ignore", CorrelationWarning)
+        default = cranepy.fit(base, data, bounds)
+    return {"base": base, "truth": truth, "data": data, "local": local, "warnings": caught, "default": default}
 
 
 def _reference_least_squares(base, data, truth, x0, **kw):
@@ -441,32 +468,33 @@ def _reference_least_squares(base, data, truth, x0, **kw):
                          diff_step=1e-4, x_scale=1.0, **kw)
 
 
-def test_a_local_minimum_is_reported_not_called_success():
-    # The issue's record, the local fit alone from Table II (search=0): a local minimum.
-    base, truth, data = far_record(*FAR_TRUTHS[0])
-    with pytest.warns(cranepy.LocalMinimumWarning, match=r"local minimum.*search=0.*theta1: rms.*search=\d+") as w:
-        f = cranepy.fit(base, data, {p: FRICTION_BOUNDS for p in truth}, search=0)
+def test_a_local_minimum_is_reported_not_called_success(issue_record):
+    # The local fit alone from Table II (search=0): a local minimum, and it says so.
+    base, truth, data, f = (issue_record[k] for k in ("base", "truth", "data", "local"))
+    ours = [w for w in issue_record["warnings"] if w.category is cranepy.LocalMinimumWarning]
+    assert len(ours) == 1
+    assert re.search(r"local minimum.*search=0.*theta1: rms .*theta2: rms .*search=\d+", str(ours[0].message))
     assert not issubclass(cranepy.LocalMinimumWarning, CorrelationWarning)
-    assert len([x for x in w if x.category is cranepy.LocalMinimumWarning]) == 1
+    assert issubclass(cranepy.LocalMinimumWarning, cranepy.CraneWarning)
     assert not f.converged and f.searched == 0 and f.local_fits == 1
     assert all(rms > 10 * SIGMA for rms in f.residual_rms.values())
     assert all(rho > 0.9 for rho in f.autocorrelation.values())
-    # The noise level the residual's differences show is still the noise: the misfit is smooth.
+    # The noise level the residual's differences show is still about the noise: the misfit is
+    # smooth from one sample to the next.
     assert all(n == pytest.approx(SIGMA, rel=0.6) for n in f.noise.values())
+    # The default, from the same bounds, finds the basin.
+    assert_found(issue_record["default"], truth)
     # The independent reference: SciPy's least_squares from the same start stops in a local
     # minimum as well (the basin is the landscape's, not an artefact of cranepy.fit) ...
     ref = _reference_least_squares(base, data, truth, list(TABLE_II.values()), max_nfev=40)
     assert ref.status > 0, ref.message                             # (it converged, to its tolerances)
     assert math.sqrt(2 * ref.cost / data.height / 2) > 10 * SIGMA
     # ... and from the default fit's estimate finds nothing better: it is the minimum.
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", CorrelationWarning)
-        good = cranepy.fit(base, data, {p: FRICTION_BOUNDS for p in truth})
-    assert good.converged
+    good = issue_record["default"]
     best = _reference_least_squares(base, data, truth, list(good.values.values()), max_nfev=15)
-    ours = sum(float(((good.result.table[c] - data[c]).to_numpy() ** 2).sum()) for c in ("theta1", "theta2"))
-    assert 2 * best.cost >= ours - 1.0 * SIGMA**2                 # Δχ² < 1
-    assert 2 * best.cost <= ours * (1 + 1e-9)                      # (the same residual)
+    ours_ssr = sum(float(((good.result.table[c] - data[c]).to_numpy() ** 2).sum()) for c in ("theta1", "theta2"))
+    assert 2 * best.cost >= ours_ssr - 1.0 * SIGMA**2              # Δχ² < 1
+    assert 2 * best.cost <= ours_ssr * (1 + 1e-9)                  # (the same residual)
 
 
 def test_search_is_validated(small_fit):
@@ -474,3 +502,137 @@ def test_search_is_validated(small_fit):
         with pytest.raises(ScenarioError, match="search") as e:
             cranepy.fit(small_fit["base"], small_fit["data"], small_fit["bounds"], search=bad)
         assert e.value.field == "search"
+
+
+# 8. docs/identify_friction.md quotes the run of examples/identify_friction.py that wrote
+# docs/identify_friction.json (`--out docs`), and the fits of its §1, §4 and §5 give those
+# numbers in this state of the code.
+
+DOCS = ROOT / "docs"
+
+
+def _minus(text: str) -> str:
+    return text.replace("-", "−")
+
+
+def _pow(x: float, digits: int = 2) -> str:
+    """2.4·10⁻⁵ as the page writes it."""
+    mantissa, exponent = f"{x:.{digits - 1}e}".split("e")
+    sup = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
+    return f"{mantissa}·10{str(int(exponent)).translate(sup)}"
+
+
+@pytest.fixture(scope="module")
+def page():
+    numbers = json.loads((DOCS / "identify_friction.json").read_text(encoding="utf-8"))
+    text = " ".join((DOCS / "identify_friction.md").read_text(encoding="utf-8").split())
+    return numbers, text
+
+
+def test_the_identify_friction_page_quotes_its_run(page):
+    n, text = page
+    missing = [q for q in _quotes(n) if q not in text]
+    assert not missing, missing
+
+
+def _quotes(n: dict) -> list[str]:
+    c1, c2, c4, c5l, c5 = n["case1"], n["case2"], n["case4"], n["case5_local"], n["case5"]
+    sym = {"joints.omega.static": "μ_S,Ω", "joints.omega.kinetic": "μ_K,Ω", "joints.P.static": "μ_S,P",
+           "joints.P.kinetic": "μ_K,P"}
+    q = [f"took {n['seconds']:.0f} s in all", f"record took {n['simulation_ms']:.1f} ms here"]
+    # 1.
+    assert c1["converged"] and c1["unidentifiable"] == [["joints.P.static"]]
+    for p, v in c1["values"].items():
+        se, z = c1["std_errors"][p], (v - c1["truth"][p]) / c1["std_errors"][p]
+        se_text = f"{se:.2g}" if se >= 1e-3 else _pow(se)
+        q.append(f"`{p}` | {v:.6g} ± {se_text}")
+        q.append(_minus(f"| {c1['truth'][p]:g} | {z:+.2f} |"))
+    q += [f"the rms is {c1['residual_rms']['theta1'] / 1e-4:.3f}·10⁻⁴ rad (θ₁) and "
+          f"{c1['residual_rms']['theta2'] / 1e-4:.3f}·10⁻⁴ rad (θ₂)",
+          _minus(f"autocorrelation {c1['autocorrelation']['theta1']:+.3f} and {c1['autocorrelation']['theta2']:+.3f}"),
+          f"{c1['simulations']} simulations: {c1['searched']} of the search, then {c1['local_fits']} local fits "
+          f"({c1['evaluations']} residual evaluations, {c1['jacobians']} Jacobians",
+          f"in {c1['seconds']:.2f} s of wall time, {1e3 * c1['seconds'] / c1['simulations']:.1f} ms per simulation"]
+    corr = c1["correlation"]
+    q += [_minus(f"{corr['joints.P.kinetic']['joints.omega.static']:+.2f} with μ_S,Ω, "
+                 f"{corr['joints.P.kinetic']['joints.omega.kinetic']:+.2f} with μ_K,Ω"),
+          _minus(f"μ_S,Ω with μ_K,Ω ({corr['joints.omega.static']['joints.omega.kinetic']:+.2f})"),
+          f"(|r| ≤ {max(abs(corr['joints.P.static'][p]) for p in sym if p != 'joints.P.static'):.3f})"]
+    # 2.
+    stick = next(t for k, t in c2["events"][f"{c1['values']['joints.P.static']:.5g}"] if k == "stick")
+    q += [f"{c2['points']} points", f"Δχ² ≤ 1 from {c2['from']:.3f} to {c2['free_to']:.4f}",
+          f"Below {c2['cliff']:.4f} it never exceeds {c2['below_cliff_max']:.2f}",
+          f"At the truth, 0.29, it is {c2['at_truth']:.2f}", f"At {c2['cliff']:.4f} Δχ² is {c2['at_cliff']:.0f}",
+          f"μ_S,P ≥ {c2['threshold']:.5f}", f"reversal at {c2['stuck']:.3f} s", f"sticks at {stick:.2f} s",
+          f"< {math.ceil(c2['threshold'] * 1000) / 1000:.3f}"]
+    # 3.
+    draws = n["draws"]
+    assert len(draws) == 10 and all(d["converged"] for d in draws)
+    flag = [k for k, d in enumerate(draws) if ["joints.P.static"] in d["unidentifiable"]]
+    assert all(d["unidentifiable"] in ([], [["joints.P.static"]]) for d in draws)
+    words = {9: "Nine", 10: "Every one"}
+    q.append(f"{words[len(flag)]} of the ten flag μ_S,P, and only μ_S,P")
+    for k in sorted(set(range(10)) - set(flag)):
+        d = draws[k]
+        z = (d["values"]["joints.P.static"] - 0.29) / d["std_errors"]["joints.P.static"]
+        se = d["std_errors"]["joints.P.static"]
+        q.append(f"seed {k} does not flag it, but gives it a standard error of {se:.2g}")
+        q.append(f"the truth {z:.1f} SE away")
+    infinite = [k for k, d in enumerate(draws) if math.isinf(d["std_errors"]["joints.P.static"])]
+    q.append(f"(seeds {', '.join(map(str, infinite))})")
+    finite = [d["std_errors"]["joints.P.static"] for k, d in enumerate(draws) if k in flag and k not in infinite]
+    q.append(f"from {min(finite):.2g} to {max(finite):.2g}")
+    for p in sym:
+        within = sum(abs(d["values"][p] - d["truth"][p]) <= 3 * d["std_errors"][p] for d in draws)
+        vals = [d["values"][p] for d in draws]
+        q.append(f"{within}/10 | {min(vals):.5f} … {max(vals):.5f}")
+    sims = [d["simulations"] for d in draws]
+    secs = [d["seconds"] for d in draws]
+    q += [f"{min(sims)}–{max(sims)} simulations (median {statistics.median(sims):g})",
+          f"the median is {statistics.median(secs):.2f} s (at most {max(secs):.2f} s",
+          f"{1e3 * sum(secs) / sum(sims):.1f} ms per simulation"]
+    # 4.
+    v, se = c4["values"]["bodies[2].density"], c4["std_errors"]["bodies[2].density"]
+    assert c4["converged"] and not c4["unidentifiable"]
+    q += [f"{v:.6g} ± {se:.2g} kg/m³ ({(v - 950) / se:+.2f} SE)", f"{v * 0.72:.2f} ± {se * 0.72:.2g} kg",
+          "rms residual {:.3f}·10⁻⁴ / {:.3f}·10⁻⁴".format(*(x / 1e-4 for x in c4["residual_rms"].values())),
+          f"{c4['simulations']} simulations ({c4['searched']} of the search, one local fit) in {c4['seconds']:.1f} s"]
+    # 5.
+    assert not c5l["converged"] and c5["converged"] and c5l["searched"] == 0
+    rms = list(c5l["residual_rms"].values())
+    q += ["(" + ", ".join(f"{x:.3f}" for x in c5l["values"].values()) + ")",
+          f"rms residuals of {_pow(rms[0])} and {_pow(rms[1])} rad: {rms[0] / 1e-4:.0f}–{rms[1] / 1e-4:.0f} times",
+          "autocorrelation {:.3f} and {:.3f}".format(*c5l["autocorrelation"].values()),
+          f"{c5l['simulations']} simulations in {c5l['seconds']:.1f} s",
+          f"({c5['searched']} points) and one local fit", f"{c5['simulations']} simulations in {c5['seconds']:.1f} s",
+          "({:.3f}·10⁻⁴ and {:.3f}·10⁻⁴ rad, white)".format(*(x / 1e-4 for x in c5["residual_rms"].values())),
+          f"χ²(truth) − χ²(estimate) = {c5['chi2_truth_minus_estimate']:+.2f}",
+          ", ".join(f"{sym[p]} {v:.6g}" for p, v in c5["values"].items()),
+          "the fit flags all four"]
+    assert sorted(u[0] for u in c5["unidentifiable"]) == sorted(sym)
+    return q
+
+
+def test_the_identify_friction_numbers_are_this_codes(page, issue_record):
+    """§1, §4 and §5 fitted again: the page's (deterministic) numbers, not a stale run's."""
+    n, _ = page
+    spec = importlib.util.spec_from_file_location("identify_friction", ROOT / "examples" / "identify_friction.py")
+    assert spec is not None and spec.loader is not None
+    ex = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(ex)
+    base = cranepy.Scenario.paper(**ex.FAST)
+    truth_sc = with_parameters(base, ex.TRUTH)
+    data, _ = ex.measure(truth_sc, seed=0)
+    c1, _ = ex.fit(base, data, {p: ex.BOUNDS for p in ex.TRUTH})
+    dens_data, _ = ex.measure(with_parameters(truth_sc, {"bodies[2].density": ex.DENSITY_TRUTH}), seed=100)
+    c4, _ = ex.fit(truth_sc, dens_data, {"bodies[2].density": ex.DENSITY_BOUNDS})
+    # §5 is the issue's record of section 7, fitted there.
+    assert dict(zip(TABLE_II, FAR_TRUTHS[0][0])) == ex.FAR_TRUTH and FAR_TRUTHS[0][1] == 200
+    for key, f in (("case1", c1), ("case4", c4), ("case5_local", issue_record["local"]),
+                   ("case5", issue_record["default"])):
+        quoted = n[key]
+        for count in ("simulations", "searched", "local_fits", "evaluations", "jacobians", "converged"):
+            assert getattr(f, count) == quoted[count], (key, count)
+        assert f.values == pytest.approx(quoted["values"], rel=1e-6), key
+        assert f.residual_rms == pytest.approx(quoted["residual_rms"], rel=1e-6), key
+        assert [list(u) for u in f.unidentifiable] == quoted["unidentifiable"], key

@@ -548,8 +548,8 @@ def fit(base: Scenario, data: pl.DataFrame | str | Path, params: Mapping[str, tu
         rms[c] = float(np.sqrt(np.mean(diff * diff))) if diff.size else math.nan
     if not converged:
         unit = {c: _unit(base, c) for c in chosen}
-        cols = "; ".join(f"{c}: rms {rms[c]:.2g} {unit[c]}, {rms[c] / noise[c]:.3g}× the noise level "
-                         f"{noise[c]:.2g} {unit[c]} of its sample-to-sample differences, lag-1 autocorrelation "
+        cols = "; ".join(f"{c}: rms {rms[c]:.3g} {unit[c]}, {rms[c] / noise[c]:.3g}× the noise level "
+                         f"{noise[c]:.3g} {unit[c]} of its sample-to-sample differences, lag-1 autocorrelation "
                          f"{rho[c]:.3f}" for c in chosen if noise[c] > 0)
         how = (f"search={n_search} points and {local_fits} local fit{'s' if local_fits > 1 else ''}" if searched
                else "one local fit from the initial guess, no search (search=0)")

@@ -303,7 +303,8 @@ def fit(base: Scenario, data: pl.DataFrame | str | Path, params: Mapping[str, tu
         raise ScenarioError(f"search = {search!r}: a whole number of points ≥ 0 expected (0: no search; default "
                             f"None: {SEARCH_PER_PARAMETER} per parameter)", field="search", value=search)
     n_search = SEARCH_PER_PARAMETER * len(paths) if search is None else int(search)
-    run = base.replace(output_times=tuple(float(x) for x in t), t_end=max(float(t[-1]), 0.0) or base.output_step)
+    output_times = tuple(float(x) for x in t)
+    run = base.replace(output_times=output_times, t_end=max(float(t[-1]), 0.0) or base.output_step)
     counts = {"simulations": 0, "evaluations": 0, "jacobians": 0}
     failed = np.full(int(mask.sum()), FAILED_RESIDUAL)
 
@@ -316,7 +317,7 @@ def fit(base: Scenario, data: pl.DataFrame | str | Path, params: Mapping[str, tu
         try:
             sc = with_parameters(run, values_of(x))
             if rows < len(t):
-                sc = sc.replace(output_times=run.output_times[:rows], t_end=float(t[rows - 1]) or base.output_step)
+                sc = sc.replace(output_times=output_times[:rows], t_end=float(t[rows - 1]) or base.output_step)
             return sc.to_engine_json()
         except ScenarioError:
             return None
@@ -560,10 +561,10 @@ def fit(base: Scenario, data: pl.DataFrame | str | Path, params: Mapping[str, tu
                       "truth; if no fit reaches the noise, the model lacks an effect the record shows (or the "
                       "noise is not independent from sample to sample)", LocalMinimumWarning, stacklevel=2)
     if unidentifiable:
-        names = "; ".join(" and ".join(u) for u in unidentifiable)
-        where = ("" if converged else " at this estimate, a local minimum (see the LocalMinimumWarning: at the best "
+        listed = "; ".join(" and ".join(u) for u in unidentifiable)
+        context = ("" if converged else " at this estimate, a local minimum (see the LocalMinimumWarning: at the best "
                  "fit the data may well determine them)")
-        warnings.warn(f"the data cannot determine or separate {names}{where} (|correlation| > {CORRELATION_LIMIT}, "
+        warnings.warn(f"the data cannot determine or separate {listed}{context} (|correlation| > {CORRELATION_LIMIT}, "
                       "a singular Jacobian, ±2 standard errors as wide as the bounds, a residual that is not smooth at "
                       "the estimate, or one that hardly grows 3 standard errors away): their estimates and standard "
                       "errors are not determined by the measurements", CorrelationWarning, stacklevel=2)

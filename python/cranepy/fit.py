@@ -164,7 +164,7 @@ class FitResult:
                 ax.plot(t, measured, ".", ms=2.5, mew=0, color="k", alpha=0.6, zorder=3, label="measured")
                 unit = _unit(self.scenario, name)
                 ax.set_ylabel(f"{name} [{unit}]")
-                state = "" if self.converged else " — NOT converged (a local minimum)"
+                state = "" if self.converged else "\nNOT converged: a local minimum (see the LocalMinimumWarning)"
                 ax.set_title(f"Fit of {name}: rms residual {self.residual_rms[name]:.3g} {unit}{state}")
                 ax.legend(markerscale=4)
                 ax2.plot(t, measured - fitted, ".", ms=2.5, mew=0, color="C1")

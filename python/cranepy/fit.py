@@ -23,6 +23,7 @@ variance after weighting (weights scale columns: ``1/σ_c`` for columns of diffe
 from __future__ import annotations
 
 import math
+import numbers
 import time
 import warnings
 from collections.abc import Mapping, Sequence
@@ -299,7 +300,7 @@ def fit(base: Scenario, data: pl.DataFrame | str | Path, params: Mapping[str, tu
             raise ScenarioError(f"{p} = {value}: the initial guess (the base scenario's value) must lie within "
                                 f"the bounds [{lo[i]}, {hi[i]}]", field=p, value=value)
         x0[i] = (value - lo[i]) / (hi[i] - lo[i])
-    if search is not None and (isinstance(search, bool) or not isinstance(search, int) or search < 0):
+    if search is not None and (isinstance(search, bool) or not isinstance(search, numbers.Integral) or search < 0):
         raise ScenarioError(f"search = {search!r}: a whole number of points ≥ 0 expected (0: no search; default "
                             f"None: {SEARCH_PER_PARAMETER} per parameter)", field="search", value=search)
     n_search = SEARCH_PER_PARAMETER * len(paths) if search is None else int(search)

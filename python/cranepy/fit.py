@@ -13,8 +13,9 @@ SciPy's bounded trust-region reflective method (``scipy.optimize.least_squares``
 ``method="trf"``) from the best point, on the parameters scaled to [0, 1] by their bounds; the
 Jacobian by forward differences, its columns simulated in parallel in the engine. A local fit
 whose residual is not white (the measurement noise) stopped in a local minimum: the next best
-distinct point of the search is tried (at most :data:`LOCAL_FITS` local fits), and a fit that
-still does not reach the noise says so (``FitResult.converged``, :class:`LocalMinimumWarning`).
+distinct point of the search is tried, and a continuation from the first half of the record
+(at most :data:`LOCAL_FITS` local fits); a fit that still does not reach the noise says so
+(``FitResult.converged``, :class:`LocalMinimumWarning`).
 Standard errors from the Jacobian at the optimum and the residual variance,
 ``cov = s²·(JᵀJ)⁻¹`` with ``s² = Σr²/(m − n)``: they assume independent errors of equal
 variance after weighting (weights scale columns: ``1/σ_c`` for columns of different noise).
@@ -60,8 +61,9 @@ FIRST_STEP = 0.02
 FAILED_RESIDUAL = 1e6
 #: Points of the default global search per fitted parameter (``search=None``): 128 for four
 #: friction coefficients. Stick–slip makes the least-squares landscape of friction rough, with
-#: basins a few per cent of the range wide; on the paper's 30 s cycle 32 points per parameter
-#: find the basin of truths 10–40 % away from Table II, at the cost of about one local fit.
+#: basins a few per cent of the range wide; on the paper's 30 s cycle 32 points per parameter,
+#: with the local fits from the best of them, find the basin of truths 10–40 % away from
+#: Table II (tests/test_fit.py), for about the cost of one local fit.
 SEARCH_PER_PARAMETER = 32
 #: Most local fits of one call: from the best point of the search and, while the fit has not
 #: converged, from the next best points at least :data:`DISTINCT_START` away from those tried.
@@ -233,7 +235,8 @@ def fit(base: Scenario, data: pl.DataFrame | str | Path, params: Mapping[str, tu
       ``max_nfev``, ``verbose``); defaults ``xtol=ftol=gtol=1e-12``, ``max_nfev=100``.
 
     A local fit whose residual is not white (not the measurement noise) is followed by one from
-    the next best distinct point of the search, up to :data:`LOCAL_FITS`; the best is returned.
+    the next best distinct point of the search (or a continuation from the first half of the
+    record), up to :data:`LOCAL_FITS`; the best is returned.
     If even that does not reach the noise, ``FitResult.converged`` is False and
     :class:`LocalMinimumWarning` names the columns and what to try. :class:`CorrelationWarning`
     names the parameters the data cannot determine or separate (a property of the record).

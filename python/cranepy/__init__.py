@@ -20,6 +20,7 @@ from ._engine import __version__
 from .control import Simulator, State
 from .exceptions import CraneError, IntegrationError, InternalError, Interrupted, ScenarioError
 from .fit import CorrelationWarning, FitResult, fit
+from .fmu import export_fmu
 from .results import Result, columns, info, metrics, modes, simulate
 from .scenario import Body, Constant, Friction, Joint, Linear, Scenario, Servo, Tabulated, Trapezoid, Wind
 from .sweep import sweep
@@ -50,6 +51,7 @@ __all__ = [
     "Wind",
     "__version__",
     "columns",
+    "export_fmu",
     "fit",
     "info",
     "metrics",

@@ -119,6 +119,7 @@ impl Slot {
 }
 
 /// The chain with its modes, as an ODE system for the integrator.
+#[derive(Clone)]
 pub(crate) struct Hybrid<'a> {
     /// Borrowed for a run; owned by a stepping simulator, whose commands change its servos.
     pub chain: Cow<'a, Chain>,
@@ -236,6 +237,7 @@ impl Rest {
 /// solve serves the RHS; not the other way round). While every joint sticks on a drive at
 /// rest, the RHS, the event functions and the output rows ask the same question again and
 /// again: the solution is the same, bit for bit.
+#[derive(Clone)]
 struct Memo {
     key: Vec<f64>,
     next: Vec<f64>,

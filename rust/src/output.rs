@@ -557,6 +557,7 @@ pub(crate) struct RowState<'a> {
 }
 
 /// Fills the output rows on the regular grid.
+#[derive(Clone)]
 pub(crate) struct Sampler {
     pub columns: Columns,
     pub table: Table,

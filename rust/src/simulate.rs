@@ -444,6 +444,9 @@ struct Snapshot {
 /// had not stopped. Either way the steps are those of one run with the commands known from
 /// the start, bit for bit: many small advances equal one, and commands from a controller equal
 /// the same commands given as a [`Profile::Servo`]'s table.
+///
+/// A clone is the run at this point, bit for bit (an FMU's state for rollback, `cranepy-fmu`).
+#[derive(Clone)]
 pub struct Stepper<'a> {
     settings: Settings,
     q0: Vec<f64>,
@@ -589,6 +592,11 @@ impl<'a> Stepper<'a> {
     /// The chain, with the commands given so far.
     pub fn chain(&self) -> &Chain {
         &self.sys.chain
+    }
+
+    /// The mode changes so far, in time order.
+    pub fn events(&self) -> &[Event] {
+        &self.events
     }
 
     /// The results so far: the rows of the output grid up to about now, the events, the work.

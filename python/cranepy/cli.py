@@ -243,6 +243,20 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_fmu(args: argparse.Namespace) -> int:
+    from .fmu import export_fmu
+
+    sc = load_scenario(args.scenario)
+    out = Path(args.output_file)
+    if not args.force and (code := _refuse_existing([out])):
+        return code
+    inputs = args.input if args.input is not None else ["slew"]
+    path = export_fmu(sc, out, inputs=inputs, outputs=args.output)
+    print(f"{args.scenario}: FMI 2.0 co-simulation FMU with input{'s' if len(inputs) != 1 else ''} "
+          f"{', '.join(inputs) or 'none'}; wrote {path}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     from ._engine import __version__
 
@@ -296,6 +310,21 @@ def main(argv: list[str] | None = None) -> int:
                          description="Check every field of a scenario; exit status 1 with the error if invalid.")
     val.add_argument("scenario", help=SCENARIO_HELP)
     val.set_defaults(func=_cmd_validate)
+    fmu = sub.add_parser("fmu", help="export the scenario as an FMU (FMI 2.0 co-simulation)",
+                         description="Write an FMI 2.0 co-simulation FMU of the scenario (docs/fmu.md): inputs are "
+                                     "drive commands (the drive a Servo; a Trapezoid becomes the servo of its "
+                                     "ramps), outputs result columns, parameters the scenario's numbers by their "
+                                     "sweep paths. The FMU's binary is native code: no Python at run time.")
+    fmu.add_argument("scenario", help=SCENARIO_HELP)
+    fmu.add_argument("-o", "--output-file", required=True, metavar="FILE.fmu", help="the FMU to write")
+    fmu.add_argument("--input", action="append", metavar="NAME",
+                     help="a commanded drive, as Simulator.command's keywords: slew, rotation, a driven joint's "
+                          "name (repeatable; default slew)")
+    fmu.add_argument("--output", action="append", metavar="COLUMN",
+                     help="a result column as an output (repeatable; default: the coordinates, their rates, the "
+                          "reactions and the energy terms)")
+    fmu.add_argument("--force", action="store_true", help="overwrite an existing FMU")
+    fmu.set_defaults(func=_cmd_fmu)
     try:
         args = parser.parse_args(argv)
     except SystemExit as e:  # --help, --version, a usage error: a code, as from every command

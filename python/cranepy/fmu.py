@@ -230,7 +230,7 @@ def _real(x: float) -> str:
 
 def _model_description(scenario: Scenario, guid: str, inputs: list[tuple[str, str, float, str]],
                        outputs: list[tuple[str, str, str]], params: list[tuple[str, list[str], float]]) -> str:
-    from . import __version__
+    from ._engine import __version__
 
     units = sorted({u for _, _, _, u in inputs} | {u for _, u, _ in outputs if u != "-"})
     lines = ['<?xml version="1.0" encoding="UTF-8"?>',

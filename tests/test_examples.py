@@ -37,3 +37,17 @@ def test_sway_damping_example(tmp_path):
         feedback = numbers[f"{case}, feedback: max|θ₂| after 10 s [rad]"]
         assert feedback < 0.1 * open_loop, case
         assert abs(numbers[f"{case}, feedback: φ at 30 s [rad]"] - 0.75) < 0.01
+
+
+def test_fmu_cosim_example(tmp_path):
+    sys.path.insert(0, str(ROOT / "examples"))
+    try:
+        import fmu_cosim as fc
+    finally:
+        sys.path.pop(0)
+    numbers = fc.main(["--out", str(tmp_path), "--quick"])
+    assert (tmp_path / "crane.fmu").exists() and (tmp_path / "fmu_cosim.png").stat().st_size > 20_000
+    # The loop through the FMU's C API is the in-process controller loop's, and it damps the sway.
+    for name in ("theta1", "theta2", "phi"):
+        assert numbers[f"FMU vs in-process, max |Δ{name}|"] <= 1e-9
+    assert numbers["closed loop: max|θ₂| after 10 s [rad]"] < 0.1 * numbers["open loop: max|θ₂| after 10 s [rad]"]

@@ -105,10 +105,12 @@ impl Config {
             for ptr in &p.pointers {
                 match c.scenario.pointer(ptr) {
                     Some(Value::Number(_)) => {}
-                    _ => return Err(format!(
+                    _ => {
+                        return Err(format!(
                         "resources/{FILE}: parameter {}: {ptr:?} is not a number of the scenario",
                         p.name
-                    )),
+                    ))
+                    }
                 }
             }
         }

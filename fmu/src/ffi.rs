@@ -2,6 +2,8 @@
 //! reports errors through the importer's logger as `fmi2Error`.
 #![allow(non_snake_case)]
 #![allow(clippy::missing_safety_doc)]
+// The functions are FMI 2.0's, documented by the standard.
+#![allow(missing_docs)]
 
 use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};

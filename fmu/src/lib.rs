@@ -17,7 +17,7 @@
 #![warn(missing_docs)]
 
 pub mod config;
-mod ffi;
+pub mod ffi;
 pub mod instance;
 
 pub use config::Config;

@@ -81,6 +81,7 @@ nav:
       - cranepy.shaping: generated/api/shaping.md
       - cranepy.control: generated/api/control.md
       - cranepy.envs: generated/api/envs.md
+      - cranepy.fmu: generated/api/fmu.md
       - cranepy.plot: generated/api/plot.md
       - cranepy.view3d: generated/api/view3d.md
       - cranepy.tomlio: generated/api/tomlio.md
@@ -92,4 +93,5 @@ nav:
   - Brakes, damping and side wind: brake_study.md
   - Anti-sway, input shaping: input_shaping.md
   - Commanded drives and control: control.md
+  - Co-simulation, the FMU: fmu.md
   - Identifying friction and the log's mass: identify_friction.md

@@ -25,7 +25,8 @@ pub enum Phase {
 }
 
 /// A call the run was given, in order: replaying them on a fresh run gives the same run, bit
-/// for bit (how a deserialised state is rebuilt).
+/// for bit (how a deserialised state is rebuilt). Advances with no command between them are
+/// kept as the last one.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Op {
     /// Input i (an index into [`Config::inputs`]) commanded u.
@@ -327,7 +328,12 @@ impl Instance {
                 run.log.push(Op::Command(i as u32, u));
             }
         }
-        run.log.push(Op::Advance(target));
+        // Advances with no command between them are one (the stepper's many small advances
+        // equal one, bit for bit): the history grows with the commands only.
+        match run.log.last_mut() {
+            Some(Op::Advance(t)) => *t = target,
+            _ => run.log.push(Op::Advance(target)),
+        }
         let result = run.stepper.advance(target, &mut |_| Control::Continue);
         let events = run.stepper.events()[run.events_seen..]
             .iter()

@@ -126,6 +126,29 @@ fn the_state_round_trips_bit_for_bit_copied_and_serialised() {
 }
 
 #[test]
+fn a_held_input_keeps_the_history_short_and_the_state_exact() {
+    let mut inst = started(&[]);
+    let (mut t, h) = (0.0, 1e-3);
+    for k in 0..1200 {
+        // The command changes twice; between, the steps are advances only.
+        let u = if (300..700).contains(&k) { 0.2 } else { 0.0 };
+        inst.set_real(0, u).unwrap();
+        inst.do_step(t, h).unwrap();
+        t += h;
+    }
+    assert_eq!(inst.log().len(), 6, "{:?}", inst.log());
+    let state = inst.state();
+    let bytes = inst.serialize(&state);
+    let t0 = t;
+    let a = steps(&mut inst, &mut t, h, 300);
+    let mut fresh = Instance::new(config());
+    let restored = fresh.deserialize(&bytes).unwrap();
+    fresh.set_state(&restored);
+    let mut t = t0;
+    assert_eq!(steps(&mut fresh, &mut t, h, 300), a);
+}
+
+#[test]
 fn bad_calls_are_errors() {
     let mut inst = Instance::new(config());
     assert!(inst.get_real(1).unwrap_err().contains("initialisation"));

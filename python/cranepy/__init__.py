@@ -30,6 +30,7 @@ from .exceptions import (
     ScenarioError,
 )
 from .fit import FitResult, fit
+from .fmu import export_fmu
 from .results import Result, columns, info, metrics, modes, simulate
 from .scenario import Body, Constant, Friction, Joint, Linear, Scenario, Servo, Tabulated, Trapezoid, Wind
 from .sweep import sweep
@@ -63,6 +64,7 @@ __all__ = [
     "Wind",
     "__version__",
     "columns",
+    "export_fmu",
     "fit",
     "info",
     "metrics",

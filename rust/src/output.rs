@@ -573,6 +573,7 @@ pub struct Output {
 }
 
 /// Fills the output rows on the regular grid.
+#[derive(Clone)]
 pub(crate) struct Sampler {
     pub columns: Columns,
     pub table: Table,

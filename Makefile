@@ -7,7 +7,7 @@ OUT ?= out/paper
 WHEEL_VENV := out/wheel-venv
 WHEEL_PATH := $(abspath $(WHEEL_VENV))/bin:/usr/bin:/bin
 
-.PHONY: help setup run test test-rust test-python wheel smoke-wheel bench bench-quick lint docs clean
+.PHONY: help setup setup-run run test test-rust test-python wheel smoke-wheel bench bench-quick lint docs clean
 
 # A help text may name $(OUT): it is printed with its value.
 help:  ## this list
@@ -15,22 +15,40 @@ help:  ## this list
 		'{ t = $$2; while ((i = index(t, "$$(OUT)")) > 0) t = substr(t, 1, i - 1) out substr(t, i + 6); \
 		   printf "  make %-12s %s\n", $$1, t }'
 
+# Each step says what it does first: a cold build of the extension takes minutes in silence.
 $(BIN)/python:
+	@echo '==> creating the virtual environment $(VENV) ($(PY) -m venv)'
 	$(PY) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 
+# What `make run` needs: cranepy and its dependencies (numpy, polars, matplotlib, tqdm, scipy),
+# none of the test or docs tools.
+setup-run: $(BIN)/python  ## create .venv and build/install cranepy with what a run needs (no test or docs tools)
+	@echo '==> building the Rust extension (cargo, release) and installing cranepy into $(VENV)'
+	@echo '    (the first build compiles the engine and its dependencies: a few minutes; pip shows nothing meanwhile)'
+	$(BIN)/pip install --quiet -e .
+
 setup: $(BIN)/python  ## create .venv and build/install cranepy with its test and docs dependencies
+	@echo '==> building the Rust extension (cargo, release) and installing cranepy with the test and docs tools into $(VENV)'
+	@echo '    (the first build compiles the engine and its dependencies: a few minutes; pip shows nothing meanwhile)'
 	$(BIN)/pip install --quiet -e '.[test,docs]'
 
-run: setup  ## set up, then run the paper's computation with its figures into $(OUT)
+run: setup-run  ## set up, then run the paper's computation with its figures into $(OUT)
+	@echo '==> running the paper'"'"'s computation (cranepy run paper) into $(OUT)'
 	$(BIN)/cranepy run paper --out $(OUT) --force
+	@echo '==> done: tables and figures in $(OUT)'
 
 test: setup test-rust test-python  ## every test: Rust (cargo test) and Python (pytest)
 
+# maturin builds the library with the `python` feature (PyO3) as a cdylib; `cargo test` builds it
+# without, so the crate itself is compiled a second time (the dependencies are shared).
 test-rust:  ## pure-Rust unit and integration tests (no Python needed)
+	@echo '==> cargo test --release: a second release build, of the pure-Rust crate and its tests (without the'
+	@echo '    python feature, so it does not reuse the extension just built; the first time about a minute or two)'
 	cargo test --release
 
 test-python:  ## pytest with hypothesis (HYPOTHESIS_PROFILE=ci|thorough, default ci)
+	@echo '==> pytest: the Python tests'
 	$(BIN)/python -m pytest -q
 
 wheel: setup  ## build the abi3 wheel (one for every Python >= 3.11) into dist/ (maturin, release)

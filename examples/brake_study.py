@@ -12,9 +12,10 @@ plane at φ = 0, ramped on over a few seconds and held; the final θ₁, θ₂ a
 displacement of the log's centre against the wind speed, with and without joint friction, and the
 speed at which the wind first moves the log against static friction, in ``side_wind.png``.
 
-    python examples/brake_study.py [OUT]      # OUT: the folder for the figures, default docs/
+    python examples/brake_study.py [--out DIR]    # the figures into DIR, default out/brake_study
+    python examples/brake_study.py --out docs     # regenerate the figures of the docs site
 
-Only OUT is written to; a figure already there is replaced and the script says so.
+Only DIR is written to; a figure already there is replaced and the script says so.
 """
 
 from __future__ import annotations
@@ -493,8 +494,8 @@ def _save(fig, path: Path) -> None:
 
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("out", nargs="?", default=str(Path(__file__).resolve().parents[1] / "docs"),
-                    help="folder for the figures (default: the repository's docs/)")
+    ap.add_argument("--out", default="out/brake_study",
+                    help="folder for the figures (default: out/brake_study; docs/ regenerates the docs' figures)")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

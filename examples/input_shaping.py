@@ -2,7 +2,8 @@
 chain's computed modes (`cranepy.modes`), frictionless and with friction, and how robust the
 shapers are to a wrong model.
 
-    python examples/input_shaping.py            # about 20 s; figures and a table into docs/
+    python examples/input_shaping.py [--out DIR]   # about 20 s; default out/input_shaping
+    python examples/input_shaping.py --out docs    # regenerate the page and figures of the docs site
 
 1. Residual swing of θ₁ and θ₂ after the cycle (half the peak-to-peak swing after the drives
    stop: the summary's `residual_theta1`, `residual_theta2`), for the unshaped cycle and for
@@ -14,12 +15,13 @@ shapers are to a wrong model.
    same chain) next to the linear theory, the sensitivity curve V(ω) at the real chain's
    frequency from `cranepy.modes`.
 
-Writes docs/input_shaping.png (θ₂ and θ₁ against time), docs/shaper_robustness.png and
-docs/input_shaping.md (the numbers).
+Writes input_shaping.png (θ₂ and θ₁ against time), shaper_robustness.png and input_shaping.md
+(the numbers) into DIR.
 """
 
 from __future__ import annotations
 
+import argparse
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -29,7 +31,6 @@ import numpy as np
 import cranepy
 from cranepy import Body, Scenario, Trapezoid, shaping
 
-DOCS = Path(__file__).resolve().parents[1] / "docs"
 SHAPERS = {"ZV": shaping.zv, "ZVD": shaping.zvd, "EI": shaping.ei}
 ERRORS = np.linspace(-0.3, 0.3, 13)  # relative model errors of the robustness study
 
@@ -142,7 +143,7 @@ def linearity() -> list[tuple[str, list[float], list[float]]]:
     return out
 
 
-def figures(rows: list[Row], robust: dict[str, dict[str, np.ndarray]]) -> None:
+def figures(rows: list[Row], robust: dict[str, dict[str, np.ndarray]], out: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -164,7 +165,7 @@ def figures(rows: list[Row], robust: dict[str, dict[str, np.ndarray]]) -> None:
     for ax in axes:
         ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(DOCS / "input_shaping.png", dpi=110)
+    fig.savefig(out / "input_shaping.png", dpi=110)
     plt.close(fig)
 
     titles = {"frequency": "sway frequency off by e from the design\n(ω/ω_design = 1 + e), the paper's cycle",
@@ -176,24 +177,25 @@ def figures(rows: list[Row], robust: dict[str, dict[str, np.ndarray]]) -> None:
             color = f"C{i + 1}"
             ax.plot(ERRORS * 100, data[f"V {n}"], color=color, lw=1, ls="--", label=f"{n}: V(ω), linear theory")
             ax.plot(ERRORS * 100, data[f"sim {n}"], color=color, marker="o", ms=3.5, lw=1.2, label=f"{n}: simulated")
-        ax.axhline(0.07, color="0.5", lw=0.8, ls=":")
-        ax.axvspan(-15, 15, color="0.92", zorder=0)
+        ax.axhline(0.07, color="0.5", lw=0.8, ls=":", label="7 % of the unshaped residual")
+        ax.axvspan(-15, 15, color="0.92", zorder=0, label="model error within ±15 %")
         ax.set_title(titles[kind], fontsize=10)
         ax.set_xlabel("model error e [%]")
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("residual θ₂ / unshaped residual")
     axes[0].legend(fontsize=7, loc="upper center")
-    fig.suptitle("Robustness of shapers designed on the nominal sway mode (frictionless; 7 % line, ±15 % band)")
+    fig.suptitle("Robustness of shapers designed on the nominal sway mode (frictionless)")
     fig.tight_layout()
-    fig.savefig(DOCS / "shaper_robustness.png", dpi=110)
+    fig.savefig(out / "shaper_robustness.png", dpi=110)
     plt.close(fig)
 
 
 def report(rows: list[Row], robust: dict[str, dict[str, np.ndarray]],
            linear: list[tuple[str, list[float], list[float]]]) -> str:
     lines = ["# Anti-sway: input shaping on the paper's cycle", "",
-             "*Written by `python examples/input_shaping.py` (about 10 s); the README's account of it is "
-             "checked against these numbers by `tests/test_input_shaping_study.py`.*", "",
+             "*Written by `python examples/input_shaping.py --out docs` (about 10 s); the account of it in "
+             "[the example studies](studies.md#anti-sway-input-shaping) is checked against these numbers by "
+             "`tests/test_input_shaping_study.py`.*", "",
              "The paper's cycle (slew 3–7 s, rotator 7–10 s) unshaped and with both commands shaped by ZV, ZVD "
              "and EI (`cranepy.shaping`) designed on the modes `cranepy.modes` computes: on the sway mode "
              "(gripper and log about P, T₂ = 2.19765 s) and on both modes. Residual swing: half the "
@@ -226,13 +228,20 @@ def report(rows: list[Row], robust: dict[str, dict[str, np.ndarray]],
     return "\n".join(lines) + "\n"
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--out", default="out/input_shaping",
+                    help="folder for the page and the figures (default: out/input_shaping; docs/ regenerates "
+                         "the docs site's)")
+    out = Path(ap.parse_args(argv).out)
+    out.mkdir(parents=True, exist_ok=True)
     rows = residual_table()
     robust = robustness()
     text = report(rows, robust, linearity())
-    (DOCS / "input_shaping.md").write_text(text, encoding="utf-8")
-    figures(rows, robust)
+    (out / "input_shaping.md").write_text(text, encoding="utf-8")
+    figures(rows, robust, out)
     print(text)
+    print(f"wrote {out / 'input_shaping.md'}, {out / 'input_shaping.png'}, {out / 'shaper_robustness.png'}")
     return 0
 
 

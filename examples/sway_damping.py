@@ -107,8 +107,9 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
         axes[2].set_xlabel("t [s]")
         axes[0].set_title(f"Sway damping at {1 / period:.0f} Hz: u = u_op + {K_SWAY}·θ₂ + {K_SLEW}·(φ_op − φ) "
                           "(paper's crane, friction on)", fontsize=10)
+        # The operator's slew, command 3–6 s and the ramp down to 7 s (open loop).
         for ax in axes:
-            ax.axvspan(3.0, 7.0, color="0.92", lw=0)
+            ax.axvspan(3.0, 7.0, color="0.92", lw=0, label="operator's slew, open loop (3–7 s)")
             ax.legend(loc="upper right", fontsize=8)
         fig.tight_layout()
         path = out / "sway_damping.png"

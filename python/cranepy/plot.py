@@ -139,16 +139,16 @@ def fig_oxz(r: Result) -> Figure:
 
 
 def fig_energy(r: Result) -> Figure:
-    """Fig. 9: total energy; below it the balance E − E(0) against the works and the residual."""
-    fig, (ax, ax2) = plt.subplots(2, 1, sharex=True, figsize=(7.0, 6.0), height_ratios=(2, 1))
+    """Fig. 9: total energy; below it the balance E − E(0) against the works, and the residual
+    of the balance on its own axis (it is many orders of magnitude below a joule)."""
+    fig, (ax, ax2, ax3) = plt.subplots(3, 1, sharex=True, figsize=(7.0, 7.5), height_ratios=(2, 1.6, 1))
     t = _col(r, "t")
     e = _col(r, "E")
     wd, wf = _col(r, "W_drive"), _col(r, "W_friction")
-    ax.plot(t, e, label="E = E_K + E_P")
-    ax.set_ylabel("total energy E [J]")
+    ax.plot(t, e)
+    ax.set_ylabel("total energy\nE = E_K + E_P [J]")
     ax.set_title("Total energy of the system (paper Fig. 9)")
     ax.ticklabel_format(axis="y", useOffset=False)
-    ax.legend()
     ax2.plot(t, e - e[0], label="E − E(0)")
     ax2.plot(t, wd, "--", label="W_drive")
     ax2.plot(t, wf, ":", label="W_friction")
@@ -161,10 +161,17 @@ def fig_energy(r: Result) -> Figure:
         w = _col(r, c)
         ax2.plot(t, w, "-.", label=c)
         residual = residual - w
-    ax2.plot(t, residual, label="residual E − E(0) − " + " − ".join(["W_drive", "W_friction", *sources]))
-    ax2.set_xlabel("time t [s]")
-    ax2.set_ylabel("energy [J]")
-    ax2.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    ax2.set_ylabel("energy balance [J]")
+    ax2.legend(fontsize=8, ncol=2, loc="best")
+    # In a power of ten of joules that the axis names (an offset text would sit on the title).
+    peak = float(np.max(np.abs(residual))) if residual.size else 0.0
+    exp = int(np.floor(np.log10(peak))) if peak > 0.0 and np.isfinite(peak) else 0
+    ax3.plot(t, residual / 10.0**exp, color="tab:red")
+    ax3.set_ylabel(f"residual [$10^{{{exp}}}$ J]" if exp else "residual [J]")
+    ax3.set_title("residual of the balance: E − E(0) − " + " − ".join(["W_drive", "W_friction", *sources]),
+                  fontsize=9)
+    ax3.set_xlabel("time t [s]")
+    fig.tight_layout()
     return fig
 
 

@@ -21,17 +21,29 @@ $(BIN)/python:
 	$(PY) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 
+# The install is redone only when what it builds from changed (the stamps in .venv): a Rust or
+# build change rebuilds the extension; the Python sources are installed editable.
+BUILD_INPUTS := $(shell find rust/src -name '*.rs') Cargo.toml Cargo.lock pyproject.toml
+RUN_STAMP := $(VENV)/.installed-run
+DEV_STAMP := $(VENV)/.installed-dev
+
 # What `make run` needs: cranepy and its dependencies (numpy, polars, matplotlib, tqdm, scipy),
 # none of the test or docs tools.
-setup-run: $(BIN)/python  ## create .venv and build/install cranepy with what a run needs (no test or docs tools)
-	@echo '==> building the Rust extension (cargo, release) and installing cranepy into $(VENV)'
-	@echo '    (the first build compiles the engine and its dependencies: a few minutes; pip shows nothing meanwhile)'
-	$(BIN)/pip install --quiet -e .
+setup-run: $(RUN_STAMP)  ## create .venv and build/install cranepy with what a run needs (no test or docs tools)
 
-setup: $(BIN)/python  ## create .venv and build/install cranepy with its test and docs dependencies
+$(RUN_STAMP): $(BIN)/python $(BUILD_INPUTS)
+	@echo '==> building the Rust extension (cargo, release) and installing cranepy into $(VENV)'
+	@echo '    (the first build compiles the engine and its dependencies: minutes; pip shows nothing meanwhile)'
+	$(BIN)/pip install --quiet -e .
+	@touch $@
+
+setup: $(DEV_STAMP)  ## create .venv and build/install cranepy with its test and docs dependencies
+
+$(DEV_STAMP): $(BIN)/python $(BUILD_INPUTS)
 	@echo '==> building the Rust extension (cargo, release) and installing cranepy with the test and docs tools into $(VENV)'
-	@echo '    (the first build compiles the engine and its dependencies: a few minutes; pip shows nothing meanwhile)'
+	@echo '    (the first build compiles the engine and its dependencies: minutes; pip shows nothing meanwhile)'
 	$(BIN)/pip install --quiet -e '.[test,docs]'
+	@touch $@ $(RUN_STAMP)
 
 run: setup-run  ## set up, then run the paper's computation with its figures into $(OUT)
 	@echo '==> running the paper'"'"'s computation (cranepy run paper) into $(OUT)'

@@ -67,6 +67,7 @@ plugins:
 
 nav:
   - Getting started: index.md
+  - User guide: guide.md
   - The model: model.md
   - Scenario fields: generated/scenario_fields.md
   - Output columns: generated/output_columns.md
@@ -87,8 +88,10 @@ nav:
       - cranepy.exceptions: generated/api/exceptions.md
       - cranepy.cli: generated/api/cli.md
   - Command line: generated/cli.md
+  - Speed and accuracy settings: settings.md
   - Performance: performance.md
   - Robustness: robustness.md
+  - The example studies: studies.md
   - Brakes, damping and side wind: brake_study.md
   - Anti-sway, input shaping: input_shaping.md
   - Commanded drives and control: control.md

@@ -37,3 +37,39 @@ def test_sway_damping_example(tmp_path):
         feedback = numbers[f"{case}, feedback: max|θ₂| after 10 s [rad]"]
         assert feedback < 0.1 * open_loop, case
         assert abs(numbers[f"{case}, feedback: φ at 30 s [rad]"] - 0.75) < 0.01
+
+
+def _main_of(name: str):
+    sys.path.insert(0, str(ROOT / "examples"))
+    try:
+        return __import__(name)
+    finally:
+        sys.path.pop(0)
+
+
+def test_examples_write_into_out_by_default(tmp_path, monkeypatch):
+    """Without --out the examples write under out/ of the working folder, never into the
+    tracked docs/ (which only `--out docs` regenerates)."""
+    monkeypatch.chdir(tmp_path)
+    docs_before = {p.name: p.stat().st_mtime_ns for p in (ROOT / "docs").iterdir() if p.is_file()}
+    _main_of("residual_sway").main(["--quick"])
+    _main_of("sway_damping").main(["--quick"])
+    assert (tmp_path / "out" / "residual_sway" / "residual_sway.png").exists()
+    assert (tmp_path / "out" / "sway_damping" / "sway_damping.png").exists()
+    assert {p.name: p.stat().st_mtime_ns for p in (ROOT / "docs").iterdir() if p.is_file()} == docs_before
+
+
+def test_every_example_takes_out_with_a_default_under_out():
+    """The longer studies (brake_study, input_shaping) by their argument parsers' --out
+    defaults; identify_friction is left to its own tests."""
+    import ast
+
+    for path in sorted((ROOT / "examples").glob("*.py")):
+        if path.name == "identify_friction.py":
+            continue
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        defaults = [kw.value.value for node in ast.walk(tree) if isinstance(node, ast.Call)
+                    and getattr(node.func, "attr", None) == "add_argument"
+                    and node.args and getattr(node.args[0], "value", None) == "--out"
+                    for kw in node.keywords if kw.arg == "default"]
+        assert defaults == [f"out/{path.stem}"], (path.name, defaults)

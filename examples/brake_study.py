@@ -289,6 +289,8 @@ def plot_brakes(s: dict, path: Path) -> None:
         ax.axvspan(3.0, 7.0, color="tab:blue", alpha=0.08, label="slew (3–7 s)")
         ax.axvspan(7.0, 10.0, color="tab:orange", alpha=0.1, label="rotator (7–10 s)")
         ax.set_xlim(0.0, 25.0)
+        lo, hi = ax.get_ylim()
+        ax.set_ylim(lo, hi + 0.9 * (hi - lo))  # room above the swing for the legend
         ax.set_xlabel("t [s]")
         ax.set_ylabel("θ₂, gripper about P [rad]")
         ax.set_title("the gripper's swing in the cycle", loc="left")
@@ -331,7 +333,7 @@ def plot_brakes(s: dict, path: Path) -> None:
             ax.plot(x, frame["W_drive"].to_numpy(), color="tab:orange", lw=1.5, label="drive: net work W_drive(t_end)")
             ax.plot(x, friction, color="tab:green", lw=1.2, label="dissipated: joint friction (Table II)")
             ax.plot(x, frame[element].to_numpy(), color="tab:blue", lw=1.2, label=elabel)
-            ax.set_ylim(bottom=0)
+            ax.set_ylim(0.0, 1.45 * float(frame["W_positive"].max()))  # the legend above the curves
             ax.set_xlabel(xlabel)
             ax.set_ylabel("energy over the cycle [J]")
             ax.set_title("the drive's work and where it goes", loc="left")

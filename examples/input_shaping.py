@@ -160,8 +160,9 @@ def figures(rows: list[Row], robust: dict[str, dict[str, np.ndarray]], out: Path
     axes[0].set_ylabel(r"$\theta_2$ [rad] (gripper about P)")
     axes[1].set_ylabel(r"$\theta_1$ [rad] (chain about $\Omega$)")
     axes[1].set_xlabel("t [s]")
-    axes[0].set_title("Paper's cycle, frictionless: slew and rotator unshaped and shaped on the sway mode")
-    axes[0].legend(loc="upper right", fontsize=8)
+    axes[0].set_title("Paper's cycle, frictionless: slew and rotator unshaped and shaped on the sway mode", pad=24)
+    # Above the panel: inside it would cover the unshaped swing, which fills the width.
+    axes[0].legend(loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=4, fontsize=8, frameon=False)
     for ax in axes:
         ax.grid(alpha=0.3)
     fig.tight_layout()

@@ -71,7 +71,8 @@ def main(argv: list[str] | None = None) -> Path:
         ax.set_xlabel("slew ramp time [s]")
         ax.set_ylabel(r"slew peak velocity $\dot\varphi$ [rad/s]")
         ax.set_title("Residual sway of the log after a slew (frictionless)")
-        ax.legend(loc="upper right", fontsize=8, framealpha=0.8, frameon=True)
+        # Below the map: inside it would cover the dips at the top.
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2, fontsize=8)
         path = out / "residual_sway.png"
         fig.savefig(path)
         plt.close(fig)

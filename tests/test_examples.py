@@ -1,6 +1,5 @@
 """The example study runs (coarse grid) and finds the dips at whole periods."""
 
-import runpy
 import sys
 from pathlib import Path
 

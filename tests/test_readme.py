@@ -49,7 +49,7 @@ def paper():
 
 
 def _row(label: str) -> tuple[float, float]:
-    line = next(l for l in README.splitlines() if l.startswith(f"| {label}"))
+    line = next(line for line in README.splitlines() if line.startswith(f"| {label}"))
     nums = re.findall(r"(\d+\.\d+)", line)
     return float(nums[0]), float(nums[1])
 
@@ -142,8 +142,8 @@ def test_readme_command_line_block_runs_twice(tmp_path):
 
 def test_readme_command_lines_run(tmp_path, monkeypatch):
     monkeypatch.chdir(ROOT)
-    lines = [l.split("#")[0].strip() for b in _blocks("sh") for l in b.splitlines()]
-    commands = [shlex.split(l)[1:] for l in lines if l.startswith("cranepy ")]
+    lines = [line.split("#")[0].strip() for b in _blocks("sh") for line in b.splitlines()]
+    commands = [shlex.split(line)[1:] for line in lines if line.startswith("cranepy ")]
     assert len(commands) >= 5
     for argv in commands:
         argv = [str(tmp_path / a) if a.startswith("out/") else a for a in argv]

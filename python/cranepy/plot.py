@@ -180,7 +180,7 @@ def fig_friction(r: Result) -> Figure:
     return _against_time(r, tuple((f"M_f{k + 1}", f"M_f{k + 1} (joint {_sym(n)})")
                                   for k, (n, _) in enumerate(_free(r))),
                          "friction moment M_f [N·m]",
-                         "Friction moments (slipping: −M_T·sgn θ̇; stuck: the moment friction holds)")
+                         "Friction moments\n(slipping: −M_T·sgn θ̇; stuck: the moment friction holds)")
 
 
 def fig_reactions(r: Result) -> Figure:

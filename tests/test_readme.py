@@ -1,5 +1,5 @@
 """The README's claims and examples, and those of the docs pages its long material moved to
-(docs/guide.md, docs/studies.md, docs/settings.md), checked against a run of this state of the
+(docs/guide.md, docs/studies.md, docs/settings.md) and of Getting started, checked against a run of this state of the
 code: the README's table of results, every Python block of those pages, each on its own in a
 fresh folder, the README's blocks in order as a reader meets them, every `cranepy ...` command
 line, and the accuracies the pages quote (the largest error over the whole output grid)."""
@@ -22,7 +22,7 @@ from cranepy.cli import main
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text(encoding="utf-8")
 PAGES = {name: (ROOT / name).read_text(encoding="utf-8")
-         for name in ("README.md", "docs/guide.md", "docs/studies.md", "docs/settings.md")}
+         for name in ("README.md", "docs/index.md", "docs/guide.md", "docs/studies.md", "docs/settings.md")}
 GUIDE = PAGES["docs/guide.md"]
 SETTINGS = PAGES["docs/settings.md"]
 FENCE = re.compile(r"```(\w*)\n(.*?)```", flags=re.S)
@@ -122,7 +122,7 @@ def test_readme_in_order_as_a_reader_meets_it(tmp_path, monkeypatch):
     for i, (kind, body) in enumerate(steps):
         if kind == "python":
             exec(compile(body, f"README block {i}", "exec"), {"__name__": "__snippet__"})
-        elif "cranepy " in body:
+        elif any(line.startswith("cranepy ") for line in body.splitlines()):  # not `make run`
             r = subprocess.run(["bash", "-c", "set -e\n" + body], cwd=folder, capture_output=True, text=True,
                                timeout=600)
             assert r.returncode == 0, (i, r.stdout[-2000:], r.stderr[-2000:])

@@ -30,15 +30,29 @@
 //! assert!(theta1.iter().any(|x| x.abs() > 1e-3)); // the slew sets the load swinging
 //! ```
 //!
-//! Layers: [`model`] (what the system is), [`drive`] (control inputs), [`kinematics`] and
-//! [`dynamics`] (equations of motion, reactions, energy), [`sources`] (named generalized
-//! forces beyond gravity, inertia, drive and friction; [`passive`]: damping and air drag),
-//! [`friction`] (joint moments and link brakes),
-//! [`hybrid`] (stick/slip modes, their events and decisions), [`integrate`] (RK4 and DOP853, step
-//! control, dense output, events), [`simulate`] (the loop that ties them together),
-//! [`output`] (the output columns as data, the table), [`summary`] (key figures of a run),
-//! [`info`] (masses, small oscillations, capacities at rest), [`scenario`] (a scenario as the
-//! Python package sends it).
+//! ## Layers
+//!
+//! From the bottom up; a module uses only modules of the layers below its own
+//! (`tests/test_rust_layers.py` reads this list and holds the code to it):
+//!
+//! 1. [`error`]: the errors of every layer.
+//! 2. [`friction`] (joint moments and link brakes), [`integrate`] (RK4 and DOP853, step
+//!    control, dense output, events), [`drive`] (control inputs: profiles, servos).
+//! 3. [`model`]: what the system is (bodies, joints, the chain).
+//! 4. [`kinematics`] (positions, velocities, Jacobians), [`layout`] (the state vector).
+//! 5. [`sources`]: named generalized forces beyond gravity, inertia, drive and friction.
+//! 6. [`dynamics`] (equations of motion, reactions, energy), [`passive`] (damping and air drag).
+//! 7. [`hybrid`]: stick/slip modes, their events and decisions.
+//! 8. [`output`] (the output columns as data, the table, a run's results), [`settings`] (what a
+//!    run is given, and its checks).
+//! 9. [`info`]: masses, small oscillations, capacities at rest.
+//! 10. [`summary`]: key figures of a run.
+//! 11. [`simulate`]: the loop that ties them together.
+//! 12. [`scenario`]: a scenario as the Python package sends it.
+//!
+//! One edge still points up: [`model::Chain`] holds its [`sources::Sources`], whose trait
+//! takes the [`kinematics`]. It goes when the components are held beside the chain rather than
+//! in it (the component protocol).
 
 #![warn(missing_docs)]
 

@@ -375,7 +375,7 @@ def test_export_is_reproducible(tmp_path):
     assert read_model_description(str(c)).guid != read_model_description(str(a)).guid
 
 
-def test_cli_fmu(tmp_path):
+def test_cli_fmu(tmp_path, capsys):
     from cranepy.cli import main
 
     out = tmp_path / "crane.fmu"
@@ -388,4 +388,7 @@ def test_cli_fmu(tmp_path):
     assert main(["fmu", "paper", "-o", str(out)]) == 2  # exists: --force (as `cranepy run`)
     assert main(["fmu", "paper", "-o", str(out), "--force"]) == 0
     assert list(vrs(read_model_description(str(out)), "input")) == ["slew"]
-    assert main(["fmu", "paper", "-o", str(tmp_path / "x.fmu"), "--output", "nope"]) == 1
+    # A column the scenario does not have is refused input (exit 2, as every bad input), the
+    # message naming it, and no file is written.
+    assert main(["fmu", "paper", "-o", str(tmp_path / "x.fmu"), "--output", "nope"]) == 2
+    assert "nope" in capsys.readouterr().err and not (tmp_path / "x.fmu").exists()

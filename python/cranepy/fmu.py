@@ -1,4 +1,4 @@
-"""The chain as an FMU (docs/model.md §15, docs/fmu.md): :func:`export_fmu` writes an FMI 2.0
+"""The chain as an FMU (docs/model.md §11, docs/fmu.md): :func:`export_fmu` writes an FMI 2.0
 co-simulation FMU of a scenario, for Simulink, OpenModelica (OMSimulator), FMPy, Dymola or a
 hardware-in-the-loop rig.
 

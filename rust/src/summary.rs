@@ -17,8 +17,8 @@
 use std::cell::{OnceCell, RefCell};
 use std::ops::Range;
 
-use crate::model::Chain;
 use crate::hybrid::Event;
+use crate::model::Chain;
 use crate::output::{Columns, Output, Quantity, Table};
 
 /// One summary metric: name, unit, description.

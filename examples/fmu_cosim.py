@@ -30,32 +30,14 @@ import matplotlib.pyplot as plt  # noqa: E402
 from fmpy import extract, read_model_description, simulate_fmu  # noqa: E402
 from fmpy.fmi2 import FMU2Slave  # noqa: E402
 
+# The controller and the operator's command are examples/sway_damping.py's, imported from it.
+from sway_damping import K_SLEW, K_SWAY, SLEW, operator, phi_operator  # noqa: E402
+
 import cranepy  # noqa: E402
 from cranepy.plot import STYLE  # noqa: E402
 
-K_SWAY = 0.8        # [rad/s per rad of θ₂]
-K_SLEW = 0.5        # [1/s]
 STEP = 1e-3         # [s], the communication step: 1 kHz
-SLEW = cranepy.Servo(accel=0.25, lag=0.05)
 OUTPUTS = ("theta1", "theta2", "phi", "dphi", "F_P_axial", "E", "W_friction")
-
-
-def operator(t: float) -> float:
-    """The operator's slew command [rad/s]."""
-    return 0.25 if 3.0 <= t < 6.0 else 0.0
-
-
-def phi_operator(t: float) -> float:
-    """The slew angle [rad] the operator's command gives: ∫ of the paper's trapezoid."""
-    if t < 3.0:
-        return 0.0
-    if t < 4.0:
-        return 0.125 * (t - 3.0) ** 2
-    if t < 6.0:
-        return 0.125 + 0.25 * (t - 4.0)
-    if t < 7.0:
-        return 0.75 - 0.125 * (7.0 - t) ** 2
-    return 0.75
 
 
 def control(t: float, theta2: float, phi: float) -> float:

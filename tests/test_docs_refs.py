@@ -26,6 +26,7 @@ MODEL_DOC = ROOT / "docs" / "model.md"
 # the examples and the docs (the README too).
 SCANNED = (
     ("rust", "**/*.rs"),
+    ("fmu", "**/*.rs"),
     ("benches", "*.rs"),
     ("benches", "*.py"),
     ("python", "**/*.py"),

@@ -9,6 +9,8 @@ use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::Arc;
 
+use cranepy::error::panic_text;
+
 use crate::config::{Config, FILE};
 use crate::instance::{Instance, Phase, Sim};
 
@@ -94,14 +96,6 @@ fn log_to(
             message.as_ptr(),
         )
     };
-}
-
-fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
-    payload
-        .downcast_ref::<&str>()
-        .map(|s| s.to_string())
-        .or_else(|| payload.downcast_ref::<String>().cloned())
-        .unwrap_or_else(|| "a panic".into())
 }
 
 /// Run `f` on the component behind `c`: a null pointer is fatal, a panic an error; an `Err`

@@ -20,7 +20,8 @@ pub enum Phase {
     Step,
     /// After `fmi2Terminate`.
     Terminated,
-    /// A call failed; only `fmi2SetFMUstate`, `fmi2Reset` and `fmi2FreeInstance` go on.
+    /// A call failed; the getters, `fmi2SetFMUstate`, `fmi2Reset` and `fmi2FreeInstance` go
+    /// on.
     Error,
 }
 
@@ -459,13 +460,19 @@ impl Instance {
         if r.u8().ok_or_else(|| bad("no run flag"))? == 1 {
             let n = r.u64().ok_or_else(|| bad("no calls"))? as usize;
             let mut ops = Vec::with_capacity(n.min(bytes.len()));
+            let mut reached = f64::NEG_INFINITY;
             for _ in 0..n {
                 let (tag, i, x) = (r.u8(), r.u64(), r.f64());
                 ops.push(match (tag, i, x) {
                     (Some(0), Some(i), Some(u)) if (i as usize) < self.config.inputs.len() => {
                         Op::Command(i as u32, u)
                     }
-                    (Some(1), Some(_), Some(t)) => Op::Advance(t),
+                    // Times from the bytes are trusted no more than the bytes: finite, and
+                    // never back in time (a NaN would replay to t_end in one call).
+                    (Some(1), Some(_), Some(t)) if t.is_finite() && t >= reached => {
+                        reached = t;
+                        Op::Advance(t)
+                    }
                     _ => return Err(bad("a call that is none")),
                 });
             }

@@ -1,4 +1,4 @@
-//! The cranepy engine as an FMI 2.0 co-simulation FMU (MODEL.md §15): the stepping simulator
+//! The cranepy engine as an FMI 2.0 co-simulation FMU (docs/model.md §11): the stepping simulator
 //! ([`cranepy::simulate::Stepper`]) behind the fmi2 C functions, with no Python at run time.
 //!
 //! An FMU written by `cranepy.export_fmu` carries its scenario in `resources/cranepy.json`

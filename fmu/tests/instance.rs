@@ -123,6 +123,15 @@ fn the_state_round_trips_bit_for_bit_copied_and_serialised() {
         Config::from_json(&config_text("{another}")).unwrap(),
     ));
     assert!(another.deserialize(&bytes).err().unwrap().contains("guid"));
+    // The last call is the advance to t0: a time that is not finite, or goes back, is refused
+    // before any replay (a NaN would otherwise replay to t_end in one call).
+    let n = bytes.len();
+    assert_eq!(&bytes[n - 8..], &t0.to_le_bytes());
+    for bad in [f64::NAN, f64::INFINITY, 0.0] {
+        let mut forged = bytes.clone();
+        forged[n - 8..].copy_from_slice(&bad.to_le_bytes());
+        assert!(fresh.deserialize(&forged).is_err(), "{bad}");
+    }
 }
 
 #[test]

@@ -133,10 +133,11 @@ const TABLE: &[Def] = &[
         name: |_, _, c| format!("residual_{c}"),
         describe: |_, _, c| {
             format!(
-                "half the peak-to-peak range of {c} over the rows at or after drive_end: the \
+                "half the peak-to-peak range of {c} over the rows at or after drive_end (or a \
+                 later change of a wind's profile, once every input holds still): the \
                  amplitude of the swing left once the drives have stopped. Null when the run \
-                 ends before drive_end, or when those rows span less than the chain's longest \
-                 small-oscillation period (inputs frozen at drive_end, friction off; \
+                 ends before then, or when those rows span less than the chain's longest \
+                 small-oscillation period (inputs frozen then, friction off; \
                  `cranepy.modes(scenario, t=drive_end)`): a shorter window need not contain \
                  the swing's extremes, and would understate it (0 for a window of one row)"
             )
@@ -159,10 +160,11 @@ const TABLE: &[Def] = &[
         unit: "s",
         name: |_, _, _| "time_to_rest".into(),
         describe: |_, _, _| {
-            "when the chain came to rest for good: the last mode change (or drive_end, if \
-             later), when every joint with friction is stuck on the last row and the drives \
-             have stopped by then; null otherwise (the chain may still move: it does at the \
-             last row, or a drive still moves it), and null if no joint has friction"
+            "when the chain came to rest for good: the last mode change (or the instant the \
+             inputs hold still, if later), when every free joint has friction and is stuck on \
+             the last row and the inputs (the drives, a wind's profile) hold still by then; \
+             null otherwise (the chain may still move: it does at the last row, an input still \
+             moves it, or a frictionless joint can swing on)"
                 .into()
         },
         has: always,
@@ -176,9 +178,12 @@ const TABLE: &[Def] = &[
                 .filter(|&&k| r.col(Quantity::Mode(k)).last() == Some(&0.0))
                 .count();
             let t_last = r.t_last()?;
-            let at_rest =
-                !frictional.is_empty() && stuck == frictional.len() && t_last >= r.drive_end;
-            at_rest.then(|| r.events.last().map_or(0.0, |e| e.t).max(r.drive_end))
+            // A frictionless free joint never sticks: stuck joints beside it prove no rest.
+            let at_rest = !free.is_empty()
+                && frictional.len() == free.len()
+                && stuck == frictional.len()
+                && t_last >= r.settled;
+            at_rest.then(|| r.events.last().map_or(0.0, |e| e.t).max(r.settled))
         },
     },
     Def {
@@ -186,7 +191,7 @@ const TABLE: &[Def] = &[
         unit: "J",
         name: |_, _, _| "energy_dissipated".into(),
         describe: |_, _, _| {
-            "energy dissipated by joint friction, −W_friction on the last row (t_end)".into()
+            "energy dissipated by joint friction, −W_friction on the last row".into()
         },
         has: always,
         value: |r, _| r.col(Quantity::FrictionWork).last().map(|w| -w),
@@ -319,6 +324,8 @@ struct Run<'a> {
     full: bool,
     events: &'a [Event],
     drive_end: f64,
+    /// When every input holds still: `drive_end`, or a later breakpoint of a source (a gust).
+    settled: f64,
     /// The quantities read so far, when [`reads`] asks.
     read: Option<RefCell<Vec<Quantity>>>,
     /// The rows of the residual swing's window, or why the run does not determine it.
@@ -335,7 +342,13 @@ impl<'a> Run<'a> {
             .last()
             .copied()
             .unwrap_or(0.0);
+        // The instant every input holds still: the drives, and a source's profile (a gust).
+        let settled = chain
+            .breakpoints(0.0, f64::INFINITY)
+            .last()
+            .map_or(drive_end, |&t| t.max(drive_end));
         Run {
+            settled,
             full: table.names.len() == columns.len(),
             chain,
             columns,
@@ -376,7 +389,7 @@ impl<'a> Run<'a> {
             if self.read.is_some() {
                 return Err(String::new());
             }
-            residual_window(self.chain, t, self.drive_end)
+            residual_window(self.chain, t, self.settled)
         });
         match window {
             Ok(rows) => Some(rows.clone()),
@@ -389,46 +402,48 @@ impl<'a> Run<'a> {
 }
 
 /// The rows over which the residual swing of a run with times `t` [s] is taken, those at or
-/// after `drive_end`, or why the run does not determine it (a sentence).
+/// after `settled`, the instant every input holds still (`drive_end`, or a later change of a
+/// wind's profile), or why the run does not determine it (a sentence).
 ///
 /// The window must span at least the chain's longest small-oscillation period with the inputs
-/// frozen at `drive_end` ([`crate::info::small_oscillations`], friction off; its modes about
+/// frozen at `settled` ([`crate::info::small_oscillations`], friction off; its modes about
 /// q = 0, [`crate::info::chain_info`], where that finds no equilibrium; modes without restoring
 /// force have no period and do not count): half the range of a swing seen for less than one
 /// of its periods can be anything from 0 to its amplitude, so a run that ends at or soon after
-/// drive_end would report a swing it has not seen (0 for a window of one row).
-pub fn residual_window(chain: &Chain, t: &[f64], drive_end: f64) -> Result<Range<usize>, String> {
+/// `settled` would report a swing it has not seen (0 for a window of one row).
+pub fn residual_window(chain: &Chain, t: &[f64], settled: f64) -> Result<Range<usize>, String> {
     let Some(&t_last) = t.last() else {
         return Err("the run has no rows".into());
     };
-    if t_last < drive_end {
+    if t_last < settled {
         return Err(format!(
-            "the run ends at t = {} s, before the drives stop at drive_end = {} s",
+            "the run ends at t = {} s, before the drives stop and every input holds still, \
+             at t = {} s",
             seconds(t_last),
-            seconds(drive_end)
+            seconds(settled)
         ));
     }
-    let Some(period) = longest_period(chain, drive_end) else {
+    let Some(period) = longest_period(chain, settled) else {
         return Err(format!(
-            "the chain's small-oscillation periods at drive_end = {} s could not be computed, \
-             so no window can be judged long enough",
-            seconds(drive_end)
+            "the chain's small-oscillation periods at t = {} s (the inputs holding still) \
+             could not be computed, so no window can be judged long enough",
+            seconds(settled)
         ));
     };
-    let window = t_last - drive_end;
+    let window = t_last - settled;
     if window < period {
         return Err(format!(
-            "the run covers {} s after the drives stop (drive_end = {} s, last row at t = {} \
-             s), less than the chain's longest small-oscillation period, {} s, which the swing \
+            "the run covers {} s after the drives stop and every input holds still (at t = {} \
+             s, last row at t = {} s), less than the chain's longest small-oscillation period, {} s, which the swing \
              needs to show its range; a run to t_end ≥ {} s determines it",
             seconds(window),
-            seconds(drive_end),
+            seconds(settled),
             seconds(t_last),
             seconds(period),
-            seconds(((drive_end + period) * 1e4).ceil() / 1e4)
+            seconds(((settled + period) * 1e4).ceil() / 1e4)
         ));
     }
-    let first = t.partition_point(|&x| x < drive_end);
+    let first = t.partition_point(|&x| x < settled);
     Ok(first..t.len())
 }
 
@@ -734,6 +749,50 @@ mod tests {
         assert_eq!(summary.get("residual_theta1"), Some(None));
         assert_eq!(summary.get("time_to_rest"), Some(None));
         assert!(summary.notes[0].1.contains("before the drives stop"));
+    }
+
+    /// A frictionless free joint never sticks: with friction on P alone, P stuck on the last row
+    /// says nothing of Ω, which swings on; the chain has not come to rest (null).
+    #[test]
+    fn time_to_rest_needs_every_free_joint_to_have_friction() {
+        let mut spec = CraneSpec::paper(true);
+        spec.friction[0] = None;
+        let chain = Chain::crane(spec).unwrap();
+        let out = run(&chain, 30.0);
+        let p = out.table.column("mode2").unwrap();
+        assert_eq!(p.last(), Some(&0.0), "P sticks at the end");
+        let omega = out.table.column("theta1").unwrap();
+        let tail = &omega[omega.len() - 200..];
+        let range = tail.iter().cloned().fold(f64::MIN, f64::max)
+            - tail.iter().cloned().fold(f64::MAX, f64::min);
+        assert!(range > 1e-3, "Ω still swings: {range}");
+        assert_eq!(summarize(&chain, &out).get("time_to_rest"), Some(None));
+    }
+
+    /// A gust after the drives stop is an input that still moves the chain: the residual swing's
+    /// window and the time to rest start when it has passed, and a run that ends during it
+    /// determines neither.
+    #[test]
+    fn a_later_gust_delays_the_residual_window() {
+        use crate::drive::Profile;
+        use crate::passive::AirDrag;
+        let mut chain = Chain::crane(CraneSpec::paper(true)).unwrap();
+        let areas = chain.bodies.iter().map(|b| b.face_areas).collect();
+        let gust = Profile::trapezoid("wind.y", 12.0, 16.0, 8.0, 1.0).unwrap();
+        let wind = [Profile::Constant(0.0), gust, Profile::Constant(0.0)];
+        chain.sources.push(
+            AirDrag::new(wind, AirDrag::AIR_DENSITY, AirDrag::DRAG_COEFFICIENT, areas).unwrap(),
+        );
+        let during = summarize(&chain, &run(&chain, 15.0));
+        assert_eq!(during.get("drive_end"), Some(Some(10.0)));
+        assert_eq!(during.get("residual_theta2"), Some(None));
+        assert!(
+            during.notes[0].1.contains("at t = 16 s"),
+            "{:?}",
+            during.notes
+        );
+        let after = summarize(&chain, &run(&chain, 20.0));
+        assert!(matches!(after.get("residual_theta2"), Some(Some(_))));
     }
 
     /// A chain whose joints never slip (brakes far stronger than any moment) is stuck on every

@@ -93,15 +93,6 @@ pub fn internal_error(py: Python<'_>, what: &str) -> PyErr {
     }
 }
 
-/// The text of a caught panic.
-pub fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
-    payload
-        .downcast_ref::<&str>()
-        .map(|s| s.to_string())
-        .or_else(|| payload.downcast_ref::<String>().cloned())
-        .unwrap_or_else(|| "unknown panic".into())
-}
-
 /// `cranepy.exceptions.Interrupted` (a `KeyboardInterrupt`) with the results so far as
 /// `partial_data` (a sweep's rows), if any.
 pub fn interrupted(py: Python<'_>, what: &str, partial: Option<Bound<'_, PyAny>>) -> PyErr {

@@ -168,8 +168,9 @@ fn simulate<'py>(
             simulate_with_progress(&p.chain, &p.q0, &p.qd0, &p.settings, &mut report)
         }))
     });
-    let result = result
-        .map_err(|payload| errors::internal_error(py, &errors::panic_text(payload.as_ref())))?;
+    let result = result.map_err(|payload| {
+        errors::internal_error(py, &crate::error::panic_text(payload.as_ref()))
+    })?;
     match result {
         Ok(out) => result_dict(py, &p.chain, out),
         Err(fail) if matches!(fail.error, crate::error::SimError::Interrupted { .. }) => {
@@ -261,7 +262,7 @@ fn sweep_one(json: &str, keep: bool, cancel: &AtomicBool) -> SweepItem {
                 kind: "InternalError",
                 message: format!(
                     "internal error in the engine (please report it): {}",
-                    errors::panic_text(payload.as_ref())
+                    crate::error::panic_text(payload.as_ref())
                 ),
                 time: None,
             }
@@ -493,7 +494,7 @@ fn info<'py>(py: Python<'py>, scenario_json: &str) -> PyResult<Bound<'py, PyDict
     let i = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         crate::info::chain_info(&p.chain, 0.0, &zeros)
     }))
-    .map_err(|payload| errors::internal_error(py, &errors::panic_text(payload.as_ref())))?
+    .map_err(|payload| errors::internal_error(py, &crate::error::panic_text(payload.as_ref())))?
     .map_err(|e| errors::sim_error(py, &e, None, None))?;
     let d = PyDict::new(py);
     let bodies = PyList::empty(py);
@@ -572,7 +573,7 @@ fn modes<'py>(
     let o = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         crate::info::small_oscillations(&p.chain, t, &indices)
     }))
-    .map_err(|payload| errors::internal_error(py, &errors::panic_text(payload.as_ref())))?
+    .map_err(|payload| errors::internal_error(py, &crate::error::panic_text(payload.as_ref())))?
     .map_err(|e| errors::sim_error(py, &e, None, None))?;
     let d = PyDict::new(py);
     d.set_item("coordinates", o.coordinates.clone())?;
@@ -635,7 +636,6 @@ fn frames<'py>(
     Ok((origins.into_pyarray(py), rotations.into_pyarray(py)))
 }
 
-/// The compiled engine of cranepy.
 /// The defaults of a scenario's numeric fields, by field name (the engine's, the one place
 /// they are written).
 #[pyfunction]
@@ -647,6 +647,7 @@ fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     Ok(out)
 }
 
+/// The compiled engine of cranepy.
 #[pymodule]
 fn _engine(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;

@@ -87,7 +87,9 @@ impl Simulator {
         let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
             self.run.advance(t, &mut check)
         }))
-        .map_err(|payload| errors::internal_error(py, &errors::panic_text(payload.as_ref())))?;
+        .map_err(|payload| {
+            errors::internal_error(py, &crate::error::panic_text(payload.as_ref()))
+        })?;
         match result {
             Ok(()) => Ok(()),
             Err(e @ SimError::Interrupted { .. }) => Err(errors::sim_error(py, &e, None, None)),

@@ -197,6 +197,7 @@ def _forbid_work(monkeypatch: pytest.MonkeyPatch) -> None:
 
     monkeypatch.setattr(importlib.import_module("cranepy.results"), "simulate", refuse)
     monkeypatch.setattr(importlib.import_module("cranepy.fit"), "fit", refuse)
+    monkeypatch.setattr(importlib.import_module("cranepy.fmu"), "export_fmu", refuse)
 
 
 def test_bad_output_paths_are_refused_before_any_work(tmp_path, capsys, monkeypatch):
@@ -206,10 +207,18 @@ def test_bad_output_paths_are_refused_before_any_work(tmp_path, capsys, monkeypa
     for out in _bad_out(tmp_path):
         for argv in (["run", "paper", "--out", str(out)], ["run", "paper", "--out", str(out), "--no-plots"],
                      ["fit", "paper", str(data), "--param", "joints.P.static=0.1:0.5", "--out", str(out),
-                      "--no-plots"]):
+                      "--no-plots"], ["fmu", "paper", "-o", str(out / "crane.fmu")]):
             code = main(argv)
             err = capsys.readouterr().err
             assert code == 2 and len(err.strip().splitlines()) == 1 and str(out) in err, (argv, err)
+    # An FMU's path that names a folder, with or without --force.
+    folder = tmp_path / "crane.fmu"
+    folder.mkdir()
+    for argv in (["fmu", "paper", "-o", str(folder)], ["fmu", "paper", "-o", str(folder), "--force"]):
+        code = main(argv)
+        err = capsys.readouterr().err
+        assert code == 2 and len(err.strip().splitlines()) == 1 and str(folder) in err, (argv, err)
+    folder.rmdir()
     assert (tmp_path / "afile").read_text() == "not a folder"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["afile", "data.csv"]
 

@@ -305,7 +305,8 @@ def test_events_with_a_step_that_fits_nothing_are_the_python_runs(tmp_path):
     fmu.terminate()
     fmu.freeInstance()
     got = events_of(log)
-    ev = cranepy.simulate(sc, progress=False).events.filter(cranepy.simulate(sc, progress=False).events["t"] > 0)
+    ev = cranepy.simulate(sc, progress=False).events
+    ev = ev.filter(ev["t"] > 0)
     want = list(zip(ev["t"].to_list(), ev["joint"].to_list(), ev["kind"].to_list()))
     assert len(want) > 20
     assert [(j, k) for _, j, k in got] == [(j, k) for _, j, k in want]

@@ -10,6 +10,7 @@ import shutil
 import subprocess
 import sys
 import tomllib
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -88,7 +89,10 @@ def test_python_snippet_runs_on_its_own(page, index, block, tmp_path, monkeypatc
     """Each block alone, in a fresh empty folder and a fresh namespace: its imports are its
     own, and it needs nothing another block wrote (no out/ made beforehand)."""
     monkeypatch.chdir(tmp_path)
-    exec(compile(block, f"{page} python block {index}", "exec"), {"__name__": "__snippet__"})
+    with warnings.catch_warnings():
+        # A snippet's fit must find its minimum: a page shows no fit that warns it did not.
+        warnings.simplefilter("error", cranepy.LocalMinimumWarning)
+        exec(compile(block, f"{page} python block {index}", "exec"), {"__name__": "__snippet__"})
 
 
 def test_readme_quick_start_writes_what_it_says(tmp_path, monkeypatch):

@@ -1,4 +1,4 @@
-"""Command line: ``cranepy run|plot|info|validate|fit`` (``--help`` on each); the exit status
+"""Command line: ``cranepy run|plot|info|validate|fit|fmu`` (``--help`` on each); the exit status
 of every command is :data:`EXIT_STATUS`."""
 
 from __future__ import annotations
@@ -357,10 +357,14 @@ def _cmd_fmu(args: argparse.Namespace) -> int:
 
     sc = load_scenario(args.scenario)
     out = Path(args.output_file)
+    if out.is_dir():
+        raise UsageError(f"-o {out}: is a folder, not a file")
     if not args.force and (code := _refuse_existing([out])):
         return code
     inputs = args.input if args.input is not None else ["slew"]
-    path = export_fmu(sc, out, inputs=inputs, outputs=args.output)
+    # The folder it goes in is made and probed before the export, as every command's --out.
+    with output_folder(out.parent, "-o"):
+        path = export_fmu(sc, out, inputs=inputs, outputs=args.output)
     print(f"{args.scenario}: FMI 2.0 co-simulation FMU with input{'s' if len(inputs) != 1 else ''} "
           f"{', '.join(inputs) or 'none'}; wrote {path}")
     return 0
@@ -368,6 +372,7 @@ def _cmd_fmu(args: argparse.Namespace) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     from ._engine import __version__
+    from .fit import SEARCH_PER_PARAMETER
 
     parser = _Parser(prog="cranepy", description="Dynamics of a forest crane's load carrying system.")
     parser.add_argument("--version", action="version", version=f"cranepy {__version__}")
@@ -413,7 +418,8 @@ def main(argv: list[str] | None = None) -> int:
     fitp.add_argument("--out", required=True, help="output folder (created if missing)")
     fitp.add_argument("--workers", type=_whole(1), help="engine threads (default: all cores)")
     fitp.add_argument("--search", type=_whole(0), default=None,
-                      help="points of the global (Sobol) search before the local fit (default: 32 per parameter; "
+                      help="points of the global (Sobol) search before the local fit (default: "
+                           f"{SEARCH_PER_PARAMETER} per parameter; "
                            "0: none, one local fit from the scenario's values)")
     fitp.add_argument("--no-plots", action="store_true", help="write the tables only")
     fitp.add_argument("--force", action="store_true", help="overwrite existing output files")

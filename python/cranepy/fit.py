@@ -39,7 +39,7 @@ from . import _engine
 from .exceptions import CorrelationWarning, LocalMinimumWarning, ScenarioError
 from .results import Result, _to_result, columns
 from .scenario import Scenario
-from .sweep import _tokens, parameter, with_parameters
+from .sweep import _tokens, check_workers, parameter, with_parameters
 
 #: The largest |correlation| between two estimates that the data still separate.
 CORRELATION_LIMIT = 0.99
@@ -248,6 +248,7 @@ def fit(base: Scenario, data: pl.DataFrame | str | Path, params: Mapping[str, tu
     from scipy.optimize import least_squares
 
     started = time.perf_counter()
+    check_workers("fit", workers)
     frame = read_data(data)
     if "t" not in frame.columns:
         raise ScenarioError(f"data: a column 't' [s] expected; columns: {', '.join(frame.columns)}", field="data")

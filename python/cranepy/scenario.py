@@ -811,9 +811,12 @@ def _num(x: Any, path: str) -> float:
     try:
         return float(x)
     except OverflowError:
-        raise ScenarioError(f"{path} = {str(x)[:12]}… ({len(str(x))} digits): too large (a number is at most "
-                            "about 1.8e308)",
-                            field=path, value=x) from None
+        raise ScenarioError(too_large(path, x), field=path, value=x) from None
+
+
+def too_large(path: str, x: object) -> str:
+    """The message for a whole number beyond a float's range (Python's ints have no limit)."""
+    return f"{path} = {str(x)[:12]}… ({len(str(x))} digits): too large (a number is at most about 1.8e308)"
 
 
 def _num_at(x: Any, path: str, key: str | int) -> float:

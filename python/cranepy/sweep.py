@@ -105,6 +105,14 @@ def with_parameters(base: Scenario, params: Mapping[str, Any]) -> Scenario:
     return sc
 
 
+def check_workers(who: str, workers: object) -> None:
+    """``workers`` of a call that runs simulations in the engine's pool (``sweep``, ``fit``): None
+    (every core) or a whole number ≥ 1; else a :class:`ScenarioError` naming ``who``."""
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise ScenarioError(f"{who}: workers = {workers!r}: must be a whole number ≥ 1 (or None: every core)",
+                            field="workers", value=workers)
+
+
 def _run_chunk(jsons: list[str], workers: int | None, tables: bool) -> list[dict[str, Any]]:
     """Run a chunk of scenarios in this process (used locally and on Dask workers)."""
     return _engine.sweep(jsons, workers, tables)
@@ -166,8 +174,7 @@ def _sweep(
     """
     if (grid is None) == (scenarios is None):
         raise ValueError("sweep: give exactly one of grid= or scenarios=")
-    if workers is not None and (not isinstance(workers, int) or workers < 1):
-        raise ValueError(f"sweep: workers = {workers!r}: must be a whole number ≥ 1")
+    check_workers("sweep", workers)
 
     param_rows: list[dict[str, Any]] = []
     built: list[Scenario | ScenarioError] = []

@@ -28,7 +28,7 @@ Reading and writing follow the dataclasses' fields and their type annotations (:
 :class:`Body`, :class:`Joint`, :class:`Wind`, the profiles): every field is written, a field that
 is None is left out (every optional field's default is None), and a value of the wrong type or
 shape is refused with the field's path, the value and what the field takes (``bodies[0].inertia =
-[1.0, 1.0, 0.1]: 3 arrays of 3 numbers expected``) before the engine checks the numbers. Floats
+[1.0, 1.0, 0.1]: an array of 3 arrays of 3 numbers expected``) before the engine checks the numbers. Floats
 are written with Python's shortest round-trip repr, so ``to_toml`` then ``from_toml`` gives back
 an equal scenario. Unknown keys are errors; every error names the file, the key and its line.
 """
@@ -49,7 +49,7 @@ from pathlib import Path
 from typing import Any
 
 from .exceptions import ScenarioError
-from .scenario import ALIASES, CRANE_JOINTS, PROFILES, Joint, Scenario, canonical_path
+from .scenario import ALIASES, CRANE_JOINTS, PROFILES, Joint, Scenario, canonical_path, too_large
 
 _KINDS: dict[type, str] = {cls: kind for kind, cls in PROFILES.items()}
 
@@ -307,8 +307,7 @@ class _Reader:
                 try:
                     x = float(v)
                 except OverflowError:
-                    raise self.fail(path, f"{path} = {str(v)[:12]}… ({len(str(v))} digits): too large (a number "
-                                          "is at most about 1.8e308)", v) from None
+                    raise self.fail(path, too_large(path, v), v) from None
                 if a is float:
                     return x
                 if x.is_integer():

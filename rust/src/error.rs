@@ -165,6 +165,16 @@ pub enum SimError {
     },
 }
 
+/// The message of a caught panic's payload (a `&str` or a `String`), for the error that a
+/// boundary (the Python bindings, the FMU's C functions) reports instead of unwinding.
+pub fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "a panic with no message".into())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -196,14 +206,4 @@ mod tests {
             "{e}"
         );
     }
-}
-
-/// The message of a caught panic's payload (a `&str` or a `String`), for the error that a
-/// boundary (the Python bindings, the FMU's C functions) reports instead of unwinding.
-pub fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
-    payload
-        .downcast_ref::<&str>()
-        .map(|s| s.to_string())
-        .or_else(|| payload.downcast_ref::<String>().cloned())
-        .unwrap_or_else(|| "a panic with no message".into())
 }

@@ -8,12 +8,17 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def test_residual_sway_study(tmp_path, monkeypatch):
+def _example(name: str):
+    """The module of examples/<name>.py, imported as the examples import each other."""
     sys.path.insert(0, str(ROOT / "examples"))
     try:
-        import residual_sway as rs
+        return __import__(name)
     finally:
         sys.path.pop(0)
+
+
+def test_residual_sway_study(tmp_path, monkeypatch):
+    rs = _example("residual_sway")
     path = rs.main(["--out", str(tmp_path), "--quick"])
     assert path.exists() and path.stat().st_size > 20_000
     # The dip: a ramp of one sway period T₂ leaves far less residual θ₂ than its neighbours.
@@ -22,11 +27,7 @@ def test_residual_sway_study(tmp_path, monkeypatch):
 
 
 def test_sway_damping_example(tmp_path):
-    sys.path.insert(0, str(ROOT / "examples"))
-    try:
-        import sway_damping as sd
-    finally:
-        sys.path.pop(0)
+    sd = _example("sway_damping")
     numbers = sd.main(["--out", str(tmp_path), "--quick"])
     assert (tmp_path / "sway_damping.png").stat().st_size > 20_000
     # At 100 Hz as at 1 kHz the feedback leaves a small fraction of the open loop's sway, and
@@ -39,11 +40,7 @@ def test_sway_damping_example(tmp_path):
 
 
 def test_fmu_cosim_example(tmp_path):
-    sys.path.insert(0, str(ROOT / "examples"))
-    try:
-        import fmu_cosim as fc
-    finally:
-        sys.path.pop(0)
+    fc = _example("fmu_cosim")
     numbers = fc.main(["--out", str(tmp_path), "--quick"])
     assert (tmp_path / "crane.fmu").exists() and (tmp_path / "fmu_cosim.png").stat().st_size > 20_000
     # The loop through the FMU's C API is the in-process controller loop's, and it damps the sway.
@@ -52,21 +49,13 @@ def test_fmu_cosim_example(tmp_path):
     assert numbers["closed loop: max|θ₂| after 10 s [rad]"] < 0.1 * numbers["open loop: max|θ₂| after 10 s [rad]"]
 
 
-def _main_of(name: str):
-    sys.path.insert(0, str(ROOT / "examples"))
-    try:
-        return __import__(name)
-    finally:
-        sys.path.pop(0)
-
-
 def test_examples_write_into_out_by_default(tmp_path, monkeypatch):
     """Without --out the examples write under out/ of the working folder, never into the
     tracked docs/ (which only `--out docs` regenerates)."""
     monkeypatch.chdir(tmp_path)
     docs_before = {p.name: p.stat().st_mtime_ns for p in (ROOT / "docs").iterdir() if p.is_file()}
-    _main_of("residual_sway").main(["--quick"])
-    _main_of("sway_damping").main(["--quick"])
+    _example("residual_sway").main(["--quick"])
+    _example("sway_damping").main(["--quick"])
     assert (tmp_path / "out" / "residual_sway" / "residual_sway.png").exists()
     assert (tmp_path / "out" / "sway_damping" / "sway_damping.png").exists()
     assert {p.name: p.stat().st_mtime_ns for p in (ROOT / "docs").iterdir() if p.is_file()} == docs_before
